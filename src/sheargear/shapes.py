@@ -10,16 +10,16 @@ How the mass properties are made exact
 --------------------------------------
 The union is built with shapely (each arm buffered by 1/2, then unioned) and integrated over the
 polygon by Green's theorem, which is exact for the polygon. The polygon replaces every circular
-arc of the true boundary by chords, which would underestimate the area of a disk by a relative
-θ²/6 (θ the chord angle, 1.6e-6 at quad_segs=256 ... far above round-off). We therefore
-recognise each chord (an edge whose midpoint lies strictly inside the circle of radius 1/2 about
-the nearest spine end point; the true boundary is the level set "distance to the spines = 1/2",
-so no true boundary edge can do that) and add the circular segment between chord and arc
-exactly (sector minus triangle). What remains is the error at vertices where an arc meets
-another piece of boundary: shapely intersects the chord, not the arc, so the vertex sits inside
-the true boundary by at most the sagitta; the error is ≲ chord × sagitta ≈ R²θ³/8 ≈ 7e-9 D² per
-such vertex. Rods, disks, crosses (β ≥ 1/α) and staples have no such vertices and come out
-exact to round-off.
+arc of the true boundary by chords of angle θ = π/(2 quad_segs), which would underestimate the
+area of a disk by a relative θ²/6 (6e-6 at quad_segs = 256, far above round-off). We therefore
+recognise each chord (an edge whose midpoint lies strictly inside the circle of radius 1/2
+about the nearest spine end point; the true boundary is the level set "distance to the
+spines = 1/2", so no true boundary edge can do that) and add the circular segment between
+chord and arc exactly (sector minus triangle). What remains is the error at vertices where an
+arc meets another piece of boundary: shapely intersects the chord, not the arc, so the vertex
+sits inside the true boundary by at most the sagitta; the error is ≲ chord × sagitta ≈ R²θ³/8
+≈ 7e-9 D² per such vertex (measured: 2e-12 relative for two overlapping disks). Rods, disks,
+crosses with β ≥ 1/α and staples have no such vertices and come out exact to round-off.
 
 The convex envelope needs no polygon at all: the union is (spine set) ⊕ (disk of radius 1/2),
 and hull(A ⊕ B) = hull(A) ⊕ hull(B), so the envelope is hull(spine end points) ⊕ disk, whose
@@ -41,6 +41,11 @@ from shapely.geometry import LineString, MultiPoint, Point
 from shapely.geometry.polygon import orient
 from shapely.ops import unary_union
 
+__all__ = [
+    "Shape", "ShapeError", "SHAPE_NAMES", "MISSING", "disk", "rod", "cross", "staple", "custom",
+    "build_shape", "f_theta", "isolated_rotation", "isolated_order", "cross_C_eq23",
+]
+
 # Arm half-width [D]: every arm has width D = 1.
 RADIUS = 0.5
 
@@ -50,7 +55,7 @@ RADIUS = 0.5
 QUAD_SEGS = 256
 
 # A polygon edge counts as a chord of an arc when its midpoint lies deeper than this inside the
-# circle about a spine end point. A full chord is 5.9e-7 deep at QUAD_SEGS = 256; straight
+# circle about a spine end point. A full chord is R θ²/8 = 2.4e-6 deep at QUAD_SEGS = 256; straight
 # edges are at depth 0 up to round-off (~1e-16). Partial chords shallower than this carry a
 # missing segment of area < 1e-15 D².
 CHORD_DEPTH = 1e-11
@@ -402,7 +407,8 @@ def _real(key: str, value) -> float:
 def _alpha(value, strict: bool) -> float:
     a = _real("alpha", value)
     if strict and not a > 0.0:
-        raise ShapeError("alpha", value, "must be > 0 (alpha = 0 would stack all arms on one point)")
+        raise ShapeError("alpha", value,
+                         "must be > 0 (alpha = 0 would stack all arms on one point)")
     if a < 0.0:
         raise ShapeError("alpha", value, "must be >= 0")
     return a
