@@ -1,0 +1,54 @@
+"""the square Lees-Edwards box: offsets, minimum images and wrapping.
+
+Positions live in [0, L)^2. The host flow is v = gamma_dot (y - L/2) x_hat, the paper's Eq. (4)
+up to a Galilean shift that keeps the mean flow zero. The image of the box above is displaced by
+the offset delta = gamma L in x; since x is periodic, only gamma mod 1 matters, and we keep the
+box strain in [-1/2, 1/2) so that the offset stays bounded over any total strain.
+"""
+
+import numpy as np
+from numba import njit
+
+from ._jit import JIT
+
+
+def box_length(total_area, phi):
+    """Eq. (15): L = sqrt(sum_i A_i / phi) [D]."""
+    return float(np.sqrt(total_area / phi))
+
+
+@njit(inline="always", **JIT)
+def box_strain(step, strain_per_step):
+    """Box strain gamma mod 1 in [-1/2, 1/2), from the integer step counter (never a running sum)."""
+    g = step * strain_per_step
+    return g - np.floor(g + 0.5)
+
+
+@njit(inline="always", **JIT)
+def minimum_image(dx, dy, L, offset):
+    """Lees-Edwards minimum image of a separation (dx, dy) [D]; offset = box strain * L [D]."""
+    ny = np.floor(dy / L + 0.5)
+    dy -= ny * L
+    dx -= ny * offset
+    dx -= np.floor(dx / L + 0.5) * L
+    return dx, dy
+
+
+@njit(inline="always", **JIT)
+def wrap(x, y, L, offset):
+    """Bring a position back into [0, L)^2; crossing y = 0 or L shifts x by the offset."""
+    if y >= L:
+        y -= L
+        x -= offset
+    elif y < 0.0:
+        yn = y + L
+        if yn < L:
+            y = yn
+            x += offset
+        else:
+            # y is a negative round-off of 0: it belongs to this row, no image shift
+            y = 0.0
+    x -= np.floor(x / L) * L
+    if x >= L:  # floor leaves x == L for a tiny negative x
+        x = 0.0
+    return x, y

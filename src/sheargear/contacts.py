@@ -1,0 +1,324 @@
+"""elastic contacts between spine segments: Eqs. (1)-(3) forces and torques, Eq. (24) stress.
+
+Units: D = 1 (the small particle), k_e = 1. A particle's arms are stored per particle, already
+scaled by its width D_i, so that one kernel serves every shape and size mixture:
+
+    body:  (N, A, 5) [D]  arm midpoint (mx, my), half spine (hx, hy) in the body frame, |h|
+    world: (N, A, 4) [D]  the same midpoint and half spine rotated by theta_i (relative to r_i)
+    n_arms: (N,)          arms in use per particle (A is the largest count)
+    pdata: (N, 8)         D_i, R_i (bounding radius), 1/A_i, 1/(I_i A_i), c2, s2, A_i, I_i
+
+Pair results go to per-pair slots of the half neighbour list, so that each particle can gather
+its own forces in a fixed order (deterministic whatever the thread count):
+
+    pslot: (capacity, 4)  F_x, F_y on i (the force on j is -F), torque on i, torque on j
+    pext:  (capacity, 7)  only when extras: energy, P_xx, P_xy, P_yx, P_yy (times L^2),
+                          contacting arm pairs, of which side-to-side
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from ._jit import JIT, PJIT
+from .box import minimum_image
+from .geometry import segment_closest
+
+# Below this spine distance [D] the contact normal (p_i - p_j)/r is numerically undefined
+# (crossing spines); the force then acts along the centre-of-mass separation instead, finite
+# and symmetric in i and j.
+R_MIN = 1e-9
+
+# pdata columns
+P_D, P_R, P_MOBT, P_MOBR, P_C2, P_S2, P_AREA, P_INERTIA = range(8)
+N_PDATA = 8
+N_SLOT = 4
+N_EXT = 7
+
+
+@njit(inline="always", **JIT)
+def arm_world(body, n, cth, sth, world):
+    """Rotate the n body-frame arms (n, 5) by theta into world (n, 4)."""
+    for a in range(n):
+        mx = body[a, 0]
+        my = body[a, 1]
+        hx = body[a, 2]
+        hy = body[a, 3]
+        world[a, 0] = cth * mx - sth * my
+        world[a, 1] = sth * mx + cth * my
+        world[a, 2] = cth * hx - sth * hy
+        world[a, 3] = sth * hx + cth * hy
+
+
+@njit(inline="always", **JIT)
+def _point_segment_dist2(px, py, q0x, q0y, dx, dy):
+    e = dx * dx + dy * dy
+    t = 0.0
+    if e > 0.0:
+        t = ((px - q0x) * dx + (py - q0y) * dy) / e
+        t = min(max(t, 0.0), 1.0)
+    ex = px - q0x - t * dx
+    ey = py - q0y - t * dy
+    return ex * ex + ey * ey
+
+
+@njit(inline="always", **JIT)
+def _flat_overlap_touches(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y, Dij):
+    """Do both ends of P's stretch that projects onto Q lie within Dij of Q?"""
+    a = d1x * d1x + d1y * d1y
+    sa = ((q0x - p0x) * d1x + (q0y - p0y) * d1y) / a
+    sb = ((q0x + d2x - p0x) * d1x + (q0y + d2y - p0y) * d1y) / a
+    lo = max(min(sa, sb), 0.0)
+    hi = min(max(sa, sb), 1.0)
+    if (hi - lo) * np.sqrt(a) <= 1e-9:
+        return False
+    D2 = Dij * Dij
+    if _point_segment_dist2(p0x + lo * d1x, p0y + lo * d1y, q0x, q0y, d2x, d2y) >= D2:
+        return False
+    return _point_segment_dist2(p0x + hi * d1x, p0y + hi * d1y, q0x, q0y, d2x, d2y) < D2
+
+
+@njit(inline="always", **JIT)
+def side_to_side(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y, Dij):
+    """Section 5.1 side-to-side criterion for two arms in contact.
+
+    Two spines touch side to side when their flat sides are in contact along the whole stretch
+    where they face each other: the spines' projections onto each other overlap over a finite
+    length, and both ends of that common stretch, seen from either spine, lie within D_ij of
+    the other spine. Such a contact constrains the transverse motion and the relative rotation,
+    so Z counts it twice. Point-like arms (disks) never touch side to side.
+    """
+    if d1x * d1x + d1y * d1y == 0.0 or d2x * d2x + d2y * d2y == 0.0:
+        return False
+    return (_flat_overlap_touches(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y, Dij)
+            and _flat_overlap_touches(q0x, q0y, d2x, d2y, p0x, p0y, d1x, d1y, Dij))
+
+
+@njit(inline="always", **JIT)
+def arm_pair(ax, ay, hax, hay, bx, by, hbx, hby):
+    """Closest points of arm a (midpoint a, half spine ha) and arm b, all relative to r_i.
+
+    Returns (pix, piy, qjx, qjy, s, t, branch): the closest point on each spine.
+    """
+    p0x = ax - hax
+    p0y = ay - hay
+    q0x = bx - hbx
+    q0y = by - hby
+    d1x = 2.0 * hax
+    d1y = 2.0 * hay
+    d2x = 2.0 * hbx
+    d2y = 2.0 * hby
+    s, t, branch = segment_closest(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y)
+    return (p0x + s * d1x, p0y + s * d1y, q0x + t * d2x, q0y + t * d2y, s, t, branch)
+
+
+@njit(inline="always", **JIT)
+def contact_normal(ex, ey, r, dx, dy):
+    """Unit normal into particle i: (p_i - p_j)/r, or -(r_j - r_i)/|.| for crossing spines."""
+    if r > R_MIN:
+        return ex / r, ey / r
+    d = np.sqrt(dx * dx + dy * dy)
+    if d > 0.0:
+        return -dx / d, -dy / d
+    return 1.0, 0.0
+
+
+@njit(inline="always", **JIT)
+def pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset, pslot, pext, k, extras):
+    """All arm-pair contacts of particles i and j (half-list slot k), Eqs. (1)-(3) and (24)."""
+    dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, offset)
+    fx = 0.0
+    fy = 0.0
+    ti = 0.0
+    tj = 0.0
+    Rs = pdata[i, P_R] + pdata[j, P_R]
+    if dx * dx + dy * dy < Rs * Rs:
+        Dij = 0.5 * (pdata[i, P_D] + pdata[j, P_D])
+        inv_D = 1.0 / Dij
+        en = 0.0
+        sxx = 0.0
+        sxy = 0.0
+        syx = 0.0
+        syy = 0.0
+        nc = 0.0
+        ns = 0.0
+        for a in range(n_arms[i]):
+            ax = world[i, a, 0]
+            ay = world[i, a, 1]
+            hax = world[i, a, 2]
+            hay = world[i, a, 3]
+            ra = body[i, a, 4]
+            for b in range(n_arms[j]):
+                bx = dx + world[j, b, 0]
+                by = dy + world[j, b, 1]
+                reach = ra + body[j, b, 4] + Dij
+                mx = bx - ax
+                my = by - ay
+                if mx * mx + my * my >= reach * reach:
+                    continue
+                hbx = world[j, b, 2]
+                hby = world[j, b, 3]
+                pix, piy, qjx, qjy, s, t, br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
+                ex = pix - qjx
+                ey = piy - qjy
+                r2 = ex * ex + ey * ey
+                if r2 >= Dij * Dij:
+                    continue
+                r = np.sqrt(r2)
+                nx, ny = contact_normal(ex, ey, r, dx, dy)
+                overlap = 1.0 - r * inv_D
+                fmag = inv_D * overlap
+                Fx = fmag * nx
+                Fy = fmag * ny
+                # moment arms to the contact point midway between the spines; any point on the
+                # line of action gives the same torque
+                cx = 0.5 * (pix + qjx)
+                cy = 0.5 * (piy + qjy)
+                fx += Fx
+                fy += Fy
+                ti += cx * Fy - cy * Fx
+                tj -= (cx - dx) * Fy - (cy - dy) * Fx
+                if extras:
+                    en += 0.5 * overlap * overlap
+                    # -(s_i (x) F + s_j (x) (-F)) = -(r_j - r_i) (x) F
+                    sxx -= dx * Fx
+                    sxy -= dx * Fy
+                    syx -= dy * Fx
+                    syy -= dy * Fy
+                    nc += 1.0
+                    if side_to_side(ax - hax, ay - hay, 2.0 * hax, 2.0 * hay,
+                                    bx - hbx, by - hby, 2.0 * hbx, 2.0 * hby, Dij):
+                        ns += 1.0
+        if extras:
+            pext[k, 0] = en
+            pext[k, 1] = sxx
+            pext[k, 2] = sxy
+            pext[k, 3] = syx
+            pext[k, 4] = syy
+            pext[k, 5] = nc
+            pext[k, 6] = ns
+    elif extras:
+        for c in range(N_EXT):
+            pext[k, c] = 0.0
+    pslot[k, 0] = fx
+    pslot[k, 1] = fy
+    pslot[k, 2] = ti
+    pslot[k, 3] = tj
+
+
+@njit(**PJIT)
+def pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext, extras):
+    """Evaluate every pair of the half neighbour list into its slot (one parallel region)."""
+    n = pos.shape[0]
+    for i in prange(n):
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            pair_interaction(i, nbr_j[k], pos, world, body, pdata, n_arms, L, offset,
+                             pslot, pext, k, extras)
+
+
+@njit(inline="always", **JIT)
+def gather(i, pslot, nbr_start, rev_start, rev_k):
+    """Eq. (2)-(3): total elastic force and torque on i, summed in a fixed order."""
+    fx = 0.0
+    fy = 0.0
+    tau = 0.0
+    for k in range(nbr_start[i], nbr_start[i + 1]):
+        fx += pslot[k, 0]
+        fy += pslot[k, 1]
+        tau += pslot[k, 2]
+    for q in range(rev_start[i], rev_start[i + 1]):
+        k = rev_k[q]
+        fx -= pslot[k, 0]
+        fy -= pslot[k, 1]
+        tau += pslot[k, 3]
+    return fx, fy, tau
+
+
+@njit(**PJIT)
+def update_world(pos, body, n_arms, world):
+    """World-frame arms of every particle from its angle."""
+    for i in prange(pos.shape[0]):
+        arm_world(body[i], n_arms[i], np.cos(pos[i, 2]), np.sin(pos[i, 2]), world[i])
+
+
+@njit(**JIT)
+def gather_all(pslot, nbr_start, rev_start, rev_k, out):
+    """out (N, 3): F_x, F_y, tau on every particle."""
+    for i in range(out.shape[0]):
+        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+        out[i, 0] = fx
+        out[i, 1] = fy
+        out[i, 2] = tau
+
+
+@njit(**JIT)
+def sum_extras(pext, n_pairs):
+    """Totals over pair slots in list order: energy, L^2 P (xx, xy, yx, yy), contacts, side-to-side."""
+    tot = np.zeros(N_EXT)
+    for k in range(n_pairs):
+        for c in range(N_EXT):
+            tot[c] += pext[k, c]
+    return tot
+
+
+@njit(**JIT)
+def contact_list(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset):
+    """Every contacting arm pair, for analysis (serial; not on the hot path).
+
+    Returns ints (M, 4): i, j, a, b and floats (M, 9): r, contact point relative to r_i (x, y),
+    normal into i (x, y), force on i (x, y), separation r_j - r_i (x, y); and side (M,) bool.
+    """
+    n = pos.shape[0]
+    cap = 16
+    ints = np.empty((cap, 4), np.int64)
+    flts = np.empty((cap, 9))
+    side = np.empty(cap, np.bool_)
+    m = 0
+    for i in range(n):
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            j = nbr_j[k]
+            dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, offset)
+            Rs = pdata[i, P_R] + pdata[j, P_R]
+            if dx * dx + dy * dy >= Rs * Rs:
+                continue
+            Dij = 0.5 * (pdata[i, P_D] + pdata[j, P_D])
+            for a in range(n_arms[i]):
+                ax, ay, hax, hay = world[i, a, 0], world[i, a, 1], world[i, a, 2], world[i, a, 3]
+                for b in range(n_arms[j]):
+                    bx = dx + world[j, b, 0]
+                    by = dy + world[j, b, 1]
+                    hbx = world[j, b, 2]
+                    hby = world[j, b, 3]
+                    pix, piy, qjx, qjy, s, t, br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
+                    ex = pix - qjx
+                    ey = piy - qjy
+                    r = np.sqrt(ex * ex + ey * ey)
+                    if r >= Dij:
+                        continue
+                    nx, ny = contact_normal(ex, ey, r, dx, dy)
+                    fmag = (1.0 - r / Dij) / Dij
+                    if m == cap:
+                        cap *= 2
+                        ints2 = np.empty((cap, 4), np.int64)
+                        flts2 = np.empty((cap, 9))
+                        side2 = np.empty(cap, np.bool_)
+                        ints2[:m] = ints[:m]
+                        flts2[:m] = flts[:m]
+                        side2[:m] = side[:m]
+                        ints, flts, side = ints2, flts2, side2
+                    ints[m, 0] = i
+                    ints[m, 1] = j
+                    ints[m, 2] = a
+                    ints[m, 3] = b
+                    flts[m, 0] = r
+                    flts[m, 1] = 0.5 * (pix + qjx)
+                    flts[m, 2] = 0.5 * (piy + qjy)
+                    flts[m, 3] = nx
+                    flts[m, 4] = ny
+                    flts[m, 5] = fmag * nx
+                    flts[m, 6] = fmag * ny
+                    flts[m, 7] = dx
+                    flts[m, 8] = dy
+                    side[m] = side_to_side(ax - hax, ay - hay, 2.0 * hax, 2.0 * hay,
+                                           bx - hbx, by - hby, 2.0 * hbx, 2.0 * hby, Dij)
+                    m += 1
+    return ints[:m].copy(), flts[:m].copy(), side[:m].copy()

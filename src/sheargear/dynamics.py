@@ -1,0 +1,203 @@
+"""overdamped equations of motion, Eqs. (13)-(14), and the fixed-step integrators.
+
+One call advances many steps with no Python in the loop. A step is, in this order:
+  1. if the neighbour list may have missed a pair (`neighbours.needs_rebuild`), rebuild it;
+  2. pair forces at the state, box offset at step n;
+  3. gather per particle, velocities from Eqs. (13)-(14); for Heun, the predictor state
+     r~ = r + dt v(r) with its arms (not wrapped: a wrap between the two stages would make the
+     host-flow velocity jump by gamma_dot L);
+  4. Heun only: pair forces at the predictor, box offset at step n + 1, and the corrector
+     r' = r + dt/2 [v(r) + v(r~)];
+  5. wrap once into the box with the offset of step n + 1, advance the step counter.
+Each particle writes only its own rows, and each gathers its forces in a fixed order, so the
+result is bit-identical for any number of threads.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from ._jit import JIT, PJIT
+from .box import box_strain, wrap
+from .contacts import P_C2, P_MOBR, P_MOBT, P_S2, arm_world, gather, pair_forces, sum_extras
+from .neighbours import build, needs_rebuild
+
+EULER = 0
+HEUN = 1
+INTEGRATORS = {"euler": EULER, "heun": HEUN}
+
+# advance() status codes
+OK = 0
+OVERFLOW = 1   # neighbour list capacity too small: grow and call again
+UNSTABLE = 2   # a non-finite or runaway value: the state of the last good step is kept
+
+
+@njit(inline="always", **JIT)
+def drag_f(theta, c2, s2):
+    """Eq. (11), for a body axis that need not be principal: f = [1 - c2 cos 2t + s2 sin 2t]/2."""
+    return 0.5 * (1.0 - c2 * np.cos(2.0 * theta) + s2 * np.sin(2.0 * theta))
+
+
+@njit(inline="always", **JIT)
+def velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L):
+    """Eqs. (13)-(14) with k_d = 1: host flow gamma_dot (y - L/2) plus elastic mobility."""
+    vx = gamma_dot * (pos[i, 1] - 0.5 * L) + fx * pdata[i, P_MOBT]
+    vy = fy * pdata[i, P_MOBT]
+    w = -gamma_dot * drag_f(pos[i, 2], pdata[i, P_C2], pdata[i, P_S2]) + tau * pdata[i, P_MOBR]
+    return vx, vy, w
+
+
+@njit(**PJIT)
+def _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                   gamma_dot, L, dt, vel, pred, world_pred):
+    for i in prange(pos.shape[0]):
+        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+        vx, vy, w = velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L)
+        vel[i, 0] = vx
+        vel[i, 1] = vy
+        vel[i, 2] = w
+        pred[i, 0] = pos[i, 0] + dt * vx
+        pred[i, 1] = pos[i, 1] + dt * vy
+        th = pos[i, 2] + dt * w
+        pred[i, 2] = th
+        arm_world(body[i], n_arms[i], np.cos(th), np.sin(th), world_pred[i])
+
+
+@njit(**PJIT)
+def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                   gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, heun):
+    for i in prange(pos.shape[0]):
+        if heun:
+            fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+            vx, vy, w = velocity(i, pred, pdata, fx, fy, tau, gamma_dot, L)
+            dx = 0.5 * dt * (vel[i, 0] + vx)
+            dy = 0.5 * dt * (vel[i, 1] + vy)
+            dth = 0.5 * dt * (vel[i, 2] + w)
+        else:
+            dx = dt * vel[i, 0]
+            dy = dt * vel[i, 1]
+            dth = dt * vel[i, 2]
+        # displacement relative to the host flow, for the neighbour-list criterion
+        ux = u[i, 0] + dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
+        uy = u[i, 1] + dy
+        u[i, 0] = ux
+        u[i, 1] = uy
+        u2[i, 0] = ux * ux + uy * uy
+        ddx = dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
+        u2[i, 1] = ddx * ddx + dy * dy
+        x, y = wrap(pos[i, 0] + dx, pos[i, 1] + dy, L, offset_new)
+        th = pos[i, 2] + dth
+        # keep theta in [-pi, pi): cos/sin stay accurate over any number of turns
+        th -= 2.0 * np.pi * np.floor(th / (2.0 * np.pi) + 0.5)
+        pos[i, 0] = x
+        pos[i, 1] = y
+        pos[i, 2] = th
+        arm_world(body[i], n_arms[i], np.cos(th), np.sin(th), world[i])
+
+
+@njit(**PJIT)
+def _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel):
+    for i in prange(pos.shape[0]):
+        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+        vx, vy, w = velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L)
+        vel[i, 0] = vx
+        vel[i, 1] = vy
+        vel[i, 2] = w
+
+
+@njit(**JIT)
+def _first_non_finite(pos):
+    for i in range(pos.shape[0]):
+        for c in range(3):
+            if not np.isfinite(pos[i, c]):
+                return i
+    return -1
+
+
+@njit(**JIT)
+def ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, step, strain_per_step):
+    """Rebuild the neighbour list at this step if it may miss a pair; False on overflow."""
+    nbr_start, nbr_j, rev_start, rev_k = lists
+    # look one step ahead: the predictor and the coming step must stay within the skin too
+    if ints[0] >= 0 and not needs_rebuild(u2[:, 0].max(), u2[:, 1].max(),
+                                          (step + 1 - ints[1]) * abs(strain_per_step),
+                                          pdata[:, 1].max(), skin):
+        return True
+    got = build(pos, pdata[:, 1].copy(), skin, L, offset, nbr_start, nbr_j, rev_start, rev_k)
+    if got < 0:
+        ints[0] = -1
+        ints[3] = -got
+        return False
+    ints[0] = got
+    ints[1] = step
+    ints[2] += 1
+    u[:] = 0.0
+    u2[:, 0] = 0.0
+    return True
+
+
+@njit(**JIT)
+def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
+            L, gamma_dot, dt, skin, integrator, step, n_steps, check_every):
+    """Advance the state by up to n_steps steps (the step order is in the module docstring).
+
+    pos (N, 3) [D, D, rad] x, y, theta, updated in place; world (N, A, 4) its arms.
+    lists: (nbr_start (N+1,), nbr_j (cap,), rev_start (N+1,), rev_k (cap,)) int64.
+    slots: (pslot (cap, 4), pext (cap, 7)) float64.
+    work: (vel (N, 3), pred (N, 3), world_pred (N, A, 4), u (N, 2), u2 (N, 2)) float64;
+    u is the displacement relative to the host flow since the last build, u2 its square and
+    the square of the last step's.
+    ints (4,) int64 bookkeeping, updated in place: [n_pairs (-1: build at the next step),
+    build_step, rebuilds, pairs needed on OVERFLOW or the bad particle on UNSTABLE].
+    Returns (status, steps done). Stops early on OVERFLOW (grow lists, call again) and on
+    UNSTABLE (a non-finite coordinate; ints[3] names the particle, and the caller falls back on
+    its last good copy of the state).
+    """
+    nbr_start, nbr_j, rev_start, rev_k = lists
+    pslot, pext = slots
+    vel, pred, world_pred, u, u2 = work
+    strain_per_step = gamma_dot * dt
+    heun = integrator == HEUN
+    for s in range(n_steps):
+        n_now = step + s
+        offset = box_strain(n_now, strain_per_step) * L
+        if not ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, n_now,
+                           strain_per_step):
+            return OVERFLOW, s
+        offset_new = box_strain(n_now + 1, strain_per_step) * L
+        pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext, False)
+        if heun:
+            _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                           gamma_dot, L, dt, vel, pred, world_pred)
+            pair_forces(pred, world_pred, body, pdata, n_arms, nbr_start, nbr_j, L, offset_new,
+                        pslot, pext, False)
+        else:
+            _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel)
+        _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                       gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, heun)
+        if check_every > 0 and (s + 1) % check_every == 0:
+            bad = _first_non_finite(pos)
+            if bad >= 0:
+                ints[3] = bad
+                return UNSTABLE, s + 1
+    return OK, n_steps
+
+
+@njit(**JIT)
+def measure(pos, world, body, pdata, n_arms, lists, slots, L, gamma_dot, offset,
+            forces, theta_dot):
+    """Forces and observables at the current state (sampled steps only, never in advance()).
+
+    Fills forces (N, 3) [k_e/D, k_e] with F_x, F_y, tau and theta_dot (N,) [1/t0] with Eq. (14)
+    at this state. Returns (7,): elastic energy [k_e], L^2 P_xx, P_xy, P_yx, P_yy of Eq. (24),
+    contacting arm pairs, of which side-to-side.
+    """
+    nbr_start, nbr_j, rev_start, rev_k = lists
+    pslot, pext = slots
+    pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext, True)
+    for i in range(pos.shape[0]):
+        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+        forces[i, 0] = fx
+        forces[i, 1] = fy
+        forces[i, 2] = tau
+        theta_dot[i] = velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L)[2]
+    return sum_extras(pext, nbr_start[pos.shape[0]])

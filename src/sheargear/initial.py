@@ -1,0 +1,127 @@
+"""random initial states in which no two spines of different particles cross.
+
+As in the paper: random positions and orientations, with the one constraint that spines of
+different particles do not cross (overlaps of the soft bodies are allowed and relax away).
+Random sequential addition; candidates come from numpy's PCG64 seeded by the user's seed, so a
+state is reproducible from the seed alone.
+"""
+
+import numpy as np
+from numba import njit
+
+from ._jit import JIT
+from .box import minimum_image
+from .contacts import arm_world
+from .geometry import segment_closest
+
+# Closer than this [D], two spines count as crossing.
+CROSS_TOL = 1e-6
+TRIALS_PER_PARTICLE = 20000
+
+
+class PlacementError(ValueError):
+    """phi too high for random placement without crossing spines."""
+
+
+@njit(**JIT)
+def _crosses(i, pos, world, body, n_arms, L, offset, nc, head, nxt, reach):
+    """Does particle i's spine cross any already placed particle's (in the cells around it)?"""
+    w = L / nc
+    cy = int(pos[i, 1] / w) % nc
+    span = 1 if nc >= 3 else 0
+    for dcy in range(-span, span + 1):
+        ncy = cy + dcy
+        xs = pos[i, 0]
+        # rows across the sheared boundary hold images displaced by -/+ offset
+        if ncy < 0:
+            ncy += nc
+            xs += offset
+        elif ncy >= nc:
+            ncy -= nc
+            xs -= offset
+        cx = int((xs - np.floor(xs / L) * L) / w) % nc
+        for dcx in range(-span, span + 1):
+            c = (cx + dcx) % nc + nc * ncy
+            j = head[c]
+            while j >= 0:
+                dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, offset)
+                if dx * dx + dy * dy < reach * reach:
+                    for a in range(n_arms[i]):
+                        ax = world[i, a, 0] - world[i, a, 2]
+                        ay = world[i, a, 1] - world[i, a, 3]
+                        for b in range(n_arms[j]):
+                            bx = dx + world[j, b, 0] - world[j, b, 2]
+                            by = dy + world[j, b, 1] - world[j, b, 3]
+                            s, t, br = segment_closest(ax, ay, 2 * world[i, a, 2], 2 * world[i, a, 3],
+                                                       bx, by, 2 * world[j, b, 2], 2 * world[j, b, 3])
+                            ex = ax + 2 * s * world[i, a, 2] - bx - 2 * t * world[j, b, 2]
+                            ey = ay + 2 * s * world[i, a, 3] - by - 2 * t * world[j, b, 3]
+                            if ex * ex + ey * ey < CROSS_TOL * CROSS_TOL:
+                                return True
+                j = nxt[j]
+    return False
+
+
+@njit(**JIT)
+def _place(candidates, used, placed, pos, world, body, n_arms, L, offset, nc, head, nxt, reach):
+    """Place particles from `placed` on, consuming candidates (M, 3) of uniform [0, 1)^3.
+
+    Returns (placed, used). A particle that takes more than TRIALS_PER_PARTICLE candidates
+    stops the placement (placed < N), which the caller reports.
+    """
+    n = pos.shape[0]
+    w = L / nc
+    tries = 0
+    while placed < n and used < candidates.shape[0]:
+        i = placed
+        pos[i, 0] = candidates[used, 0] * L
+        pos[i, 1] = candidates[used, 1] * L
+        pos[i, 2] = (2.0 * candidates[used, 2] - 1.0) * np.pi
+        used += 1
+        tries += 1
+        arm_world(body[i], n_arms[i], np.cos(pos[i, 2]), np.sin(pos[i, 2]), world[i])
+        if _crosses(i, pos, world, body, n_arms, L, offset, nc, head, nxt, reach):
+            if tries >= TRIALS_PER_PARTICLE:
+                return placed, used
+            continue
+        c = int(pos[i, 0] / w) % nc + nc * (int(pos[i, 1] / w) % nc)
+        nxt[i] = head[c]
+        head[c] = i
+        placed += 1
+        tries = 0
+    return placed, used
+
+
+def random_state(system, seed, box_strain=0.0):
+    """(N, 3) [D, D, rad] positions in [0, L)^2 and angles in [-pi, pi), spines not crossing
+    (also across the Lees-Edwards boundary at the given box strain)."""
+    N, L = system.N, system.L
+    body, n_arms = system.body, system.n_arms
+    spine_reach = 2.0 * float((system.pdata[:, 1] - 0.5 * system.D).max())
+    rng = np.random.Generator(np.random.PCG64(seed))
+    if spine_reach == 0.0:  # point-like spines (disks) cannot cross
+        pos = rng.random((N, 3))
+        pos[:, :2] *= L
+        pos[:, 2] = (2.0 * pos[:, 2] - 1.0) * np.pi
+        return pos
+    nc = int(L / spine_reach)
+    if nc < 3:  # one cell: every placed particle is checked
+        nc = 1
+    head = -np.ones(nc * nc, np.int64)
+    nxt = -np.ones(N, np.int64)
+    pos = np.zeros((N, 3))
+    world = np.zeros((N, body.shape[1], 4))
+    placed, batch = 0, max(4 * N, 1024)
+    budget = TRIALS_PER_PARTICLE * N
+    spent = 0
+    while placed < N:
+        candidates = rng.random((batch, 3))
+        placed, used = _place(candidates, 0, placed, pos, world, body, n_arms, L,
+                              box_strain * L, nc,
+                              head, nxt, spine_reach)
+        spent += used
+        if placed < N and (used < len(candidates) or spent > budget):
+            raise PlacementError(
+                f"phi = {system.phi:g}: could only place {placed} of {N} particles without "
+                f"crossing spines after {spent} random trials; lower phi")
+    return pos

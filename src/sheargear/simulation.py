@@ -1,0 +1,201 @@
+"""the stepping engine: a system, its evolving state, and the buffers the kernels need.
+
+This is the Python API for scripts:
+
+    >>> from sheargear import shapes, System, Species, Simulation
+    >>> system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=64, phi=0.6)
+    >>> sim = Simulation(system, gamma_dot=1e-3, seed=1)
+    >>> sim.run(1000)                 # Heun steps of dt = 0.02
+    >>> sim.forces()                  # (N, 3): F_x, F_y, tau
+    >>> sim.measure()["pressure"]
+
+Units: D = 1, k_e = 1, t0 = D^2 k_d / k_e = 1 (k_d = 1).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import dynamics
+from .box import box_strain
+from .contacts import N_EXT, N_SLOT, contact_list, update_world
+from .initial import random_state
+
+DEFAULT_SKIN = 0.4  # [D]; see benchmarks/throughput.py for the trade-off
+
+
+class BoxTooSmall(ValueError):
+    """The box cannot hold a particle and its periodic image without ambiguity."""
+
+
+class Unstable(RuntimeError):
+    """A non-finite coordinate appeared; .step and .particle say where."""
+
+    def __init__(self, step, strain, particle):
+        super().__init__(f"the integration went unstable at step {step} (strain {strain:.6g}): "
+                         f"particle {particle} has a non-finite coordinate; lower dt")
+        self.step, self.strain, self.particle = step, strain, particle
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """Every contacting arm pair at one state (M = number of contacts).
+
+    i, j: (M,) particles; a, b: (M,) their arms; r: (M,) [D] spine distance;
+    point: (M, 2) [D] contact point relative to r_i; normal: (M, 2) unit, into i;
+    force: (M, 2) [k_e/D] on i; separation: (M, 2) [D] r_j - r_i (minimum image);
+    side: (M,) bool, side-to-side (Section 5.1).
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    r: np.ndarray
+    point: np.ndarray
+    normal: np.ndarray
+    force: np.ndarray
+    separation: np.ndarray
+    side: np.ndarray
+
+    def __len__(self):
+        return len(self.i)
+
+
+def min_box_length(system):
+    """Smallest L for which a particle cannot touch two images of another: 2 x 2 R_max."""
+    return 4.0 * system.R_max
+
+
+class Simulation:
+    """A System stepped by Eqs. (13)-(14) under steady shear gamma_dot [1/t0]."""
+
+    def __init__(self, system, gamma_dot, dt=0.02, integrator="heun", seed=None, pos=None,
+                 step=0, skin=None):
+        if system.L <= min_box_length(system):
+            raise BoxTooSmall(f"box length L = {system.L:.4g} is not larger than twice the "
+                              f"particle extent (4 R_max = {min_box_length(system):.4g})")
+        self.system = system
+        self.gamma_dot = float(gamma_dot)
+        self.dt = float(dt)
+        self.integrator = integrator
+        self._code = dynamics.INTEGRATORS[integrator]
+        free = 0.5 * system.L - 2.0 * system.R_max  # the list cut must stay below L/2
+        self.skin = float(min(DEFAULT_SKIN if skin is None else skin, 0.999 * free))
+        self.step_count = int(step)
+        if pos is None:
+            pos = random_state(system, 0 if seed is None else seed, self.box_strain)
+        self.pos = np.ascontiguousarray(pos, dtype=np.float64).copy()
+        N, A = system.body.shape[:2]
+        self.world = np.zeros((N, A, 4))
+        update_world(self.pos, system.body, system.n_arms, self.world)
+        self._work = (np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, A, 4)),
+                      np.zeros((N, 2)), np.zeros((N, 2)))
+        self._ints = np.array([-1, 0, 0, 0], dtype=np.int64)
+        self._allocate(max(16, 8 * N))
+
+    # -- buffers ---------------------------------------------------------------------------
+    def _allocate(self, capacity):
+        N = self.system.N
+        self._lists = (np.zeros(N + 1, np.int64), np.zeros(capacity, np.int64),
+                       np.zeros(N + 1, np.int64), np.zeros(capacity, np.int64))
+        self._slots = (np.zeros((capacity, N_SLOT)), np.zeros((capacity, N_EXT)))
+        self._ints[0] = -1
+
+    def _grow(self):
+        self._allocate(int(1.5 * self._ints[3]) + 16)
+
+    # -- state -----------------------------------------------------------------------------
+    @property
+    def strain(self):
+        """Total strain gamma = step x gamma_dot x dt, from the integer step counter."""
+        return self.step_count * self.gamma_dot * self.dt
+
+    @property
+    def box_strain(self):
+        """gamma mod 1, in [-1/2, 1/2): the Lees-Edwards offset is box_strain x L."""
+        return float(box_strain(self.step_count, self.gamma_dot * self.dt))
+
+    @property
+    def offset(self):
+        return self.box_strain * self.system.L
+
+    @property
+    def rebuilds(self):
+        """Neighbour-list builds so far."""
+        return int(self._ints[2])
+
+    def set_positions(self, pos):
+        """Replace the state (N, 3); the neighbour list is rebuilt at the next use."""
+        self.pos[:] = pos
+        update_world(self.pos, self.system.body, self.system.n_arms, self.world)
+        self._ints[0] = -1
+
+    # -- stepping --------------------------------------------------------------------------
+    def run(self, n_steps, check_every=0):
+        """Advance n_steps steps. check_every > 0 checks for non-finite values that often."""
+        s = self.system
+        done = 0
+        while done < n_steps:
+            status, k = dynamics.advance(
+                self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
+                self._work, self._ints, s.L, self.gamma_dot, self.dt, self.skin, self._code,
+                self.step_count, n_steps - done, check_every)
+            done += k
+            self.step_count += k
+            if status == dynamics.OVERFLOW:
+                self._grow()
+            elif status == dynamics.UNSTABLE:
+                raise Unstable(self.step_count, self.strain, int(self._ints[3]))
+
+    def _ensure_list(self):
+        s = self.system
+        u, u2 = self._work[3], self._work[4]
+        while not dynamics.ensure_list(self.pos, s.pdata, self._lists, u, u2, self._ints, s.L,
+                                       self.offset, self.skin, self.step_count,
+                                       self.gamma_dot * self.dt):
+            self._grow()
+
+    # -- measurements ----------------------------------------------------------------------
+    def measure(self):
+        """Forces and observables at the current state, as a dict (see dynamics.measure)."""
+        s = self.system
+        self._ensure_list()
+        forces = np.empty((s.N, 3))
+        theta_dot = np.empty(s.N)
+        tot = dynamics.measure(self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
+                               self._slots, s.L, self.gamma_dot, self.offset, forces, theta_dot)
+        L2 = s.L * s.L
+        P = np.array([[tot[1], tot[2]], [tot[3], tot[4]]]) / L2
+        return {
+            "forces": forces,
+            "theta_dot": theta_dot,
+            "energy": float(tot[0]),
+            "stress": P,
+            "pressure": 0.5 * (P[0, 0] + P[1, 1]),
+            "n_contacts": int(round(tot[5])),
+            "n_side": int(round(tot[6])),
+            "Z": 2.0 * (tot[5] + tot[6]) / s.N,
+        }
+
+    def forces(self):
+        """(N, 3) [k_e/D, k_e]: elastic F_x, F_y and torque tau on every particle."""
+        return self.measure()["forces"]
+
+    def energy(self):
+        """Elastic energy U = sum over contacts of (1 - r/D_ij)^2 / 2 [k_e]."""
+        return self.measure()["energy"]
+
+    def stress(self):
+        """(2, 2) Eq. (24) pressure tensor P [k_e/D^2] (P_xx, P_xy; P_yx, P_yy)."""
+        return self.measure()["stress"]
+
+    def contacts(self):
+        """Every contacting arm pair at the current state, as a Contacts record."""
+        s = self.system
+        self._ensure_list()
+        nbr_start, nbr_j = self._lists[0], self._lists[1]
+        ints, flts, side = contact_list(self.pos, self.world, s.body, s.pdata, s.n_arms,
+                                        nbr_start, nbr_j, s.L, self.offset)
+        return Contacts(ints[:, 0], ints[:, 1], ints[:, 2], ints[:, 3], flts[:, 0],
+                        flts[:, 1:3], flts[:, 3:5], flts[:, 5:7], flts[:, 7:9], side)

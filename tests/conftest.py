@@ -1,0 +1,41 @@
+import os
+import sys
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+from sheargear import shapes  # noqa: E402
+from sheargear.simulation import Simulation  # noqa: E402
+from sheargear.system import Species, System  # noqa: E402
+
+MONO = (Species(1.0, 1.0),)
+BIDISPERSE = (Species(1.0, 0.5), Species(1.4, 0.5))
+
+# Every built-in shape plus an asymmetric custom one (non-principal body axis).
+SHAPES = {
+    "disk": lambda: shapes.disk(),
+    "rod": lambda: shapes.rod(4.0),
+    "cross0.25": lambda: shapes.cross(4.0, beta=0.25),
+    "cross0.5": lambda: shapes.cross(4.0, beta=0.5),
+    "cross1": lambda: shapes.cross(4.0, beta=1.0),
+    "staple": lambda: shapes.staple(4.0),
+    "custom": lambda: shapes.custom([[0, 0, 3, 0], [0, 0, 1, 2], [3, 0, 3.5, -1]]),
+}
+
+
+def make_sim(shape_key="cross0.5", N=40, phi=0.6, mixture=MONO, seed=3, gamma_dot=1e-3,
+             dt=0.02, integrator="heun", **kw):
+    system = System(SHAPES[shape_key](), mixture, N=N, phi=phi)
+    return Simulation(system, gamma_dot=gamma_dot, dt=dt, integrator=integrator, seed=seed, **kw)
+
+
+@pytest.fixture(scope="session")
+def warm():
+    """Compile the kernels once per session (cache=True makes later sessions fast)."""
+    sim = make_sim(N=20, phi=0.3)
+    sim.run(2)
+    sim.measure()
+    sim.contacts()
+    return True
