@@ -185,8 +185,9 @@ def m_test_level(levels: list[np.ndarray], significance: float = SIGNIFICANCE) -
     M_j = sum_{k >= j} n_k rho_k^2, with rho_k the lag-1 autocorrelation of the n_k block means at
     level k, is asymptotically chi^2 with (number of levels - j) degrees of freedom when those
     block means are independent; level j is accepted when M_j is below the (1 - significance)
-    quantile. The coarsest level (2 blocks) always passes (M = 2 < chi2 quantile), so a level is
-    always found; a series too short to decorrelate shows up as too few blocks at that level.
+    quantile. At the default significance the coarsest level (2 or 3 blocks, n rho^2 <= 3 <
+    6.63) always passes, so a level is always found; a series too short to decorrelate shows up
+    as too few blocks at that level.
     """
     terms = np.array([len(y) * _lag1_autocorrelation(y) ** 2 for y in levels])
     m = np.cumsum(terms[::-1])[::-1]
@@ -194,7 +195,7 @@ def m_test_level(levels: list[np.ndarray], significance: float = SIGNIFICANCE) -
     for j in range(n_levels):
         if m[j] < chi2_quantile(1.0 - significance, n_levels - j):
             return j
-    return n_levels - 1  # unreachable in exact arithmetic, see docstring
+    return n_levels - 1  # only for significance > ~0.08; the caller flags the few blocks
 
 
 def block_average(
