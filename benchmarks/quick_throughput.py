@@ -1,0 +1,46 @@
+"""Heun steps/s and particle-steps/s for N = 512 beta = 0.5 crosses at phi = 0.72, on 1 and 2
+threads, from a sheared state, compile excluded. The full study is benchmarks/throughput.py.
+
+    python benchmarks/quick_throughput.py [--steps 4000]
+"""
+
+import argparse
+import platform
+import time
+
+import numba
+
+from sheargear import shapes
+from sheargear.simulation import Simulation
+from sheargear.system import Species, System
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=4000)
+    ap.add_argument("--phi", type=float, default=0.72)
+    args = ap.parse_args()
+    system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=512, phi=args.phi)
+    prep = Simulation(system, gamma_dot=1e-2, seed=1)
+    prep.run(5000)  # strain 1 at a fast rate: a sheared state, and the kernels compiled
+    sim = Simulation(system, gamma_dot=1e-4, pos=prep.pos, step=0)
+    sim.run(200)
+    print(f"machine: {platform.processor() or platform.machine()}, "
+          f"{numba.config.NUMBA_NUM_THREADS} cores, numba {numba.__version__}")
+    rates = {}
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        sim.run(200)
+        b0 = sim.rebuilds
+        t = time.perf_counter()
+        sim.run(args.steps)
+        wall = time.perf_counter() - t
+        rates[threads] = args.steps * system.N / wall
+        print(f"{threads} thread(s): {args.steps / wall:9.0f} Heun steps/s  "
+              f"{rates[threads]:.3g} particle-steps/s  "
+              f"(list rebuilt on {100 * (sim.rebuilds - b0) / args.steps:.2f} % of steps)")
+    print(f"2-thread speed-up: {rates[2] / rates[1]:.2f}")
+
+
+if __name__ == "__main__":
+    main()

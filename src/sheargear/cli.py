@@ -1,0 +1,120 @@
+"""the `sheargear` command line.
+
+Exit codes: 0 success (also a run stopped by SIGTERM after writing its checkpoint), 1 a run
+that failed (unstable integration), 2 bad input (one line on stderr naming the key, the value
+and what is allowed; nothing written), 130 a run stopped by Ctrl-C after its checkpoint.
+"""
+
+import sys
+from importlib import resources
+
+import click
+
+from . import __version__
+
+DEMO = "demo.yaml"
+
+
+def _fail(msg, code=2):
+    click.echo(f"error: {msg}", err=True)
+    sys.exit(code)
+
+
+def _load(config_path, overrides):
+    from .config import ConfigError, load_config, parse_set_option
+    try:
+        pairs = [parse_set_option(s) for s in overrides]
+        if config_path is None:
+            import yaml
+            text = resources.files("sheargear").joinpath("data", DEMO).read_text()
+            return load_config(yaml.safe_load(text), pairs)
+        return load_config(config_path, pairs)
+    except ConfigError as e:
+        _fail(str(e))
+
+
+def _common_overrides(phi, gamma_dot, seed, output, threads, sets):
+    pairs = []
+    for key, value in (("phi", phi), ("gamma_dot", gamma_dot), ("seed", seed),
+                       ("output", output), ("threads", threads)):
+        if value is not None:
+            pairs.append(f"{key}={value}")
+    return pairs + list(sets)
+
+
+def _overrides(f):
+    f = click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+                     help="Override any config key (dotted for nested keys, e.g. "
+                          "shape.beta=0.25; values parsed as YAML). Repeatable.")(f)
+    f = click.option("--threads", type=int, default=None, help="Numba threads (0: all cores).")(f)
+    f = click.option("-o", "--output", default=None, help="Output HDF5 file.")(f)
+    f = click.option("--seed", type=int, default=None, help="Seed of the initial state.")(f)
+    f = click.option("--gamma-dot", type=float, default=None, help="Strain rate [1/t0].")(f)
+    f = click.option("--phi", type=float, default=None, help="Packing fraction.")(f)
+    return f
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="sheargear")
+def main():
+    """sheargear: athermal, overdamped 2D rods, crosses and staples in steady shear.
+
+    \b
+    Example:
+      sheargear run configs/demo.yaml
+      sheargear validate configs/cross_beta0.5.yaml --set phi=0.74
+    """
+
+
+@main.command()
+@click.argument("config", required=False, type=click.Path(dir_okay=False))
+@_overrides
+@click.option("--resume", is_flag=True, help="Continue the interrupted run found at the output.")
+@click.option("--force", is_flag=True, help="Overwrite a sheargear output that exists.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress bar, no summary table.")
+def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quiet):
+    """Run the strain ramp of CONFIG (default: the embedded demo) to HDF5 and a summary CSV.
+
+    \b
+    Example:
+      sheargear run configs/cross_beta0.5.yaml --phi 0.74 -o cross_0.74.h5
+      sheargear run run.yaml --resume
+    """
+    from .config import ConfigError
+    from .driver import INTERRUPTED, RunError
+    from .driver import run as run_config
+    cfg = _load(config, _common_overrides(phi, gamma_dot, seed, output, threads, sets))
+    if config is None and not quiet:
+        click.echo(f"no config given: running the embedded demo ({DEMO}) to {cfg.output}",
+                   err=True)
+    try:
+        result = run_config(cfg, resume=resume, force=force, quiet=quiet)
+    except ConfigError as e:
+        _fail(str(e))
+    except RunError as e:
+        _fail(str(e), code=1)
+    if result.status == INTERRUPTED:
+        import signal
+        sys.exit(130 if result.signal == signal.SIGINT else 0)
+
+
+@main.command()
+@click.argument("config", type=click.Path(dir_okay=False))
+@_overrides
+def validate(config, phi, gamma_dot, seed, output, threads, sets):
+    """Check CONFIG without running it, and print what follows from it.
+
+    \b
+    Example:
+      sheargear validate configs/rods_alpha4.yaml --set N=2048
+    """
+    cfg = _load(config, _common_overrides(phi, gamma_dot, seed, output, threads, sets))
+    d = cfg.derived()
+    click.echo(f"{config}: valid")
+    width = max(len(k) for k in d)
+    for k, v in d.items():
+        click.echo(f"  {k:<{width}}  {v:.6g}" if isinstance(v, float) else f"  {k:<{width}}  {v}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,263 @@
+"""one run: a strain ramp from a config to its HDF5 file and summary row.
+
+`run(config)` is a plain loop. In this order, until the planned number of steps is done:
+  1. advance the simulation to the next event (sample, snapshot, checkpoint, end), in chunks
+     short enough for the progress bar and for signals to be seen (~0.25 s of work);
+  2. on a sample step, record observables.sample (which never changes the state);
+  3. on a snapshot step, keep a copy of (x, y, theta);
+  4. every checkpoint_strain of strain or checkpoint_minutes of wall time, and on SIGINT or
+     SIGTERM, commit the buffered rows and the state to the file (output.commit);
+  5. at the end, commit, summarise the steady state, mark the file complete, write the CSV.
+The run's clock is the integer step counter; strain = step gamma_dot dt exactly as the box uses.
+For gamma_dot = 0 (pure relaxation) intervals are in time units instead of strain.
+"""
+
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import output
+from .config import ConfigError
+from .initial import PlacementError
+from .observables import sample
+from .simulation import BoxTooSmall, Simulation, Unstable
+from .summary import format_table, summarize, write_csv
+
+COMPLETE, INTERRUPTED, FAILED = "complete", "interrupted", "failed"
+
+
+class RunError(RuntimeError):
+    """A run that cannot go on (unstable integration); the last checkpoint is kept."""
+
+
+@dataclass
+class RunResult:
+    status: str            # COMPLETE or INTERRUPTED
+    path: str
+    summary: dict | None
+    steps: int
+    wall: float
+    signal: int | None = None
+
+
+def summary_path(path):
+    """The CSV beside the HDF5 file: run.h5 -> run.summary.csv."""
+    root, _ = os.path.splitext(str(path))
+    return root + ".summary.csv"
+
+
+def schedule(config):
+    """Step counts: (total, per sample, per snapshot or 0, per checkpoint) from the config."""
+    clock = config.gamma_dot * config.dt if config.gamma_dot > 0 else config.dt
+    span = config.strain if config.gamma_dot > 0 else config.time
+
+    def steps(interval):
+        return max(1, int(round(interval / clock)))
+
+    total = int(np.ceil(span / clock - 1e-9))
+    snap = steps(config.snapshot_interval) if config.snapshot_interval else 0
+    return total, steps(config.sample_interval), snap, steps(config.checkpoint_strain)
+
+
+def _check_output(config, resume, force):
+    """What to do with the output path: 'new' or 'resume'; raise ConfigError otherwise."""
+    path = str(config.output)
+    d = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(d):
+        raise ConfigError("output", path, f"the directory {d} does not exist")
+    if not os.access(d, os.W_OK):
+        raise ConfigError("output", path, f"the directory {d} is not writable")
+    if not os.path.exists(path):
+        return "new"
+    try:
+        attrs = output.read_attrs(path)
+    except OSError:
+        raise ConfigError("output", path, "exists and is not a sheargear HDF5 file; "
+                          "choose another output (it is never overwritten)") from None
+    if "sheargear_version" not in attrs:
+        raise ConfigError("output", path, "exists and is not a sheargear run file; "
+                          "choose another output (it is never overwritten)")
+    status = attrs.get("status", "")
+    if force:
+        return "new"
+    if resume and status != COMPLETE:
+        _check_same_config(config, attrs, path)
+        output.read_checkpoint(path)  # raises CorruptCheckpoint
+        return "resume"
+    if status == COMPLETE:
+        raise ConfigError("output", path, "holds a complete run; use --force to overwrite it "
+                          "or choose another output")
+    raise ConfigError("output", path, "holds an interrupted run; use --resume to continue it "
+                      "or --force to start over")
+
+
+def _check_same_config(config, attrs, path):
+    import yaml
+    stored = yaml.safe_load(attrs["config"])
+    from .config import load_config
+    try:
+        old = load_config(stored).result_key()
+    except ConfigError as e:
+        raise ConfigError("output", path, f"its stored config is invalid ({e})") from None
+    new = config.result_key()
+    diff = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
+    if diff:
+        what = ", ".join(f"{k}: {old.get(k)!r} there, {new.get(k)!r} here" for k in diff)
+        raise ConfigError("output", path, f"its checkpoint is from another config ({what}); "
+                          "use --force to start over or choose another output")
+
+
+class _Signals:
+    """Turn SIGINT/SIGTERM into a flag the loop checks between chunks."""
+
+    def __init__(self):
+        self.caught = None
+        self._old = {}
+
+    def __enter__(self):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self._old[sig] = signal.signal(sig, self._handle)
+            except ValueError:  # not the main thread
+                pass
+        return self
+
+    def _handle(self, signum, frame):
+        self.caught = signum
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
+def run(config, resume=False, force=False, quiet=False, log=None):
+    """Run the config's strain ramp to its output file; see the module docstring for the order.
+
+    Raises ConfigError for anything wrong with the input or the output path (nothing written),
+    RunError when the integration goes unstable (the file keeps its last checkpoint).
+    """
+    from tqdm import tqdm
+
+    log = log or (lambda msg: print(msg, file=sys.stderr))
+    path = str(config.output)
+    mode = _check_output(config, resume, force)
+    if config.threads:
+        import numba
+        if config.threads > numba.config.NUMBA_NUM_THREADS:
+            raise ConfigError("threads", config.threads,
+                              f"at most {numba.config.NUMBA_NUM_THREADS} on this machine")
+        numba.set_num_threads(config.threads)
+    system = config.system()
+    total, every_sample, every_snap, every_ckpt = schedule(config)
+    kw = dict(gamma_dot=config.gamma_dot, dt=config.dt, integrator=config.integrator,
+              skin=config.skin)
+    try:
+        if mode == "resume":
+            if not output.is_writable(path):
+                output.repair(path)
+            ck = output.read_checkpoint(path)
+            if ck is None:
+                sim = Simulation(system, seed=config.seed, **kw)
+            else:
+                if ck["pos"].shape != (system.N, 3):
+                    raise output.CorruptCheckpoint(f"{path}: checkpoint has the wrong shape")
+                sim = Simulation(system, pos=ck["pos"], step=ck["step"], **kw)
+            log(f"resuming {path} at step {sim.step_count} (strain {sim.strain:.6g})")
+        else:
+            sim = Simulation(system, seed=config.seed, **kw)
+    except PlacementError as e:
+        raise ConfigError("phi", config.phi, str(e)) from None
+    except BoxTooSmall as e:
+        raise ConfigError("N", config.N, str(e)) from None
+    except output.CorruptCheckpoint as e:
+        raise ConfigError("output", path, f"corrupted checkpoint: {e}") from None
+    if mode == "new":
+        tmp = f"{path}.creating"
+        output.create(tmp, config.to_dict(), system, total)
+        os.replace(tmp, path)
+        output.commit(path, [], [], sim.pos, sim.step_count, 0)
+
+    samples, snaps = [], []
+    t0 = time.monotonic()
+    last_ckpt_wall = t0
+    last_ckpt_step = sim.step_count
+    ckpt_seconds = 60.0 * config.checkpoint_minutes
+    step0 = sim.step_count
+    chunk = 64
+    bar = tqdm(total=total, initial=sim.step_count, unit="step", dynamic_ncols=True,
+               disable=quiet or not sys.stderr.isatty(), file=sys.stderr)
+
+    def record():
+        s = sim.step_count
+        if s % every_sample == 0:
+            row = sample(sim)
+            row["step"] = s
+            samples.append(row)
+        if every_snap and s % every_snap == 0:
+            snaps.append((s, sim.strain, sim.pos.copy()))
+
+    def commit():
+        nonlocal samples, snaps, last_ckpt_wall, last_ckpt_step
+        output.commit(path, samples, snaps, sim.pos, sim.step_count, sim.rebuilds)
+        samples, snaps = [], []
+        last_ckpt_wall = time.monotonic()
+        last_ckpt_step = sim.step_count
+
+    status, caught = COMPLETE, None
+    with _Signals() as sigs:
+        if mode == "new":
+            record()
+        try:
+            while sim.step_count < total:
+                s = sim.step_count
+                nxt = min(total, (s // every_sample + 1) * every_sample, s + chunk)
+                if every_snap:
+                    nxt = min(nxt, (s // every_snap + 1) * every_snap)
+                nxt = min(nxt, last_ckpt_step + every_ckpt)
+                tic = time.monotonic()
+                sim.run(nxt - s, check_every=max(1, nxt - s))
+                elapsed = time.monotonic() - tic
+                # aim at ~0.25 s per chunk: responsive to signals, negligible call overhead
+                if elapsed > 0:
+                    chunk = int(min(max(16, chunk * 0.25 / elapsed), 1 << 20))
+                record()
+                bar.update(sim.step_count - s)
+                bar.set_postfix_str(f"strain {sim.strain:.4g}", refresh=False)
+                if sigs.caught is not None:
+                    status, caught = INTERRUPTED, sigs.caught
+                    break
+                if (sim.step_count - last_ckpt_step >= every_ckpt
+                        or time.monotonic() - last_ckpt_wall >= ckpt_seconds):
+                    commit()
+        except Unstable as e:
+            bar.close()
+            samples, snaps = [], []
+            output.set_status(path, FAILED)
+            raise RunError(f"{e}; {path} keeps its last checkpoint") from None
+        bar.close()
+        commit()
+    wall = time.monotonic() - t0
+    if status == INTERRUPTED:
+        output.set_status(path, INTERRUPTED)
+        name = signal.Signals(caught).name
+        log(f"{name}: stopped at step {sim.step_count} (strain {sim.strain:.6g}); "
+            f"checkpoint written to {path}; continue with --resume")
+        return RunResult(INTERRUPTED, path, None, sim.step_count - step0, wall, caught)
+    ts = output.read_timeseries(path)
+    cfg = config.to_dict()
+    transient = config.transient if config.gamma_dot > 0 else 0.0
+    row = summarize(ts, cfg, transient)
+    row["wall_seconds"] = wall
+    output.set_status(path, COMPLETE, {k: v for k, v in row.items() if v is not None})
+    write_csv([row], summary_path(path))
+    if not quiet:
+        done = sim.step_count - step0
+        log(f"{done} steps in {wall:.1f} s ({done * system.N / max(wall, 1e-9):.3g} "
+            f"particle-steps/s); neighbour-list builds: {sim.rebuilds}")
+        print(format_table(row))
+        print(f"wrote {path} and {summary_path(path)}")
+    return RunResult(COMPLETE, path, row, sim.step_count - step0, wall)

@@ -1,0 +1,151 @@
+"""steady-state means with error bars, one summary row per run, and the CSV they go to.
+
+Means are over samples at strain >= transient. Errors come from block averaging
+(statistics.block_average, block length chosen from the data); quantities that are nonlinear in
+ensemble means (S_m, theta_m from the averaged cos and sin, Eq. 18-19; sigma_d and mu from the
+averaged tensor, Eqs. 25-26) get block-jackknife errors. The symmetric part of P_xy enters
+sigma_d (the elastic tensor of non-spherical particles is not symmetric; its antisymmetric part
+is the mean elastic torque density). A run too short for trustworthy errors says so in
+`reliable` and `notes` rather than printing a small number.
+"""
+
+import csv
+import os
+
+import numpy as np
+
+from .order import macroscopic_friction_error, order_parameter_error
+from .statistics import block_average, jackknife_blocks
+
+# Observables of the summary, in column order: (name, description [units]).
+COLUMNS = (
+    ("pressure", "p, Eq. (24) [k_e/D^2]"),
+    ("p_over_gamma_dot", "p / gamma_dot [k_e t0/D^2]"),
+    ("pxx", "<P_xx> [k_e/D^2]"),
+    ("pxy", "<P_xy> [k_e/D^2]"),
+    ("pyy", "<P_yy> [k_e/D^2]"),
+    ("sigma_d", "deviatoric stress, Eq. (26) [k_e/D^2]"),
+    ("mu", "macroscopic friction sigma_d/p, Eq. (25)"),
+    ("energy", "elastic energy per particle [k_e]"),
+    ("Z", "contacts per particle, side-to-side twice"),
+    ("rotation", "-<theta_dot>/gamma_dot, Eq. (16)"),
+    ("S2", "nematic order, Eq. (18)"),
+    ("theta2", "nematic director, Eq. (19) [rad]"),
+    ("S4", "tetratic order"),
+    ("theta4", "tetratic director [rad]"),
+)
+
+
+def shape_label(shape_cfg, mixture):
+    """A short label that tells shapes (and size mixtures) apart in tables and plots."""
+    name = shape_cfg["name"]
+    params = ",".join(f"{k}={v:g}" for k, v in shape_cfg.items()
+                      if k != "name" and isinstance(v, (int, float)))
+    label = f"{name}({params})" if params else name
+    if len(mixture) > 1 or mixture[0]["D"] != 1.0:
+        label += "|D=" + ",".join(f"{m['D']:g}:{m['fraction']:g}" for m in mixture)
+    return label
+
+
+def _put(row, name, value, err, reliable, notes, note=""):
+    row[name] = float(value)
+    row[f"{name}_err"] = float(err)
+    if not reliable:
+        notes.append(f"{name}: {note or 'error unreliable'}")
+    return reliable
+
+
+def summarize(ts, config, transient):
+    """Steady-state means and errors from a time series dict (output.read_timeseries).
+
+    config is the run's config dict; returns an ordered dict: run parameters, then each of
+    COLUMNS with its _err, then n_samples, correlation_strain, reliable, notes.
+    """
+    strain = np.asarray(ts["strain"])
+    keep = strain >= transient - 1e-12
+    n = int(keep.sum())
+    gd = float(config["gamma_dot"])
+    row = {
+        "shape": shape_label(config["shape"], config["mixture"]),
+        "shape_name": config["shape"]["name"],
+        "alpha": config["shape"].get("alpha", float("nan")),
+        "beta": config["shape"].get("beta", float("nan")),
+        "N": config["N"], "phi": config["phi"], "gamma_dot": gd, "dt": config["dt"],
+        "integrator": config["integrator"], "strain": config["strain"],
+        "transient": transient, "seed": config["seed"],
+        "output": os.path.basename(str(config["output"])),
+    }
+    notes = []
+    if n < 2:
+        for name, _ in COLUMNS:
+            row[name] = row[f"{name}_err"] = float("nan")
+        row.update(n_samples=n, correlation_strain=float("nan"), reliable=False,
+                   notes="fewer than 2 steady-state samples")
+        return row
+    x = {k: np.asarray(v, dtype=float)[keep] for k, v in ts.items()}
+    ok = True
+    tau = []
+    sample_strain = (strain[keep][-1] - strain[keep][0]) / max(n - 1, 1)
+
+    def plain(name, series, scale=1.0):
+        nonlocal ok
+        res = block_average(series)
+        tau.append(res.tau_int)
+        ok &= _put(row, name, scale * res.mean, abs(scale) * res.stderr, res.reliable, notes,
+                   res.note)
+        return res
+
+    plain("pressure", x["pressure"])
+    plain("p_over_gamma_dot", x["pressure"], 1.0 / gd if gd else float("nan"))
+    plain("pxx", x["pxx"])
+    plain("pxy", x["pxy"])
+    plain("pyy", x["pyy"])
+    pxy_sym = 0.5 * (x["pxy"] + x["pyx"])
+    sd = jackknife_blocks(
+        lambda a, b, c: np.sqrt(b * b + 0.25 * (a - c) ** 2), x["pxx"], pxy_sym, x["pyy"])
+    ok &= _put(row, "sigma_d", sd.value, sd.stderr, sd.reliable, notes, sd.note)
+    if np.all(x["pressure"] == 0):
+        ok &= _put(row, "mu", float("nan"), float("nan"), True, notes)
+    else:
+        mu = macroscopic_friction_error(x["pxx"], pxy_sym, x["pyy"])
+        ok &= _put(row, "mu", mu.value, mu.stderr, mu.reliable, notes, mu.note)
+    plain("energy", x["energy"])
+    plain("Z", x["Z"])
+    if gd:
+        plain("rotation", -x["theta_dot"])
+    else:
+        row["rotation"] = row["rotation_err"] = float("nan")
+    for m in (2, 4):
+        S, th = order_parameter_error(x[f"cos{m}"], x[f"sin{m}"], m)
+        ok &= _put(row, f"S{m}", S.value, S.stderr, S.reliable, notes, S.note)
+        ok &= _put(row, f"theta{m}", th.value, th.stderr, th.reliable, notes, th.note)
+    finite_tau = [t for t in tau if np.isfinite(t)]
+    row["n_samples"] = n
+    row["correlation_strain"] = float(max(finite_tau) * sample_strain) if finite_tau else float("nan")
+    row["reliable"] = bool(ok)
+    row["notes"] = "; ".join(notes)
+    return row
+
+
+def write_csv(rows, path):
+    """Write summary rows (dicts with the same keys) as CSV; rows of many runs concatenate."""
+    rows = list(rows)
+    tmp = f"{path}.tmp"
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    os.replace(tmp, path)
+
+
+def format_table(row):
+    """The summary as an aligned text table: observable, mean, error, meaning."""
+    lines = [f"{'observable':<18} {'mean':>14} {'error':>12}  meaning"]
+    for name, desc in COLUMNS:
+        lines.append(f"{name:<18} {row[name]:>14.6g} {row[name + '_err']:>12.3g}  {desc}")
+    lines.append(f"steady-state samples: {row['n_samples']}, correlation strain: "
+                 f"{row['correlation_strain']:.3g}, errors reliable: {row['reliable']}")
+    if row["notes"]:
+        lines.append(f"notes: {row['notes']}")
+    return "\n".join(lines)
