@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 import yaml
 
-from sheargear import config, dynamics, shapes
+from sheargear import dynamics, shapes
 from sheargear.config import (
-    ConfigError, RunConfig, Z_MAX, load_config, min_particles, parse_set_option,
+    ConfigError, Z_MAX, load_config, min_particles, parse_set_option,
     stability_bound,
 )
 from sheargear.shapes import MISSING
@@ -60,7 +60,7 @@ PAPER_SCENES = {
 
 
 def with_(**changes):
-    """BASE with top-level keys replaced (value None-marker `DROP` deletes)."""
+    """BASE with top-level keys replaced; the value DROP deletes the key."""
     raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in BASE.items()}
     for k, v in changes.items():
         if v is DROP:
@@ -477,6 +477,15 @@ def test_min_N_is_where_the_engine_box_check_starts_to_pass(shape, mixture, phi)
     full = System(shape_obj, cfg.mixture, 4096, phi)   # every species present
     estimate = math.floor(phi * min_box_length(full) ** 2 / mean_area) + 1
     assert abs(n_min - estimate) <= len(cfg.mixture)
+
+
+def test_huge_N_is_checked_without_building_it():
+    cfg = load_config(with_(N=10**9, strain=1.0))
+    start = time.perf_counter()
+    d = cfg.derived()
+    assert time.perf_counter() - start < 0.5
+    assert d["L"] == pytest.approx(math.sqrt(10**9 * shapes.cross(4.0, beta=0.5).area / 0.72),
+                                   rel=1e-12)
 
 
 def test_derived_is_cheap():

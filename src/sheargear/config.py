@@ -110,6 +110,8 @@ FRACTION_TOL = 1e-9
 # Relative tolerance when a clock amount is compared with, or divided into, whole steps:
 # gamma_dot*dt is not exact in binary, so strain/(gamma_dot*dt) misses integers by ulps.
 STEP_TOL = 1e-9
+# Up to this N the total particle area is summed particle by particle, like system.System.
+EXACT_SUM_LIMIT = 1_000_000
 # Seeds must fit a signed 64-bit integer (stored as an HDF5 attribute beside the data).
 SEED_LIMIT = 2**63
 
@@ -387,8 +389,12 @@ def stability_bound(shape: Shape, mixture=DEFAULT_MIXTURE, integrator: str = "he
 
 
 def _total_area(shape: Shape, mixture, N: int) -> float:
-    """Σ_i 𝒜_i [D²] with the counts and the arithmetic of system.System (so L agrees exactly)."""
+    """Σ_i 𝒜_i [D²] with the counts and the arithmetic of system.System, so that L agrees to
+    the last bit; above EXACT_SUM_LIMIT particles from the counts instead (no O(N) memory;
+    such boxes are far from the 4 R_max threshold, and L then agrees to round-off)."""
     counts = species_counts(N, mixture)
+    if N > EXACT_SUM_LIMIT:
+        return float(sum(int(c) * (m.D**2 * shape.area) for c, m in zip(counts, mixture)))
     D = np.repeat([m.D for m in mixture], counts).astype(np.float64)
     return float((D**2 * shape.area).sum())
 
