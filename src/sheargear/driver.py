@@ -50,19 +50,6 @@ def summary_path(path):
     return root + ".summary.csv"
 
 
-def schedule(config):
-    """Step counts: (total, per sample, per snapshot or 0, per checkpoint) from the config."""
-    clock = config.gamma_dot * config.dt if config.gamma_dot > 0 else config.dt
-    span = config.strain if config.gamma_dot > 0 else config.time
-
-    def steps(interval):
-        return max(1, int(round(interval / clock)))
-
-    total = int(np.ceil(span / clock - 1e-9))
-    snap = steps(config.snapshot_interval) if config.snapshot_interval else 0
-    return total, steps(config.sample_interval), snap, steps(config.checkpoint_strain)
-
-
 def _check_output(config, resume, force):
     """What to do with the output path: 'new' or 'resume'; raise ConfigError otherwise."""
     path = str(config.output)
@@ -152,7 +139,8 @@ def run(config, resume=False, force=False, quiet=False, log=None):
                               f"at most {numba.config.NUMBA_NUM_THREADS} on this machine")
         numba.set_num_threads(config.threads)
     system = config.system()
-    total, every_sample, every_snap, every_ckpt = schedule(config)
+    total, every_sample = config.n_steps, config.sample_steps
+    every_snap, every_ckpt = config.snapshot_steps, config.checkpoint_steps or total
     kw = dict(gamma_dot=config.gamma_dot, dt=config.dt, integrator=config.integrator,
               skin=config.skin)
     try:
@@ -185,7 +173,7 @@ def run(config, resume=False, force=False, quiet=False, log=None):
     t0 = time.monotonic()
     last_ckpt_wall = t0
     last_ckpt_step = sim.step_count
-    ckpt_seconds = 60.0 * config.checkpoint_minutes
+    ckpt_seconds = 60.0 * config.checkpoint_minutes  # inf: never by wall time
     step0 = sim.step_count
     chunk = 64
     bar = tqdm(total=total, initial=sim.step_count, unit="step", dynamic_ncols=True,

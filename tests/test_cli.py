@@ -1,0 +1,201 @@
+"""`sheargear run` and `sheargear validate` end to end: files, summary, errors, signals."""
+
+import csv
+import glob
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from sheargear import output
+from sheargear.cli import main
+from sheargear.observables import SAMPLE_FIELDS
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+TINY = dict(
+    shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,
+    dt=0.02, strain=0.2, transient=0.05, sample_interval=0.002, snapshot_interval=0.05,
+    seed=4,
+)
+
+
+def write_config(tmp_path, name="tiny.yaml", **changes):
+    cfg = dict(TINY, output=str(tmp_path / "run.h5"))
+    cfg.update(changes)
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+def cli(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def test_run_writes_documented_file_and_summary(warm, tmp_path):
+    cfg = write_config(tmp_path)
+    res = cli("run", cfg, "--quiet")
+    assert res.exit_code == 0, res.output
+    path = tmp_path / "run.h5"
+    with h5py.File(path, "r") as f:
+        assert f.attrs["status"] == "complete"
+        assert "sheargear_version" in f.attrs and "units" in f.attrs
+        assert yaml.safe_load(f.attrs["config"])["phi"] == 0.5
+        assert f.attrs["config.phi"] == 0.5
+        for name in SAMPLE_FIELDS + ("step",):
+            assert f[f"timeseries/{name}"].shape == (101,)
+        assert f["snapshots/pos"].shape == (5, 16, 3)
+        assert np.allclose(f["snapshots/strain"][...], [0, 0.05, 0.1, 0.15, 0.2])
+        for k in ("area", "C", "convexity", "inertia"):
+            assert k in f["shape"].attrs
+        strain = f["timeseries/strain"][...]
+        assert np.allclose(strain, np.arange(101) * 0.002)
+        ts = {k: f[f"timeseries/{k}"][...] for k in f["timeseries"]}
+    rows = list(csv.DictReader(open(tmp_path / "run.summary.csv")))
+    assert len(rows) == 1
+    row = rows[0]
+    keep = ts["strain"] >= 0.05 - 1e-12
+    # the summary's means are the plain means of the stored steady-state samples
+    assert float(row["pressure"]) == pytest.approx(ts["pressure"][keep].mean(), rel=1e-12)
+    assert float(row["Z"]) == pytest.approx(ts["Z"][keep].mean(), rel=1e-12)
+    assert float(row["rotation"]) == pytest.approx(-ts["theta_dot"][keep].mean(), rel=1e-12)
+    assert float(row["p_over_gamma_dot"]) == pytest.approx(ts["pressure"][keep].mean() / 0.01)
+    c, s = ts["cos2"][keep].mean(), ts["sin2"][keep].mean()
+    assert float(row["S2"]) == pytest.approx(np.hypot(c, s), rel=1e-12)
+    pxy = 0.5 * (ts["pxy"] + ts["pyx"])[keep].mean()
+    sd = np.sqrt(pxy**2 + 0.25 * (ts["pxx"][keep].mean() - ts["pyy"][keep].mean()) ** 2)
+    assert float(row["sigma_d"]) == pytest.approx(sd, rel=1e-12)
+    assert float(row["mu"]) == pytest.approx(sd / ts["pressure"][keep].mean(), rel=1e-12)
+    # time series are consistent with each other: p = (pxx + pyy) / 2, Z from the counts
+    assert np.allclose(ts["pressure"], 0.5 * (ts["pxx"] + ts["pyy"]))
+    assert np.allclose(ts["Z"], 2 * (ts["n_contacts"] + ts["n_side"]) / 16)
+
+
+def test_existing_output_is_not_overwritten_without_force(warm, tmp_path):
+    cfg = write_config(tmp_path)
+    assert cli("run", cfg, "-q").exit_code == 0
+    before = (tmp_path / "run.h5").read_bytes()
+    res = cli("run", cfg, "-q")
+    assert res.exit_code == 2 and "--force" in res.output
+    assert (tmp_path / "run.h5").read_bytes() == before
+    assert cli("run", cfg, "-q", "--force").exit_code == 0
+    # a file sheargear did not write is never overwritten, --force or not
+    (tmp_path / "mine.h5").write_bytes(b"precious")
+    res = cli("run", cfg, "-q", "--force", "-o", tmp_path / "mine.h5")
+    assert res.exit_code == 2 and (tmp_path / "mine.h5").read_bytes() == b"precious"
+
+
+def test_overrides_reach_the_run(warm, tmp_path):
+    cfg = write_config(tmp_path)
+    res = cli("run", cfg, "-q", "--phi", "0.45", "--seed", "9", "--set", "shape.beta=0.25",
+              "-o", tmp_path / "other.h5")
+    assert res.exit_code == 0, res.output
+    stored = yaml.safe_load(output.read_attrs(tmp_path / "other.h5")["config"])
+    assert stored["phi"] == 0.45 and stored["seed"] == 9 and stored["shape"]["beta"] == 0.25
+
+
+@pytest.mark.parametrize("path", sorted(glob.glob(os.path.join(ROOT, "configs", "*.yaml"))))
+def test_validate_accepts_every_shipped_config(path):
+    res = cli("validate", path)
+    assert res.exit_code == 0, res.output
+    assert "L" in res.output and "particle_steps" in res.output
+
+
+def test_demo_config_is_the_embedded_default():
+    from importlib import resources
+    shipped = open(os.path.join(ROOT, "configs", "demo.yaml")).read()
+    assert resources.files("sheargear").joinpath("data", "demo.yaml").read_text() == shipped
+
+
+@pytest.mark.parametrize("change,key", [
+    ({"phi": -0.1}, "phi"), ({"shape": {"name": "star"}}, "shape.name"), ({"gamma_dot": -1}, "gamma_dot"),
+    ({"N": 0}, "N"), ({"dt": 0}, "dt"), ({"transient": 1.0}, "transient"), ({"gamma_dt": 1}, "gamma_dt"),
+])
+def test_bad_config_exit_2_names_key(tmp_path, change, key):
+    cfg = write_config(tmp_path, **change)
+    res = cli("validate", cfg)
+    assert res.exit_code == 2
+    assert key in res.output and "Traceback" not in res.output
+    res = cli("run", cfg, "-q")
+    assert res.exit_code == 2 and not (tmp_path / "run.h5").exists()
+
+
+def _spawn(cfg, *extra):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    return subprocess.Popen([sys.executable, "-m", "sheargear.cli", "run", str(cfg), "-q", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def _wait_for_checkpoint(path, min_step, timeout=120):
+    t = time.time()
+    while time.time() - t < timeout:
+        try:
+            ck = output.read_checkpoint(path)
+            if ck is not None and ck["step"] >= min_step:
+                return ck
+        except Exception:
+            pass
+        time.sleep(0.05)
+    raise AssertionError("no checkpoint appeared")
+
+
+def _arrays(path):
+    ts = output.read_timeseries(path)
+    pos, strain, step = output.read_snapshots(path)
+    return ts, pos, output.read_checkpoint(path)
+
+
+# 50 000 steps of 64 crosses: a few seconds, long enough to be killed mid-run
+LONG = dict(strain=10.0, gamma_dot=0.01, sample_interval=0.02, snapshot_interval=1.0,
+            transient=1.0, checkpoint={"strain": 0.1, "minutes": 10.0}, N=64, phi=0.6)
+LONG_STEPS = 50000
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_killed_run_resumes_bit_identically(warm, tmp_path, sig):
+    ref_cfg = write_config(tmp_path, name="ref.yaml", output=str(tmp_path / "ref.h5"), **LONG)
+    assert cli("run", ref_cfg, "-q").exit_code == 0
+    cfg = write_config(tmp_path, **LONG)
+    proc = _spawn(cfg)
+    _wait_for_checkpoint(tmp_path / "run.h5", 5000)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 0, err
+        assert "checkpoint" in err and "--resume" in err
+        assert output.read_attrs(tmp_path / "run.h5")["status"] == "interrupted"
+    else:
+        assert proc.returncode == -signal.SIGKILL
+    # the file opens and holds every sample up to its checkpoint
+    ck = output.read_checkpoint(tmp_path / "run.h5")
+    ts = output.read_timeseries(tmp_path / "run.h5")
+    assert len(ts["strain"]) == ck["n_samples"] and ck["step"] < LONG_STEPS
+    assert np.array_equal(ts["step"], np.arange(ck["n_samples"]) * 100)
+    res = cli("run", cfg, "-q", "--resume")
+    assert res.exit_code == 0, res.output
+    ts_a, pos_a, ck_a = _arrays(tmp_path / "run.h5")
+    ts_b, pos_b, ck_b = _arrays(tmp_path / "ref.h5")
+    assert set(ts_a) == set(ts_b)
+    for k in ts_a:
+        assert np.array_equal(ts_a[k], ts_b[k], equal_nan=True), k
+    assert np.array_equal(pos_a, pos_b)
+    assert np.array_equal(ck_a["pos"], ck_b["pos"]) and ck_a["step"] == ck_b["step"] == LONG_STEPS
+
+
+def test_resume_refuses_another_config(warm, tmp_path):
+    cfg = write_config(tmp_path, **LONG)
+    proc = _spawn(cfg)
+    _wait_for_checkpoint(tmp_path / "run.h5", 1000)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=120)
+    before = (tmp_path / "run.h5").read_bytes()
+    res = cli("run", cfg, "-q", "--resume", "--phi", "0.61")
+    assert res.exit_code == 2 and "phi" in res.output
+    assert (tmp_path / "run.h5").read_bytes() == before
