@@ -1,0 +1,71 @@
+"""after-the-run work on files: snapshot analysis into a run's HDF5, jamming across summaries.
+
+`analyze_run(path)` reads the steady-state snapshots of a complete (or interrupted) run,
+computes Secs. 5.3-5.4 with `analysis.analyze_frames`, writes every array into the file's
+/analysis group (replacing an earlier one) and adds the scalar features to the run's summary,
+both in /summary and in the CSV beside the file, as columns prefixed "analysis_".
+"""
+
+import csv
+import os
+
+import h5py
+import numpy as np
+import yaml
+
+from . import output
+from .analysis import analyze_frames
+from .config import ConfigError, load_config
+
+
+def _run_config(path):
+    attrs = output.read_attrs(path)
+    return load_config(yaml.safe_load(attrs["config"])), attrs
+
+
+def steady_frames(path, transient=None):
+    """[(pos (N, 3), box_strain)] of the snapshots at strain >= transient."""
+    cfg, _ = _run_config(path)
+    pos, strain, _ = output.read_snapshots(path)
+    t = cfg.transient if transient is None else transient
+    if cfg.gamma_dot == 0:
+        t = -np.inf  # a relaxation has no strain: every snapshot counts
+    keep = strain >= t - 1e-12
+    return cfg, [(pos[k], float(strain[k] - np.floor(strain[k] + 0.5)))
+                 for k in np.nonzero(keep)[0]]
+
+
+def analyze_run(path, transient=None, **kw):
+    """Analyse the run file at path in place; returns the analyze_frames dict."""
+    from .driver import summary_path
+    try:
+        cfg, frames = steady_frames(path, transient)
+    except (OSError, KeyError) as e:
+        raise ConfigError("RUN", str(path), f"not a readable sheargear run file ({e})") from None
+    if not frames:
+        raise ConfigError("RUN", str(path), "holds no snapshots after the transient; run with "
+                          "snapshot_interval set, or pass a smaller --transient")
+    res = analyze_frames(cfg.system(), frames, **kw)
+    scalars = {f"analysis_{k}": float(v) for k, v in res.items() if np.ndim(v) == 0}
+    scalars["analysis_n_frames"] = float(len(frames))
+    with h5py.File(path, "a", libver="latest") as f:
+        if "analysis" in f:
+            del f["analysis"]
+        g = f.create_group("analysis")
+        g.attrs["n_frames"] = len(frames)
+        g.attrs["transient"] = cfg.transient if transient is None else transient
+        for k, v in res.items():
+            if np.ndim(v) == 0:
+                g.attrs[k] = v
+            else:
+                g.create_dataset(k, data=np.asarray(v))
+        for k, v in scalars.items():
+            f["summary"].attrs[k] = v
+    csv_path = summary_path(path)
+    if os.path.exists(csv_path):
+        rows = list(csv.DictReader(open(csv_path)))
+        for r in rows:
+            r.update({k: repr(v) for k, v in scalars.items()})
+        from .summary import write_csv
+        write_csv(rows, csv_path)
+    return res
