@@ -199,3 +199,42 @@ def test_resume_refuses_another_config(warm, tmp_path):
     res = cli("run", cfg, "-q", "--resume", "--phi", "0.61")
     assert res.exit_code == 2 and "phi" in res.output
     assert (tmp_path / "run.h5").read_bytes() == before
+
+
+def test_analyze_writes_group_and_summary_columns(warm, tmp_path):
+    cfg = write_config(tmp_path)
+    assert cli("run", cfg, "-q").exit_code == 0
+    res = cli("analyze", tmp_path / "run.h5")
+    assert res.exit_code == 0, res.output
+    with h5py.File(tmp_path / "run.h5", "r") as f:
+        g = f["analysis"]
+        for k in ("g_x", "g_y", "G2_x", "G4_y", "contact_g", "contact_G2", "r"):
+            assert k in g
+        assert g.attrs["n_frames"] == 4  # snapshots at strain 0.05 ... 0.2
+        assert "analysis_contact_z" in f["summary"].attrs
+    row = list(csv.DictReader(open(tmp_path / "run.summary.csv")))[0]
+    assert "analysis_contact_z" in row and float(row["analysis_n_frames"]) == 4
+    # analysing twice replaces the group rather than failing
+    assert cli("analyze", tmp_path / "run.h5").exit_code == 0
+
+
+def test_jamming_command_on_a_synthetic_table(tmp_path):
+    # Z rises linearly through 6 at phi = 0.75; p/gamma_dot agrees for the two rates up to 0.72
+    rows = []
+    for gd in (1e-6, 1e-5):
+        for phi in (0.66, 0.69, 0.72, 0.75, 0.78):
+            p = 10.0 / (0.8 - phi) if phi <= 0.72 or gd == 1e-5 else 30.0 / (0.8 - phi)
+            rows.append(dict(shape="cross(alpha=4,beta=0.5)", phi=phi, gamma_dot=gd,
+                             p_over_gamma_dot=p, p_over_gamma_dot_err=0.01 * p,
+                             Z=6 + 20 * (phi - 0.75), Z_err=0.01))
+    path = tmp_path / "s.csv"
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    res = cli("jamming", path, "-o", tmp_path / "j.csv")
+    assert res.exit_code == 0, res.output
+    est = list(csv.DictReader(open(tmp_path / "j.csv")))[0]
+    assert float(est["phi_1"]) == pytest.approx(0.72)
+    assert float(est["phi_2"]) == pytest.approx(0.75)
+    assert float(est["phi_J"]) == pytest.approx(0.735)
