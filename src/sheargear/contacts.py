@@ -205,12 +205,27 @@ def pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset, pslot, pe
     pslot[k, 3] = tj
 
 
+# Pair slots per parallel work item. Rows of the half list hold j > i, so their lengths fall
+# with i: a static prange over rows gave thread 0 ~3/4 of the pairs. Fixed-size blocks of
+# slots balance the load; the block partition depends only on the list, never on the thread
+# count, and each block writes only its own slots.
+PAIR_BLOCK = 32
+
+
 @njit(**PJIT)
 def pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext, extras):
     """Evaluate every pair of the half neighbour list into its slot (one parallel region)."""
     n = pos.shape[0]
-    for i in prange(n):
-        for k in range(nbr_start[i], nbr_start[i + 1]):
+    n_pairs = nbr_start[n]
+    n_blocks = (n_pairs + PAIR_BLOCK - 1) // PAIR_BLOCK
+    for blk in prange(n_blocks):
+        k0 = blk * PAIR_BLOCK
+        k1 = min(k0 + PAIR_BLOCK, n_pairs)
+        # row of slot k0: the last i with nbr_start[i] <= k0
+        i = np.searchsorted(nbr_start, k0, side="right") - 1
+        for k in range(k0, k1):
+            while k >= nbr_start[i + 1]:
+                i += 1
             pair_interaction(i, nbr_j[k], pos, world, body, pdata, n_arms, L, offset,
                              pslot, pext, k, extras)
 
