@@ -249,10 +249,14 @@ def gather(i, pslot, nbr_start, rev_start, rev_k):
 
 
 @njit(**PJIT)
-def update_world(pos, body, n_arms, world):
-    """World-frame arms of every particle from its angle."""
+def update_world(pos, body, n_arms, world, trig):
+    """World-frame arms of every particle from its angle; trig (N, >=2) gets cos, sin theta."""
     for i in prange(pos.shape[0]):
-        arm_world(body[i], n_arms[i], np.cos(pos[i, 2]), np.sin(pos[i, 2]), world[i])
+        c = np.cos(pos[i, 2])
+        sn = np.sin(pos[i, 2])
+        trig[i, 0] = c
+        trig[i, 1] = sn
+        arm_world(body[i], n_arms[i], c, sn, world[i])
 
 
 @njit(**JIT)

@@ -32,26 +32,34 @@ UNSTABLE = 2   # a non-finite or runaway value: the state of the last good step 
 
 
 @njit(inline="always", **JIT)
-def drag_f(theta, c2, s2):
-    """Eq. (11), for a body axis that need not be principal: f = [1 - c2 cos 2t + s2 sin 2t]/2."""
-    return 0.5 * (1.0 - c2 * np.cos(2.0 * theta) + s2 * np.sin(2.0 * theta))
+def drag_f(cth, sth, c2, s2):
+    """Eq. (11), for a body axis that need not be principal: f = [1 - c2 cos 2t + s2 sin 2t]/2.
+
+    Takes cos t and sin t, which the arms need anyway: cos 2t = c^2 - s^2, sin 2t = 2 s c
+    (within an ulp or two of libm's cos 2t, sin 2t) saves two of the four transcendental
+    calls per particle and stage, which cost as much as a third of a step.
+    """
+    return 0.5 * (1.0 - c2 * (cth * cth - sth * sth) + s2 * (2.0 * sth * cth))
 
 
 @njit(inline="always", **JIT)
-def velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L):
-    """Eqs. (13)-(14) with k_d = 1: host flow gamma_dot (y - L/2) plus elastic mobility."""
+def velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L, cth, sth):
+    """Eqs. (13)-(14) with k_d = 1: host flow gamma_dot (y - L/2) plus elastic mobility.
+
+    cth, sth: cos and sin of pos[i, 2].
+    """
     vx = gamma_dot * (pos[i, 1] - 0.5 * L) + fx * pdata[i, P_MOBT]
     vy = fy * pdata[i, P_MOBT]
-    w = -gamma_dot * drag_f(pos[i, 2], pdata[i, P_C2], pdata[i, P_S2]) + tau * pdata[i, P_MOBR]
+    w = -gamma_dot * drag_f(cth, sth, pdata[i, P_C2], pdata[i, P_S2]) + tau * pdata[i, P_MOBR]
     return vx, vy, w
 
 
 @njit(**PJIT)
 def _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                   gamma_dot, L, dt, vel, pred, world_pred):
+                   gamma_dot, L, dt, vel, pred, world_pred, trig):
     for i in prange(pos.shape[0]):
         fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
-        vx, vy, w = velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L)
+        vx, vy, w = velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L, trig[i, 0], trig[i, 1])
         vel[i, 0] = vx
         vel[i, 1] = vy
         vel[i, 2] = w
@@ -59,16 +67,20 @@ def _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
         pred[i, 1] = pos[i, 1] + dt * vy
         th = pos[i, 2] + dt * w
         pred[i, 2] = th
-        arm_world(body[i], n_arms[i], np.cos(th), np.sin(th), world_pred[i])
+        c = np.cos(th)
+        sn = np.sin(th)
+        trig[i, 2] = c
+        trig[i, 3] = sn
+        arm_world(body[i], n_arms[i], c, sn, world_pred[i])
 
 
 @njit(**PJIT)
 def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                   gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, heun):
+                   gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, trig, heun):
     for i in prange(pos.shape[0]):
         if heun:
             fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
-            vx, vy, w = velocity(i, pred, pdata, fx, fy, tau, gamma_dot, L)
+            vx, vy, w = velocity(i, pred, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2], trig[i, 3])
             dx = 0.5 * dt * (vel[i, 0] + vx)
             dy = 0.5 * dt * (vel[i, 1] + vy)
             dth = 0.5 * dt * (vel[i, 2] + w)
@@ -91,14 +103,18 @@ def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
         pos[i, 0] = x
         pos[i, 1] = y
         pos[i, 2] = th
-        arm_world(body[i], n_arms[i], np.cos(th), np.sin(th), world[i])
+        c = np.cos(th)
+        sn = np.sin(th)
+        trig[i, 0] = c
+        trig[i, 1] = sn
+        arm_world(body[i], n_arms[i], c, sn, world[i])
 
 
 @njit(**PJIT)
-def _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel):
+def _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig):
     for i in prange(pos.shape[0]):
         fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
-        vx, vy, w = velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L)
+        vx, vy, w = velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L, trig[i, 0], trig[i, 1])
         vel[i, 0] = vx
         vel[i, 1] = vy
         vel[i, 2] = w
@@ -143,9 +159,10 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     pos (N, 3) [D, D, rad] x, y, theta, updated in place; world (N, A, 4) its arms.
     lists: (nbr_start (N+1,), nbr_j (cap,), rev_start (N+1,), rev_k (cap,)) int64.
     slots: (pslot (cap, 4), pext (cap, 7)) float64.
-    work: (vel (N, 3), pred (N, 3), world_pred (N, A, 4), u (N, 2), u2 (N, 2)) float64;
-    u is the displacement relative to the host flow since the last build, u2 its square and
-    the square of the last step's.
+    work: (vel (N, 3), pred (N, 3), world_pred (N, A, 4), u (N, 2), u2 (N, 2), trig (N, 4))
+    float64; u is the displacement relative to the host flow since the last build, u2 its
+    square and the square of the last step's; trig holds cos, sin of theta at the state (kept
+    in step with pos by the caller: `contacts.update_world`) and at the predictor.
     ints (4,) int64 bookkeeping, updated in place: [n_pairs (-1: build at the next step),
     build_step, rebuilds, pairs needed on OVERFLOW or the bad particle on UNSTABLE].
     Returns (status, steps done). Stops early on OVERFLOW (grow lists, call again) and on
@@ -154,7 +171,7 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     """
     nbr_start, nbr_j, rev_start, rev_k = lists
     pslot, pext = slots
-    vel, pred, world_pred, u, u2 = work
+    vel, pred, world_pred, u, u2, trig = work
     strain_per_step = gamma_dot * dt
     heun = integrator == HEUN
     for s in range(n_steps):
@@ -167,13 +184,13 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
         pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext, False)
         if heun:
             _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                           gamma_dot, L, dt, vel, pred, world_pred)
+                           gamma_dot, L, dt, vel, pred, world_pred, trig)
             pair_forces(pred, world_pred, body, pdata, n_arms, nbr_start, nbr_j, L, offset_new,
                         pslot, pext, False)
         else:
-            _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel)
+            _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                       gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, heun)
+                       gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, trig, heun)
         if check_every > 0 and (s + 1) % check_every == 0:
             bad = _first_non_finite(pos)
             if bad >= 0:
@@ -184,7 +201,7 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
 
 @njit(**JIT)
 def measure(pos, world, body, pdata, n_arms, lists, slots, L, gamma_dot, offset,
-            forces, theta_dot):
+            forces, theta_dot, trig):
     """Forces and observables at the current state (sampled steps only, never in advance()).
 
     Fills forces (N, 3) [k_e/D, k_e] with F_x, F_y, tau and theta_dot (N,) [1/t0] with Eq. (14)
@@ -199,5 +216,5 @@ def measure(pos, world, body, pdata, n_arms, lists, slots, L, gamma_dot, offset,
         forces[i, 0] = fx
         forces[i, 1] = fy
         forces[i, 2] = tau
-        theta_dot[i] = velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L)[2]
+        theta_dot[i] = velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L, trig[i, 0], trig[i, 1])[2]
     return sum_extras(pext, nbr_start[pos.shape[0]])

@@ -88,9 +88,9 @@ class Simulation:
         self.pos = np.ascontiguousarray(pos, dtype=np.float64).copy()
         N, A = system.body.shape[:2]
         self.world = np.zeros((N, A, 4))
-        update_world(self.pos, system.body, system.n_arms, self.world)
         self._work = (np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, A, 4)),
-                      np.zeros((N, 2)), np.zeros((N, 2)))
+                      np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 4)))
+        update_world(self.pos, system.body, system.n_arms, self.world, self._work[5])
         self._ints = np.array([-1, 0, 0, 0], dtype=np.int64)
         self._allocate(max(16, 8 * N))
 
@@ -128,7 +128,7 @@ class Simulation:
     def set_positions(self, pos):
         """Replace the state (N, 3); the neighbour list is rebuilt at the next use."""
         self.pos[:] = pos
-        update_world(self.pos, self.system.body, self.system.n_arms, self.world)
+        update_world(self.pos, self.system.body, self.system.n_arms, self.world, self._work[5])
         self._ints[0] = -1
 
     # -- stepping --------------------------------------------------------------------------
@@ -164,7 +164,8 @@ class Simulation:
         forces = np.empty((s.N, 3))
         theta_dot = np.empty(s.N)
         tot = dynamics.measure(self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
-                               self._slots, s.L, self.gamma_dot, self.offset, forces, theta_dot)
+                               self._slots, s.L, self.gamma_dot, self.offset, forces, theta_dot,
+                               self._work[5])
         L2 = s.L * s.L
         P = np.array([[tot[1], tot[2]], [tot[3], tot[4]]]) / L2
         return {
