@@ -35,6 +35,27 @@ def minimum_image(dx, dy, L, offset):
 
 
 @njit(inline="always", **JIT)
+def minimum_image_near(dx, dy, L, half_L, offset):
+    """minimum_image for |dx|, |dy| of at most about 1.5 L (wrapped or predictor positions).
+
+    Compares instead of dividing and flooring (the hot path of the pair forces). It picks the
+    same image as minimum_image whenever the choice matters, |separation| < L/2 - 0 (any
+    pair within the list cut): the shifts are the same exact multiples of L and offset.
+    """
+    while dy >= half_L:
+        dy -= L
+        dx -= offset
+    while dy < -half_L:
+        dy += L
+        dx += offset
+    while dx >= half_L:
+        dx -= L
+    while dx < -half_L:
+        dx += L
+    return dx, dy
+
+
+@njit(inline="always", **JIT)
 def wrap(x, y, L, offset):
     """Bring a position back into [0, L)^2; crossing y = 0 or L shifts x by the offset."""
     if y >= L:

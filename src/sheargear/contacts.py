@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._jit import JIT, PJIT
-from .box import minimum_image
+from .box import minimum_image, minimum_image_near
 from .geometry import segment_closest
 
 # Below this spine distance [D] the contact normal (p_i - p_j)/r is numerically undefined
@@ -122,10 +122,32 @@ def contact_normal(ex, ey, r, dx, dy):
     return 1.0, 0.0
 
 
+# Relative margin of the separating-axis culling below: a test rounds to ~1e-15 of the arm
+# lengths, so with this margin it never drops an arm pair that the exact segment distance
+# counts as touching; every contact takes the same arithmetic path as without the culling.
+SAT_MARGIN = 1e-10
+
+
+@njit(inline="always", **JIT)
+def arms_apart(mx, my, hax, hay, la, hbx, hby, lb, Dij):
+    """Separating-axis test: is the spine distance of arms a and b surely >= Dij?
+
+    m = midpoint of b minus midpoint of a; ha, hb the half spines (lengths la, lb). Along the
+    normal of a, the spines' projections are |m x ha|/la apart minus |hb x ha|/la; if that
+    gap (or the one along b's normal) reaches Dij, so does the distance. No division and no
+    square root; point-like arms (la = 0) never pass the strict test.
+    """
+    cab = abs(hax * hby - hay * hbx)
+    lim = Dij * (1.0 + SAT_MARGIN)
+    if abs(mx * hay - my * hax) - cab > lim * la:
+        return True
+    return abs(mx * hby - my * hbx) - cab > lim * lb
+
+
 @njit(inline="always", **JIT)
 def pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset, pslot, pext, k, extras):
     """All arm-pair contacts of particles i and j (half-list slot k), Eqs. (1)-(3) and (24)."""
-    dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, offset)
+    dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
     fx = 0.0
     fy = 0.0
     ti = 0.0
@@ -157,6 +179,8 @@ def pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset, pslot, pe
                     continue
                 hbx = world[j, b, 2]
                 hby = world[j, b, 3]
+                if arms_apart(mx, my, hax, hay, ra, hbx, hby, body[j, b, 4], Dij):
+                    continue
                 pix, piy, qjx, qjy, s, t, br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
                 ex = pix - qjx
                 ey = piy - qjy
