@@ -161,6 +161,20 @@ def test_image_row_above_is_offset_by_gamma_L_mod_L(box_strain):
     assert in_box.max() == 1.0
 
 
+def test_box_and_band_are_clipped_apart():
+    """A particle sticking out of the top of the box is not drawn over the band at full
+    opacity: the box shows it to y = L, the band shows the (faded) row above."""
+    shape = shapes.cross(4.0, beta=0.5)
+    L, band = 10.0, 3.0
+    img = render.rasterize(frame_of([[5.0, 9.5, math.pi / 2]], shape, L), PX, band=band)
+    cov = coverage(img)
+    n_band = int(band * PX)
+    assert cov[:n_band].max() == pytest.approx(render.BAND_ALPHA, abs=2 / 255)
+    assert cov[n_band:].max() == 1.0
+    # what the box shows plus what it shows of the image below adds up to one particle
+    assert cov[n_band:].sum() / PX**2 == pytest.approx(shape.area, rel=0.01)
+
+
 def test_orientation_colours_follow_the_symmetry():
     rod = shapes.rod(4.0)
     fr = frame_of([[1, 1, 0.3], [2, 2, 0.3 + math.pi], [3, 3, 0.3 + math.pi / 2]], rod, 10)

@@ -72,7 +72,7 @@ def save_figure(fig, path, dpi=200):
         raise ValueError(f"-o = {str(path)!r}: the suffix must be one of {', '.join(SUFFIXES)}")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     FigureCanvasAgg(fig)
-    fig.savefig(path, dpi=dpi, format=ext[1:])
+    fig.savefig(path, dpi=dpi, format=ext[1:], bbox_inches="tight", pad_inches=0.05)
     return path
 
 
@@ -624,8 +624,11 @@ def _run_meta(path):
     cfg = yaml.safe_load(attrs["config"])
     with output.open_run(path) as f:
         C = float(f["shape"].attrs["C"])
-    label = (f"{shape_label(cfg['shape'], cfg['mixture'])}, $\\phi$ = {cfg['phi']:g}, "
-             f"$\\dot\\gamma$ = {cfg['gamma_dot']:g}")
+    sh = cfg["shape"]
+    row = {"shape": shape_label(sh, cfg["mixture"]), "shape_name": sh["name"],
+           "alpha": float(sh.get("alpha", math.nan)), "beta": float(sh.get("beta", math.nan))}
+    label = (f"{display_label(row)}, $\\phi$ = {cfg['phi']:g}, "
+             f"$\\dot\\gamma$ = {_fmt_rate(float(cfg['gamma_dot']))}")
     return cfg, C, label
 
 
@@ -671,8 +674,8 @@ def fig_timeseries(paths, notes):
     labels = ["pressure $p$ [$k_e/D^2$]", "$Z$", s_label, "$-\\dot\\theta/\\dot\\gamma$"]
     for ax, lab in zip(axes, labels):
         ax.set_ylabel(lab)
-    axes[2].set_title("dashed: steady-state mean (S from averaged moments, Eq. 18)",
-                      fontsize=7, loc="left")
+    fig.suptitle("shaded: discarded transient; dashed: steady-state mean "
+                 "($S_m$ from the averaged moments, Eq. 18)", fontsize=8)
     axes[-1].set_xlabel("strain $\\gamma$")
     axes[0].legend(fontsize=7, frameon=False)
     return fig
@@ -726,7 +729,7 @@ def fig_contacts(paths, notes):
 
     from . import output
     from .render import body_path
-    fig = new_figure(7.0, 3.1 * len(paths))
+    fig = new_figure(7.4, 3.3 * len(paths))
     axes = np.atleast_2d(fig.subplots(len(paths), 2))
     for (a, b), path in zip(axes, paths):
         cfg, C, label = _run_meta(path)
@@ -741,19 +744,21 @@ def fig_contacts(paths, notes):
         if len(pos_g):
             im = a.imshow(np.ma.masked_where(g.T <= 0, g.T), origin="lower", extent=ext,
                           norm=LogNorm(pos_g.min(), pos_g.max()), cmap="viridis")
-            fig.colorbar(im, ax=a, shrink=0.85, label="$\\tilde g$ [$1/D_{ij}^2$]")
+            fig.colorbar(im, ax=a, shrink=0.85).set_label("$\\tilde g$ [$1/D_{ij}^2$]", fontsize=8)
         else:
             notes.append(f"{path}: no contacts in the map")
         im = b.imshow(np.ma.masked_invalid(G.T), origin="lower", extent=ext, cmap="RdBu",
                       vmin=-1, vmax=1)
-        fig.colorbar(im, ax=b, shrink=0.85, label=f"$\\tilde G_{m}$")
+        fig.colorbar(im, ax=b, shrink=0.85).set_label(f"$\\tilde G_{m}$", fontsize=8)
         with output.open_run(path) as f:
             verts, codes = body_path(f["shape/arms"][...])
         for ax in (a, b):
             ax.add_patch(PathPatch(Path(verts, codes), fill=False, lw=0.7, ec="k"))
             ax.set(xlabel="$\\tilde x$ [$D_{ij}$]", ylabel="$\\tilde y$ [$D_{ij}$]")
-        a.set_title(label, fontsize=7, loc="left")
-        b.set_title(f"$m$ = {m}; blue: parallel, red: at $\\pi/{m}$", fontsize=7, loc="left")
+        a.set_title(label.replace(", $\\phi$", "\n$\\phi$", 1) + "\ncontact density (log scale)",
+                    fontsize=7, loc="left")
+        b.set_title(f"$\\tilde G_{m} = \\langle\\cos {m}(\\theta_j - \\theta_i)\\rangle$\n"
+                    f"blue: parallel, red: at $\\pi/{m}$", fontsize=7, loc="left")
     return fig
 
 

@@ -271,17 +271,25 @@ def particle_colors(frame, color="particle"):
 # drawing
 # ----------------------------------------------------------------------------------------------
 
-def _collection(ax, idx, verts, codes, colors, alpha, edges, clip):
+def _clip_to(artist, ax, window):
+    """Clip an artist already added to ax to the data rectangle (x0, x1, y0, y1).
+
+    After adding: add_patch/add_collection replace a clip box given before with the axes'.
+    """
+    from matplotlib.transforms import Bbox, TransformedBbox
+    x0, x1, y0, y1 = window
+    artist.set_clip_box(TransformedBbox(Bbox([[x0, y0], [x1, y1]]), ax.transData))
+    artist.set_clip_on(True)
+
+
+def _collection(ax, verts, codes, face, alpha, edges):
     from matplotlib.collections import PathCollection
     from matplotlib.path import Path
-    paths = [Path(v, codes) for v in verts]
-    face = colors[idx].copy()
+    face = face.copy()
     face[:, 3] *= alpha
-    coll = PathCollection(paths, facecolors=face,
+    return PathCollection([Path(v, codes) for v in verts], facecolors=face,
                           edgecolors=(0.1, 0.1, 0.1, 0.8 * alpha) if edges else "none",
                           linewidths=0.3 if edges else 0.0, transform=ax.transData)
-    coll.set_clip_path(clip)
-    return coll
 
 
 def draw_particles(ax, frame, color="particle", band=0.0, edges=True):
@@ -293,7 +301,6 @@ def draw_particles(ax, frame, color="particle", band=0.0, edges=True):
         edges: thin dark outlines (the fill alone is the particle region).
     Returns the colour period (rad) for "orientation", else None.
     """
-    from matplotlib.patches import Rectangle
     colors, period = particle_colors(frame, color)
     L = frame.L
     verts, codes = body_path(frame.arms)
@@ -302,13 +309,10 @@ def draw_particles(ax, frame, color="particle", band=0.0, edges=True):
     if band > 0:
         layers.append(((0.0, L, L, L + band), BAND_ALPHA))
     for window, alpha in layers:
-        x0, x1, y0, y1 = window
-        clip = Rectangle((x0, y0), x1 - x0, y1 - y0, transform=ax.transData, fill=False,
-                         visible=False)
-        ax.add_patch(clip)
         idx, shift = image_translations(frame.pos[:, :2], frame.reach, L, frame.offset, window)
-        ax.add_collection(_collection(ax, idx, placed[idx] + shift[:, None, :], codes, colors,
-                                      alpha, edges, clip), autolim=False)
+        coll = _collection(ax, placed[idx] + shift[:, None, :], codes, colors[idx], alpha, edges)
+        ax.add_collection(coll, autolim=False)
+        _clip_to(coll, ax, window)
     ax.set_xlim(0.0, L)
     ax.set_ylim(0.0, L + band)
     ax.set_aspect("equal")
@@ -322,17 +326,15 @@ def _draw_box(ax, frame, band):
     ax.add_patch(Rectangle((0, 0), L, L, fill=False, lw=1.0, ec="k", zorder=5))
     if band <= 0:
         return
-    clip = Rectangle((0, L), L, band, transform=ax.transData, fill=False, visible=False)
-    ax.add_patch(clip)
     for x in (d - L, d):  # the image box [d, d + L) (and the one left of it) in the band
-        r = Rectangle((x, L), L, band + L, fill=False, lw=0.9, ec="k", ls="--", zorder=5)
-        r.set_clip_path(clip)
-        ax.add_patch(r)
+        r = ax.add_patch(Rectangle((x, L), L, band + L, fill=False, lw=0.9, ec="k", ls="--",
+                                   zorder=5))
+        _clip_to(r, ax, (0.0, L, L, L + band))
     y = L + 0.5 * band
     ax.annotate("", xy=(d, y), xytext=(0, y), zorder=6,
                 arrowprops=dict(arrowstyle="->", lw=1.0, color="k", shrinkA=0, shrinkB=0))
-    ax.text(0.5 * d, y, f"$\\gamma\\mathcal{{L}}$ mod $\\mathcal{{L}}$ = {d:.3g}",
-            ha="center", va="bottom", fontsize=7, zorder=6,
+    ax.text(0.01 * L, y + 0.05 * band, f"offset $\\gamma\\mathcal{{L}}$ mod $\\mathcal{{L}}$ = {d:.3g} $D$",
+            ha="left", va="bottom", fontsize=7, zorder=6,
             bbox=dict(fc="white", ec="none", alpha=0.7, pad=1))
 
 
