@@ -242,7 +242,7 @@ def _draw_rates(ax, rows, style, ycol, xcol="phi", logy=False, label_suffix=""):
     return drawn
 
 
-def _legend(ax, styles, rates, **kw):
+def _legend(ax, rates, **kw):
     """Shapes by colour and marker; rates by closed/open symbols (values if shared)."""
     from matplotlib.lines import Line2D
     handles, labels = ax.get_legend_handles_labels()
@@ -407,7 +407,7 @@ def fig_rheology(rows, notes):
     b.set(xlabel=PHI, ylabel="contacts per particle $Z$")
     a.set_title("(a) dashed: $\\phi_1$", fontsize=8, loc="left")
     b.set_title("(b) dashed: $\\phi_2$ ($Z = Z_{\\mathrm{iso}}$)", fontsize=8, loc="left")
-    _legend(a, styles, rates, loc="upper left")
+    _legend(a, rates, loc="upper left")
     return fig
 
 
@@ -456,7 +456,7 @@ def fig_friction(rows, notes):
             a.axvline(e.phi_J, color=styles[label].color, ls="--", lw=0.8)
     a.set(xlabel=PHI, ylabel="macroscopic friction $\\mu = \\sigma_d/p$")
     a.set_title("(a) dashed: $\\phi_J$", fontsize=8, loc="left")
-    _legend(a, styles, rates)
+    _legend(a, rates)
     for p in friction_at_jamming(rows, notes):
         if not _finite(p["mu_J"]):
             continue
@@ -481,7 +481,7 @@ def fig_rotation(rows, notes):
     """Fig. 9: -<theta_dot>/gamma_dot vs phi; isolated particle at phi = 0 (Eq. 21); 1/2."""
     from .shapes import isolated_rotation
     _need(rows, ("rotation",), "rotation")
-    styles, est, first = _styles(rows), _estimates(rows, []), {}
+    styles, est = _styles(rows), _estimates(rows, [])
     fig = new_figure(4.4, 3.3)
     ax = fig.add_subplot()
     rates = {}
@@ -496,7 +496,7 @@ def fig_rotation(rows, notes):
     _arrows(ax, est, styles)
     ax.set(xlabel=PHI, ylabel=ROTATION, xlim=(-0.02, None))
     ax.set_title("$\\phi = 0$: isolated particle, Eq. (21); dashed: 1/2", fontsize=8, loc="left")
-    _legend(ax, styles, rates)
+    _legend(ax, rates)
     return fig
 
 
@@ -529,7 +529,7 @@ def fig_order(rows, notes):
     ax.set(xlabel=PHI, ylabel="$S_2$" + (" ($S_4$ for 4-fold shapes)" if any4 else ""),
            xlim=(-0.02, None))
     ax.set_title("$\\phi = 0$: isolated particle, Eq. (22)", fontsize=8, loc="left")
-    _legend(ax, styles, rates)
+    _legend(ax, rates)
     return fig
 
 
@@ -553,7 +553,7 @@ def fig_rotation_order(rows, notes):
                                    label_suffix=suffix)
     ax.axhline(0.5, color="0.4", ls="--", lw=0.8)
     ax.set(xlabel="$S_2$" + (" ($S_4$ for 4-fold shapes)" if any4 else ""), ylabel=ROTATION)
-    _legend(ax, styles, rates)
+    _legend(ax, rates)
     return fig
 
 
@@ -572,7 +572,7 @@ def fig_director(rows, notes):
     _arrows(ax, est, styles)
     ax.set(xlabel=PHI, ylabel="director $\\theta_2$" + (" ($\\theta_4$ for 4-fold)" if any4 else "")
            + " [rad]")
-    _legend(ax, styles, rates)
+    _legend(ax, rates)
     return fig
 
 
