@@ -229,6 +229,56 @@ def pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset, pslot, pe
     pslot[k, 3] = tj
 
 
+# Pair kernels, chosen once per system by `pair_kind` and passed down as an integer (a flag,
+# not a closure over a dispatcher: one compiled kernel, a stable cache key). The specialised
+# paths do the general path's arithmetic on the terms that are not identically zero, in the
+# same order, so they give the same bits; tests/test_specialisations.py checks it.
+# A one-arm (rod) path without the arm loops was tried and dropped: 0.99x of the general
+# path on bidisperse rods at phi = 0.9 (the loops over one arm cost nothing measurable).
+KIND_GENERAL = 0
+KIND_DISK = 2      # every particle one point-like arm at its centre: no segment geometry
+
+
+def pair_kind(body, n_arms):
+    """The cheapest pair kernel that is exact for these arm tables (body (N, A, 5), n_arms (N,))."""
+    if body.shape[0] == 0 or not np.all(n_arms == 1):
+        return KIND_GENERAL
+    if np.all(body[:, 0, :5] == 0.0):
+        return KIND_DISK
+    return KIND_GENERAL
+
+
+@njit(inline="always", **JIT)
+def disk_interaction(i, j, pos, pdata, L, offset, pslot, k):
+    """pair_interaction for two point-like arms at the centres (KIND_DISK; no extras)."""
+    dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
+    fx = 0.0
+    fy = 0.0
+    ti = 0.0
+    tj = 0.0
+    Dij = 0.5 * (pdata[i, P_D] + pdata[j, P_D])
+    r2 = dx * dx + dy * dy
+    if r2 < Dij * Dij:
+        inv_D = 1.0 / Dij
+        r = np.sqrt(r2)
+        # the closest points are the centres: p_i = 0, q_j = (dx, dy)
+        nx, ny = contact_normal(-dx, -dy, r, dx, dy)
+        overlap = 1.0 - r * inv_D
+        fmag = inv_D * overlap
+        Fx = fmag * nx
+        Fy = fmag * ny
+        cx = 0.5 * dx
+        cy = 0.5 * dy
+        fx += Fx
+        fy += Fy
+        ti += cx * Fy - cy * Fx
+        tj -= (cx - dx) * Fy - (cy - dy) * Fx
+    pslot[k, 0] = fx
+    pslot[k, 1] = fy
+    pslot[k, 2] = ti
+    pslot[k, 3] = tj
+
+
 # Pair slots per parallel work item. Rows of the half list hold j > i, so their lengths fall
 # with i: a static prange over rows gave thread 0 ~3/4 of the pairs. Fixed-size blocks of
 # slots balance the load; the block partition depends only on the list, never on the thread
@@ -237,8 +287,14 @@ PAIR_BLOCK = 32
 
 
 @njit(**PJIT)
-def pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext, extras):
-    """Evaluate every pair of the half neighbour list into its slot (one parallel region)."""
+def pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext, extras,
+                kind=KIND_GENERAL):
+    """Evaluate every pair of the half neighbour list into its slot (one parallel region).
+
+    kind: a KIND_* flag from pair_kind; the specialised kernels serve extras=False only.
+    """
+    if extras:
+        kind = KIND_GENERAL
     n = pos.shape[0]
     n_pairs = nbr_start[n]
     n_blocks = (n_pairs + PAIR_BLOCK - 1) // PAIR_BLOCK
@@ -250,8 +306,11 @@ def pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, ps
         for k in range(k0, k1):
             while k >= nbr_start[i + 1]:
                 i += 1
-            pair_interaction(i, nbr_j[k], pos, world, body, pdata, n_arms, L, offset,
-                             pslot, pext, k, extras)
+            if kind == KIND_DISK:
+                disk_interaction(i, nbr_j[k], pos, pdata, L, offset, pslot, k)
+            else:
+                pair_interaction(i, nbr_j[k], pos, world, body, pdata, n_arms, L, offset,
+                                 pslot, pext, k, extras)
 
 
 @njit(inline="always", **JIT)

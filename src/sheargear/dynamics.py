@@ -153,7 +153,7 @@ def ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, step, strain_pe
 
 @njit(**JIT)
 def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
-            L, gamma_dot, dt, skin, integrator, step, n_steps, check_every):
+            L, gamma_dot, dt, skin, integrator, step, n_steps, check_every, kind):
     """Advance the state by up to n_steps steps (the step order is in the module docstring).
 
     pos (N, 3) [D, D, rad] x, y, theta, updated in place; world (N, A, 4) its arms.
@@ -165,6 +165,7 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     in step with pos by the caller: `contacts.update_world`) and at the predictor.
     ints (4,) int64 bookkeeping, updated in place: [n_pairs (-1: build at the next step),
     build_step, rebuilds, pairs needed on OVERFLOW or the bad particle on UNSTABLE].
+    kind: the pair kernel, a contacts.KIND_* flag (contacts.pair_kind).
     Returns (status, steps done). Stops early on OVERFLOW (grow lists, call again) and on
     UNSTABLE (a non-finite coordinate; ints[3] names the particle, and the caller falls back on
     its last good copy of the state).
@@ -181,12 +182,13 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
                            strain_per_step):
             return OVERFLOW, s
         offset_new = box_strain(n_now + 1, strain_per_step) * L
-        pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext, False)
+        pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext,
+                    False, kind)
         if heun:
             _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                            gamma_dot, L, dt, vel, pred, world_pred, trig)
             pair_forces(pred, world_pred, body, pdata, n_arms, nbr_start, nbr_j, L, offset_new,
-                        pslot, pext, False)
+                        pslot, pext, False, kind)
         else:
             _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import dynamics
 from .box import box_strain
-from .contacts import N_EXT, N_SLOT, contact_list, update_world
+from .contacts import N_EXT, N_SLOT, contact_list, pair_kind, update_world
 from .initial import random_state
 
 DEFAULT_SKIN = 0.4  # [D]; see benchmarks/throughput.py for the trade-off
@@ -92,6 +92,8 @@ class Simulation:
                       np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 4)))
         update_world(self.pos, system.body, system.n_arms, self.world, self._work[5])
         self._ints = np.array([-1, 0, 0, 0], dtype=np.int64)
+        # the pair kernel: disks and one-arm particles get specialised paths (same results)
+        self._kind = pair_kind(system.body, system.n_arms)
         self._allocate(max(16, 8 * N))
 
     # -- buffers ---------------------------------------------------------------------------
@@ -140,7 +142,7 @@ class Simulation:
             status, k = dynamics.advance(
                 self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
                 self._work, self._ints, s.L, self.gamma_dot, self.dt, self.skin, self._code,
-                self.step_count, n_steps - done, check_every)
+                self.step_count, n_steps - done, check_every, self._kind)
             done += k
             self.step_count += k
             if status == dynamics.OVERFLOW:
