@@ -98,6 +98,17 @@ def _check_same_config(config, attrs, path):
                           "use --force to start over or choose another output")
 
 
+def _start_state(pos, system):
+    """run()'s initial_pos as a float array, or ConfigError when it cannot be this system's."""
+    pos = np.asarray(pos, dtype=np.float64)
+    if (pos.shape != (system.N, 3) or not np.all(np.isfinite(pos))
+            or not (np.all(pos[:, :2] >= 0.0) and np.all(pos[:, :2] <= system.L))):
+        raise ConfigError("initial_pos", f"array of shape {pos.shape}",
+                          f"must be finite ({system.N}, 3) positions inside the box "
+                          f"[0, {system.L:.6g}]^2")
+    return pos
+
+
 class _Signals:
     """Turn SIGINT/SIGTERM into a flag the loop checks between chunks."""
 
@@ -121,11 +132,13 @@ class _Signals:
             signal.signal(sig, old)
 
 
-def run(config, resume=False, force=False, quiet=False, log=None):
+def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=None):
     """Run the config's strain ramp to its output file; see the module docstring for the order.
 
     Raises ConfigError for anything wrong with the input or the output path (nothing written),
     RunError when the integration goes unstable (the file keeps its last checkpoint).
+    initial_pos: (N, 3) [D, D, rad] state inside the box that a new run starts from at step 0
+    instead of a random placement (sweep ladders); a resumed run continues its checkpoint.
     """
     from tqdm import tqdm
 
@@ -155,6 +168,8 @@ def run(config, resume=False, force=False, quiet=False, log=None):
                     raise output.CorruptCheckpoint(f"{path}: checkpoint has the wrong shape")
                 sim = Simulation(system, pos=ck["pos"], step=ck["step"], **kw)
             log(f"resuming {path} at step {sim.step_count} (strain {sim.strain:.6g})")
+        elif initial_pos is not None:
+            sim = Simulation(system, pos=_start_state(initial_pos, system), step=0, **kw)
         else:
             sim = Simulation(system, seed=config.seed, **kw)
     except PlacementError as e:

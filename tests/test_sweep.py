@@ -1,0 +1,433 @@
+"""`sheargear sweep`: points, files, summary, resume, refusals, ladders, the local pool and Dask.
+
+Expected values come from running the same configs one by one with driver.run (the summary),
+from the run files themselves (bit-identical time series and final states between the local
+pool and a Dask cluster: the kernels are thread-count deterministic), from the ladder's
+definition (a point's first snapshot is its predecessor's final checkpoint, rescaled by
+sqrt(phi_old / phi_new) for a phi ladder), and from the manifest's attempt counts and the
+files' modification times (what a rerun touched).
+"""
+
+import csv
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from sheargear import config, driver, output, sweep
+from sheargear.sweep import sweep_command
+
+TINY = dict(
+    shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,
+    dt=0.02, strain=0.2, transient=0.05, sample_interval=0.002, snapshot_interval=0.05,
+)
+GRID = {"phi": [0.5, 0.55], "seed": [1, 2]}
+NAMES = ["phi=0.5_seed=1", "phi=0.5_seed=2", "phi=0.55_seed=1", "phi=0.55_seed=2"]
+
+
+def write_sweep(path, out, axes=GRID, base=None, **keys):
+    doc = {"base": dict(TINY, **(base or {})), "axes": axes, "output_dir": str(out),
+           "workers": 2, "threads_per_worker": 1}
+    doc.update(keys)
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def invoke(*args):
+    return CliRunner().invoke(sweep_command, [str(a) for a in args], catch_exceptions=False)
+
+
+def manifest(out):
+    with open(os.path.join(out, "manifest.yaml")) as fh:
+        return {p["name"]: p for p in yaml.safe_load(fh)["points"]}
+
+
+def summary_rows(out):
+    with open(os.path.join(out, "summary.csv"), newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def run_file(path):
+    """Everything a run file holds that the dynamics decided: time series, snapshots, final
+    state."""
+    with h5py.File(path, "r") as f:
+        data = {f"timeseries/{k}": f[f"timeseries/{k}"][...] for k in f["timeseries"]}
+        for k in ("pos", "strain", "step"):
+            data[f"snapshots/{k}"] = f[f"snapshots/{k}"][...]
+    ck = output.read_checkpoint(path)
+    data["final_pos"], data["final_step"] = ck["pos"], ck["step"]
+    return data
+
+
+class InlinePool:
+    """The LocalPool interface, running each point at once in this process (fast tests of
+    the sweep logic; the real pools are tested below)."""
+
+    kind = "inline"
+
+    def __init__(self, fail_first=()):
+        self.done, self.fail_first, self.seen = [], set(fail_first), []
+
+    def has_room(self):
+        return True
+
+    def busy(self):
+        return bool(self.done)
+
+    def submit(self, spec):
+        self.seen.append(spec["name"])
+        if spec["name"] in self.fail_first:
+            self.fail_first.discard(spec["name"])
+            self.done.append((spec, sweep._result(spec, "died", kind="error",
+                                                  error="worker process died (test)")))
+            return
+        self.done.append((spec, sweep.execute_point(spec)))
+
+    def poll(self, timeout):
+        out, self.done = self.done, []
+        return out
+
+    def interrupt(self):
+        pass
+
+    def kill(self):
+        pass
+
+    def close(self):
+        import numba
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)   # the points set it to 1
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory, warm):
+    """The 2 x 2 (phi x seed) sweep run once on the local process pool."""
+    tmp = tmp_path_factory.mktemp("local")
+    path = write_sweep(tmp / "sweep.yaml", tmp / "out")
+    res = invoke(path)
+    assert res.exit_code == 0, res.output
+    return tmp / "out"
+
+
+# ----------------------------------------------------------------------------------------------
+# The sweep file
+# ----------------------------------------------------------------------------------------------
+
+def test_ranges_and_names():
+    assert sweep.axis_values("phi", {"start": 0.7, "stop": 0.8, "num": 5}) == \
+        (0.7, 0.725, 0.75, 0.775, 0.8)
+    assert sweep.axis_values("gamma_dot", {"geom": [1e-3, 1e-6, 4]}) == \
+        (1e-3, 1e-4, 1e-5, 1e-6)
+    assert sweep.axis_values("seed", {"start": 1, "stop": 7, "step": 3}) == (1, 4, 7)
+    assert sweep.axis_values("phi", {"start": 0.7, "stop": 0.76, "step": 0.02}) == \
+        (0.7, 0.72, 0.74, 0.76)
+    assert sweep.axis_values("N", {"start": 256, "stop": 1024, "num": 4}) == (256, 512, 768, 1024)
+    name = sweep.point_name({"phi": 0.72, "gamma_dot": 1e-5, "shape.beta": 0.5})
+    assert name == "phi=0.72_gamma_dot=1e-05_shape.beta=0.5"
+    assert sweep.point_name({"mixture[1].D": 1.4, "shape.name": "rod"}) == \
+        "mixture.1.D=1.4_shape.name=rod"
+    assert sweep.point_name({"gamma_dot": 1e20}) == "gamma_dot=1e20"
+
+
+def test_grid_zip_and_ladder_chains(tmp_path):
+    grid = sweep.sweep_points(sweep.load_sweep(
+        {"base": TINY, "axes": {"phi": [0.5, 0.6], "gamma_dot": [0.01, 0.005]},
+         "ladder": "gamma_dot", "output_dir": str(tmp_path)}))
+    assert [p.name for p in grid] == ["phi=0.5_gamma_dot=0.01", "phi=0.5_gamma_dot=0.005",
+                                      "phi=0.6_gamma_dot=0.01", "phi=0.6_gamma_dot=0.005"]
+    assert [p.prev for p in grid] == [None, 0, None, 2]
+    assert all(p.config.output == os.path.join(str(tmp_path), p.name + ".h5") for p in grid)
+    assert grid[1].note is not None and "Lees-Edwards" in grid[1].note   # strain 0.2
+    zipped = sweep.sweep_points(sweep.load_sweep(
+        {"base": TINY, "axes": {"phi": [0.5, 0.6], "gamma_dot": [0.01, 0.005]},
+         "combine": "zip", "ladder": "phi", "output_dir": str(tmp_path)}))
+    assert [p.name for p in zipped] == ["phi=0.5_gamma_dot=0.01", "phi=0.6_gamma_dot=0.005"]
+    assert zipped[1].prev == 0 and zipped[1].scale == pytest.approx(np.sqrt(0.5 / 0.6))
+
+
+@pytest.mark.parametrize("doc, key", [
+    ({"axes": {"phi": [0.5]}}, "base"),
+    ({"base": TINY, "axes": {"phi": [0.5]}, "workres": 2}, "workres"),
+    ({"base": TINY, "axes": {"phii": [0.5]}}, "axes.phii"),
+    ({"base": TINY, "axes": {"phi": []}}, "axes.phi"),
+    ({"base": TINY, "axes": {"phi": {"start": 0.5, "stop": 0.6}}}, "axes.phi"),
+    ({"base": TINY, "axes": {"phi": [0.5, 0.5000000000001]}}, "axes.phi"),
+    ({"base": TINY, "axes": {"output": ["a.h5"]}}, "axes.output"),
+    ({"base": TINY, "axes": {"phi": [0.5, 0.6], "seed": [1]}, "combine": "zip"}, "combine"),
+    ({"base": TINY, "axes": {"phi": [0.5]}, "combine": "product"}, "combine"),
+    ({"base": TINY, "axes": {"phi": [0.5]}, "ladder": "gamma_dot"}, "ladder"),
+    ({"base": TINY, "axes": {"N": [16, 32]}, "ladder": "N"}, "ladder"),
+    ({"base": TINY, "axes": {"seed": [1, 2]}, "ladder": "seed"}, "ladder"),
+    ({"base": TINY, "axes": {"shape.beta": [0.5, 1.0]}, "ladder": "shape.beta"}, "ladder"),
+    ({"base": TINY, "axes": {"phi": [0.5]}, "retries": -1}, "retries"),
+    ({"base": TINY, "axes": {"phi": [0.5]}, "threads_per_worker": 0}, "threads_per_worker"),
+])
+def test_bad_sweep_files_are_refused_with_one_line(tmp_path, doc, key):
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    res = invoke(path)
+    assert res.exit_code == 2
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {key} = "), res.output
+
+
+def test_base_file_is_relative_to_the_sweep_file(tmp_path):
+    (tmp_path / "configs").mkdir()
+    (tmp_path / "configs" / "tiny.yaml").write_text(yaml.safe_dump(TINY))
+    (tmp_path / "configs" / "sweep.yaml").write_text(
+        "base: tiny.yaml\naxes: {gamma_dot: [1e-2, 5e-3]}\n")
+    sw = sweep.load_sweep(tmp_path / "configs" / "sweep.yaml")
+    assert sw.base_file == str(tmp_path / "configs" / "tiny.yaml")
+    assert sw.axes == (("gamma_dot", (0.01, 0.005)),)   # 1e-2 read as a number (YAML 1.2)
+    assert sw.output_dir == os.path.abspath("sweep")     # default: the sweep file's name
+
+
+def test_too_many_workers_for_the_cores_is_refused(tmp_path):
+    cores = sweep.available_cores()
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out", workers=cores,
+                       threads_per_worker=2)
+    res = invoke(path)
+    assert res.exit_code == 2 and res.output.startswith("error: workers = "), res.output
+
+
+# ----------------------------------------------------------------------------------------------
+# The local pool
+# ----------------------------------------------------------------------------------------------
+
+def test_local_sweep_matches_runs_one_by_one(local_sweep, tmp_path, warm):
+    files = sorted(f for f in os.listdir(local_sweep) if f.endswith(".h5"))
+    assert files == sorted(n + ".h5" for n in NAMES)
+    rows = summary_rows(local_sweep)
+    assert [r["point"] for r in rows] == NAMES
+    assert list(rows[0])[:3] == ["point", "phi", "seed"]
+    m = manifest(local_sweep)
+    assert all(m[n]["status"] == "done" and m[n]["attempts"] == 1 and m[n]["host"]
+               for n in NAMES)
+    for n, row in zip(NAMES, rows):
+        phi, seed = float(n.split("_")[0][4:]), int(n.split("=")[-1])
+        cfg = config.load_config(TINY, [("phi", phi), ("seed", seed),
+                                        ("output", str(tmp_path / f"{n}.h5"))])
+        res = driver.run(cfg, quiet=True)
+        with open(driver.summary_path(res.path), newline="") as fh:
+            ref = next(csv.DictReader(fh))
+        for key, value in ref.items():
+            if key != "wall_seconds":
+                assert row[key] == value, (n, key)
+        assert output.read_attrs(os.path.join(local_sweep, n + ".h5"))["status"] == "complete"
+
+
+def test_dask_cluster_gives_bit_identical_runs(local_sweep, tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cluster:
+        res = invoke(path, "--scheduler", cluster.scheduler_address)
+    assert res.exit_code == 0, res.output
+    for n in NAMES:
+        a = run_file(os.path.join(local_sweep, n + ".h5"))
+        b = run_file(tmp_path / "out" / f"{n}.h5")
+        assert a.keys() == b.keys()
+        for k in a:
+            assert np.array_equal(a[k], b[k]), (n, k)
+    assert [r["point"] for r in summary_rows(tmp_path / "out")] == NAMES
+
+
+def test_rerun_skips_done_points_and_reruns_lost_and_corrupted_ones(local_sweep, tmp_path):
+    out = tmp_path / "out"
+    shutil.copytree(local_sweep, out)
+    path = write_sweep(tmp_path / "sweep.yaml", out)
+    lost, broken = out / f"{NAMES[1]}.h5", out / f"{NAMES[2]}.h5"
+    lost.unlink()
+    with open(broken, "r+b") as fh:   # the superblock: h5py cannot open it any more
+        fh.write(b"\0" * 512)
+    kept = {n: os.stat(out / f"{n}.h5").st_mtime_ns for n in (NAMES[0], NAMES[3])}
+    res = invoke(path)
+    assert res.exit_code == 0, res.output
+    m = manifest(out)
+    assert {n: m[n]["attempts"] for n in NAMES} == {NAMES[0]: 1, NAMES[1]: 2, NAMES[2]: 2,
+                                                    NAMES[3]: 1}
+    assert all(m[n]["status"] == "done" for n in NAMES)
+    assert {n: os.stat(out / f"{n}.h5").st_mtime_ns for n in kept} == kept
+    assert (out / f"{NAMES[2]}.h5.corrupt").exists()
+    for n in (NAMES[1], NAMES[2]):   # rerun from scratch: the same run, bit for bit
+        a, b = run_file(os.path.join(local_sweep, n + ".h5")), run_file(out / f"{n}.h5")
+        assert all(np.array_equal(a[k], b[k]) for k in a)
+    for a, b in zip(summary_rows(local_sweep), summary_rows(out)):
+        assert {k: v for k, v in a.items() if k != "wall_seconds"} == \
+            {k: v for k, v in b.items() if k != "wall_seconds"}
+    res = invoke(path)   # and now nothing is left to do
+    assert res.exit_code == 0 and {n: manifest(out)[n]["attempts"] for n in NAMES} == \
+        {n: m[n]["attempts"] for n in NAMES}
+
+
+def test_changed_base_is_refused_and_force_reruns(local_sweep, tmp_path):
+    out = tmp_path / "out"
+    shutil.copytree(local_sweep, out)
+    path = write_sweep(tmp_path / "sweep.yaml", out, base={"dt": 0.01})
+    res = invoke(path)
+    assert res.exit_code == 2
+    assert res.output.count("\n") == 1 and "dt: 0.02 there, 0.01 here" in res.output
+    assert {n: manifest(out)[n]["attempts"] for n in NAMES} == {n: 1 for n in NAMES}
+    res = invoke(path, "--force")
+    assert res.exit_code == 0, res.output
+    assert {n: manifest(out)[n]["attempts"] for n in NAMES} == {n: 2 for n in NAMES}
+    for n in NAMES:
+        stored = yaml.safe_load(output.read_attrs(out / f"{n}.h5")["config"])
+        assert stored["dt"] == 0.01
+
+
+def test_invalid_point_fails_alone(tmp_path):
+    # N = 8 at phi = 0.6 gives a box L = 9.4 < 4 R_max = 10; phi = 0.5 gives L = 10.25
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out", base={"N": 8},
+                       axes={"phi": [0.6, 0.5]})
+    res = invoke(path)
+    assert res.exit_code == 1
+    assert "failed: phi=0.6: N = 8: gives a box" in res.output
+    m = manifest(tmp_path / "out")
+    assert m["phi=0.6"]["status"] == "failed" and "4 R_max" in m["phi=0.6"]["error"]
+    assert m["phi=0.6"]["attempts"] == 0
+    assert m["phi=0.5"]["status"] == "done"
+    assert [r["point"] for r in summary_rows(tmp_path / "out")] == ["phi=0.5"]
+    assert not (tmp_path / "out" / "phi=0.6.h5").exists()
+
+
+def test_gamma_dot_ladder_hands_on_the_final_state(tmp_path):
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out",
+                       axes={"gamma_dot": [0.01, 0.005, 0.02]}, ladder="gamma_dot")
+    res = invoke(path)
+    assert res.exit_code == 0, res.output
+    names = ["gamma_dot=0.01", "gamma_dot=0.005", "gamma_dot=0.02"]
+    m = manifest(tmp_path / "out")
+    assert [m[n].get("initial_from") for n in names] == [None, names[0] + ".h5",
+                                                         names[1] + ".h5"]
+    assert "Lees-Edwards" in m[names[1]]["note"]     # strain 0.2 is not an integer
+    for a, b in zip(names, names[1:]):
+        final = output.read_checkpoint(tmp_path / "out" / f"{a}.h5")
+        pos, strain, step = output.read_snapshots(tmp_path / "out" / f"{b}.h5")
+        assert strain[0] == 0.0 and step[0] == 0
+        assert np.array_equal(pos[0], final["pos"])
+        assert not np.array_equal(pos[-1], pos[0])
+
+
+# ----------------------------------------------------------------------------------------------
+# The sweep logic, with points run in this process
+# ----------------------------------------------------------------------------------------------
+
+def test_phi_ladder_rescales_positions_affinely(tmp_path, warm):
+    sw = sweep.load_sweep({"base": dict(TINY, strain=0.1), "axes": {"phi": [0.5, 0.52]},
+                           "ladder": "phi", "output_dir": str(tmp_path)})
+    assert sweep.run_sweep(sw, pool=InlinePool(), quiet=True) == 0
+    final = output.read_checkpoint(tmp_path / "phi=0.5.h5")["pos"]
+    first = output.read_snapshots(tmp_path / "phi=0.52.h5")[0][0]
+    L = config.load_config(TINY, [("phi", 0.52)]).derived()["L"]
+    expect = final.copy()
+    expect[:, :2] *= np.sqrt(0.5 / 0.52)
+    expect[:, :2] %= L
+    assert np.allclose(first, expect, rtol=0, atol=1e-12)
+    assert np.array_equal(first[:, 2], final[:, 2])
+
+
+def test_passing_failures_are_retried_and_ladders_wait(tmp_path, warm):
+    sw = sweep.load_sweep({"base": dict(TINY, strain=0.1), "retries": 1,
+                           "axes": {"gamma_dot": [0.01, 0.02]}, "ladder": "gamma_dot",
+                           "output_dir": str(tmp_path)})
+    pool = InlinePool(fail_first=["gamma_dot=0.01"])
+    assert sweep.run_sweep(sw, pool=pool, quiet=True) == 0
+    assert pool.seen == ["gamma_dot=0.01", "gamma_dot=0.01", "gamma_dot=0.02"]
+    m = manifest(tmp_path)
+    assert m["gamma_dot=0.01"]["attempts"] == 2 and m["gamma_dot=0.02"]["attempts"] == 1
+    # no retries left: the point fails, and the ladder point after it is not run
+    sw0 = sweep.load_sweep({"base": dict(TINY, strain=0.1), "retries": 0,
+                            "axes": {"gamma_dot": [0.01, 0.02]}, "ladder": "gamma_dot",
+                            "output_dir": str(tmp_path / "b")})
+    pool = InlinePool(fail_first=["gamma_dot=0.01"])
+    assert sweep.run_sweep(sw0, pool=pool, quiet=True) == 1
+    m = manifest(tmp_path / "b")
+    assert m["gamma_dot=0.01"]["status"] == "failed"
+    assert m["gamma_dot=0.02"]["status"] == "failed" and \
+        "ladder predecessor" in m["gamma_dot=0.02"]["error"]
+    assert pool.seen == ["gamma_dot=0.01"]
+
+
+def test_changed_base_is_refused_even_without_the_files(tmp_path, warm):
+    doc = {"base": dict(TINY, strain=0.1), "axes": {"seed": [1]}, "output_dir": str(tmp_path)}
+    assert sweep.run_sweep(sweep.load_sweep(doc), pool=InlinePool(), quiet=True) == 0
+    os.remove(tmp_path / "seed=1.h5")
+    changed = dict(doc, base=dict(TINY, strain=0.1, transient=0.02))
+    with pytest.raises(config.ConfigError, match=r"^base = .*transient: 0\.05 then, 0\.02 now"):
+        sweep.run_sweep(sweep.load_sweep(changed), pool=InlinePool(), quiet=True)
+    # a change that does not change results (threads, checkpoint) is not one
+    same = dict(doc, base=dict(TINY, strain=0.1, checkpoint={"minutes": 5.0}))
+    assert sweep.run_sweep(sweep.load_sweep(same), pool=InlinePool(), quiet=True) == 0
+
+
+def test_adding_a_ladder_to_done_points_is_refused(tmp_path, warm):
+    doc = {"base": dict(TINY, strain=0.1), "axes": {"gamma_dot": [0.01, 0.02]},
+           "output_dir": str(tmp_path)}
+    assert sweep.run_sweep(sweep.load_sweep(doc), pool=InlinePool(), quiet=True) == 0
+    # same configs, but the second point would now start from the first one's final state
+    with pytest.raises(config.ConfigError, match="initial state: 'random placement' then, "
+                                                 "'gamma_dot=0.01.h5' now"):
+        sweep.run_sweep(sweep.load_sweep(dict(doc, ladder="gamma_dot")), pool=InlinePool(),
+                        quiet=True)
+    pool = InlinePool()
+    assert sweep.run_sweep(sweep.load_sweep(dict(doc, ladder="gamma_dot")), pool=pool,
+                           quiet=True, force=True) == 0
+    assert pool.seen == ["gamma_dot=0.02"]   # force reruns the point that changed...
+    m = manifest(tmp_path)                   # ...which now starts from its predecessor
+    assert m["gamma_dot=0.02"]["initial_from"] == "gamma_dot=0.01.h5"
+
+
+def test_dry_run_prints_points_cost_and_estimate(local_sweep, tmp_path):
+    path = write_sweep(tmp_path / "sweep.yaml", local_sweep,
+                       axes={"phi": [0.5, 0.55, 0.6], "seed": [1, 2]})
+    res = invoke(path, "--dry-run", "--calibration-steps", "50")
+    assert res.exit_code == 0, res.output
+    text = res.output
+    for n in NAMES:
+        assert f"{n}.h5" in text
+    assert text.count(" skip ") == 4 and text.count(" new ") == 2
+    assert "to run: 2 points, 3.2e+04 particle-steps" in text   # 2 x 16 x 1000
+    assert "particle-steps/s" in text and "estimated wall time" in text
+    assert not (local_sweep / "phi=0.6_seed=1.h5").exists()
+
+
+# ----------------------------------------------------------------------------------------------
+# Stopping
+# ----------------------------------------------------------------------------------------------
+
+def test_sigint_stops_every_worker_with_its_checkpoint(tmp_path):
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out", base={"strain": 50.0},
+                       axes={"seed": [1, 2, 3]})
+    log = tmp_path / "out" / "sweep.log"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from sheargear.sweep import sweep_command; "
+                               "sweep_command(sys.argv[1:])", str(path), "-q"],
+        start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline:
+            if log.exists() and log.read_text().count("started on") == 2:
+                break
+            time.sleep(0.2)
+        time.sleep(1.0)
+        os.kill(proc.pid, signal.SIGINT)      # the main process only: it forwards the signal
+        out, _ = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, out
+    m = manifest(tmp_path / "out")
+    assert [m[f"seed={s}"]["status"] for s in (1, 2, 3)] == ["interrupted", "interrupted",
+                                                             "pending"]
+    for s in (1, 2):
+        f = tmp_path / "out" / f"seed={s}.h5"
+        assert output.read_attrs(f)["status"] == "interrupted"
+        assert 0 < output.read_checkpoint(f)["step"] < 250_000
