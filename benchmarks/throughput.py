@@ -1,0 +1,190 @@
+"""Heun throughput of the paper's scenes at N = 512 in steady shear, 1 and 2 threads.
+
+For each scene: shear a random state at gamma_dot = 1e-2 for 5000 steps (strain 1), then time
+Heun steps at gamma_dot = 1e-4 (compile excluded; 1 and 2 threads interleaved, best of the
+repetitions, since the machine is shared). Also: the disk specialisation against the general
+kernel on the same scene, and the skin trade-off on beta = 0.5 crosses at phi = 0.75.
+Writes benchmarks/results/throughput.json and throughput.md.
+
+    python benchmarks/throughput.py [--quick] [--reps 5] [--steps 1000]
+"""
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numba
+import numpy as np
+
+from sheargear import contacts, shapes
+from sheargear.simulation import DEFAULT_SKIN, Simulation
+from sheargear.system import Species, System
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+MONO = (Species(1.0, 1.0),)
+BIDISPERSE = (Species(1.0, 0.5), Species(1.4, 0.5))
+SCENES = [
+    ("cross beta=0.25", lambda: shapes.cross(4.0, beta=0.25), MONO, 0.78),
+    ("cross beta=0.5", lambda: shapes.cross(4.0, beta=0.5), MONO, 0.72),
+    ("cross beta=0.5", lambda: shapes.cross(4.0, beta=0.5), MONO, 0.75),
+    ("cross beta=1", lambda: shapes.cross(4.0, beta=1.0), MONO, 0.67),
+    ("rods alpha=4, D 1:1.4", lambda: shapes.rod(4.0), BIDISPERSE, 0.90),
+    ("staple", lambda: shapes.staple(4.0), MONO, 0.60),
+    ("disks, D 1:1.4", lambda: shapes.disk(), BIDISPERSE, 0.84),
+]
+TARGETS = {"1 thread": 3.5e6, "2 threads": 6.0e6, "speed-up": 1.7}
+
+
+def machine():
+    model = "unknown"
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    try:
+        layer = numba.threading_layer()
+    except ValueError:  # no parallel kernel has run in this process
+        layer = "not initialised"
+    return {"cpu": model, "cores": os.cpu_count(), "numba": numba.__version__,
+            "numba_threads": numba.config.NUMBA_NUM_THREADS, "threading_layer": layer,
+            "python": platform.python_version()}
+
+
+def sheared(system, prep_steps, skin=None):
+    """A state sheared to strain prep_steps * 2e-4, as a Simulation at gamma_dot = 1e-4."""
+    prep = Simulation(system, gamma_dot=1e-2, seed=1, skin=skin)
+    prep.run(prep_steps)
+    sim = Simulation(system, gamma_dot=1e-4, pos=prep.pos, step=0, skin=skin)
+    sim.run(50)  # compiled, list built
+    return sim
+
+
+def time_runs(sims, steps, reps, threads=(1, 2)):
+    """Best particle-steps/s of each (label, sim) at each thread count, interleaved."""
+    best = {(lab, t): 0.0 for lab, _ in sims for t in threads}
+    rebuilt = {lab: [0, 0] for lab, _ in sims}
+    for _ in range(reps):
+        for t in threads:
+            numba.set_num_threads(t)
+            for lab, sim in sims:
+                b0 = sim.rebuilds
+                t0 = time.perf_counter()
+                sim.run(steps)
+                wall = time.perf_counter() - t0
+                best[lab, t] = max(best[lab, t], steps * sim.system.N / wall)
+                rebuilt[lab][0] += sim.rebuilds - b0
+                rebuilt[lab][1] += steps
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    return best, {lab: r / n for lab, (r, n) in rebuilt.items()}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="short preparation and timing")
+    ap.add_argument("--reps", type=int, default=None)
+    ap.add_argument("--steps", type=int, default=None)
+    ap.add_argument("--out", default=os.path.join(HERE, "results"))
+    args = ap.parse_args()
+    prep_steps = 1000 if args.quick else 5000
+    steps = args.steps or (200 if args.quick else 1000)
+    reps = args.reps or (3 if args.quick else 5)
+    N = 512
+    rows = []
+    for name, shape, mixture, phi in SCENES:
+        system = System(shape(), mixture, N=N, phi=phi)
+        sim = sheared(system, prep_steps)
+        best, reb = time_runs([("x", sim)], steps, reps)
+        r1, r2 = best["x", 1], best["x", 2]
+        rows.append({"scene": name, "phi": phi, "N": N, "kernel": ["general", "", "disk"][sim._kind],
+                     "particle_steps_per_s_1": r1, "particle_steps_per_s_2": r2,
+                     "force_evals_per_s_1": 2 * r1 / N, "force_evals_per_s_2": 2 * r2 / N,
+                     "speedup_2": r2 / r1, "rebuild_fraction": reb["x"]})
+        print(f"{name:24s} phi={phi:.2f}  1 thr {r1:.3g}  2 thr {r2:.3g}  x{r2 / r1:.2f}  "
+              f"rebuilds {100 * reb['x']:.2f} %", flush=True)
+
+    # specialisation: the disk kernel against the general one, same scene, same run
+    system = System(shapes.disk(), BIDISPERSE, N=N, phi=0.84)
+    spec = sheared(system, prep_steps)
+    gen = Simulation(system, gamma_dot=1e-4, pos=spec.pos, step=spec.step_count)
+    gen._kind = contacts.KIND_GENERAL
+    gen.run(50)
+    best, _ = time_runs([("disk", spec), ("general", gen)], steps, reps)
+    special = [{"scene": "disks, D 1:1.4", "phi": 0.84, "specialised": "disk",
+                "gain_1": best["disk", 1] / best["general", 1],
+                "gain_2": best["disk", 2] / best["general", 2],
+                "specialised_1": best["disk", 1], "general_1": best["general", 1]}]
+    print(f"disk kernel gain: x{special[0]['gain_1']:.2f} (1 thread), "
+          f"x{special[0]['gain_2']:.2f} (2 threads)", flush=True)
+
+    # skin trade-off: more pairs per force evaluation against more rebuilds
+    system = System(shapes.cross(4.0, beta=0.5), MONO, N=N, phi=0.75)
+    base = sheared(system, prep_steps)
+    skins = [0.2, 0.3, 0.4, 0.6, 0.8]
+    sims = []
+    for sk in skins:
+        s = Simulation(system, gamma_dot=1e-4, pos=base.pos, step=base.step_count, skin=sk)
+        s.run(50)
+        sims.append((sk, s))
+    best, reb = time_runs(sims, steps, reps, threads=(1,))
+    skin_rows = [{"skin": sk, "pairs": int(s._lists[0][-1]), "particle_steps_per_s_1": best[sk, 1],
+                  "rebuild_fraction": reb[sk]} for sk, s in sims]
+    for r in skin_rows:
+        print(f"skin {r['skin']:.1f}: {r['pairs']} pairs, {r['particle_steps_per_s_1']:.3g}, "
+              f"rebuilds {100 * r['rebuild_fraction']:.2f} %", flush=True)
+
+    result = {"machine": machine(), "quick": args.quick, "steps": steps, "reps": reps,
+              "prep_steps": prep_steps, "default_skin": DEFAULT_SKIN, "targets": TARGETS,
+              "scenes": rows, "specialisations": special, "skin": skin_rows}
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "throughput.json"), "w") as f:
+        json.dump(result, f, indent=1)
+    with open(os.path.join(args.out, "throughput.md"), "w") as f:
+        f.write(markdown(result))
+
+
+def markdown(res):
+    m = res["machine"]
+    lines = [
+        "# Heun throughput, N = 512, steady shear",
+        "",
+        f"Machine: {m['cpu']}, {m['cores']} cores, numba {m['numba']} ({m['threading_layer']}), "
+        f"Python {m['python']}. Shared machine: best of {res['reps']} interleaved repetitions of "
+        f"{res['steps']} steps, after {res['prep_steps']} steps at gamma_dot = 1e-2; timed at "
+        "gamma_dot = 1e-4." + (" **Quick run.**" if res["quick"] else ""),
+        "",
+        "| scene | phi | kernel | particle-steps/s, 1 thread | 2 threads | 2/1 | "
+        "force evals/s, 1 thread | 2 threads | steps rebuilding the list |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in res["scenes"]:
+        lines.append(f"| {r['scene']} | {r['phi']:.2f} | {r['kernel']} | "
+                     f"{r['particle_steps_per_s_1']:.3g} | {r['particle_steps_per_s_2']:.3g} | "
+                     f"{r['speedup_2']:.2f} | {r['force_evals_per_s_1']:.0f} | "
+                     f"{r['force_evals_per_s_2']:.0f} | {100 * r['rebuild_fraction']:.2f} % |")
+    t = res["targets"]
+    lines += ["", f"Targets (beta = 0.5, phi = 0.75): >= {t['1 thread']:.3g} (1 thread), "
+              f">= {t['2 threads']:.3g} (2 threads), 2/1 >= {t['speed-up']}.", "",
+              "## Specialised kernels (same scene, same run)", "",
+              "| scene | kernel | specialised, 1 thread | general, 1 thread | gain, 1 thread | "
+              "gain, 2 threads |", "|---|---|---|---|---|---|"]
+    for r in res["specialisations"]:
+        lines.append(f"| {r['scene']} | {r['specialised']} | {r['specialised_1']:.3g} | "
+                     f"{r['general_1']:.3g} | {r['gain_1']:.2f} | {r['gain_2']:.2f} |")
+    lines += ["", "A one-arm (rod) kernel was tried and dropped (0.99x on the rods scene).", "",
+              "## Skin (beta = 0.5 crosses, phi = 0.75, 1 thread)", "",
+              f"Default skin: {res['default_skin']} D.", "",
+              "| skin [D] | listed pairs | particle-steps/s | steps rebuilding |", "|---|---|---|---|"]
+    for r in res["skin"]:
+        lines.append(f"| {r['skin']:.1f} | {r['pairs']} | {r['particle_steps_per_s_1']:.3g} | "
+                     f"{100 * r['rebuild_fraction']:.2f} % |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    main()
