@@ -189,6 +189,17 @@ def test_base_file_is_relative_to_the_sweep_file(tmp_path):
     assert sw.output_dir == os.path.abspath("sweep")     # default: the sweep file's name
 
 
+def test_command_registers_under_the_cli_group(tmp_path):
+    import click
+    group = click.Group(commands=[])      # as cli.main.add_command(sweep.sweep_command)
+    group.add_command(sweep_command)
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out")
+    res = CliRunner().invoke(group, ["sweep", str(path), "--dry-run", "--calibration-steps",
+                                     "0"])
+    assert res.exit_code == 0, res.output
+    assert "to run: 4 points" in res.output and not (tmp_path / "out").exists()
+
+
 def test_too_many_workers_for_the_cores_is_refused(tmp_path):
     cores = sweep.available_cores()
     path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out", workers=cores,

@@ -72,11 +72,11 @@ checkpoint). Run the same command again to continue.
 Clusters. ``--scheduler tcp://host:8786`` (or ``--scheduler-file scheduler.json``) sends the
 points to a running Dask distributed scheduler instead (``pip install "sheargear[sweep]"``).
 Every worker must have sheargear installed, and **output_dir must be on a filesystem shared
-by this machine and every worker** (the workers write the run files there; this machine
-writes the manifest and the summary and reads the run files back). Each point runs in a
-fresh child process of its Dask worker, with NUMBA_NUM_THREADS = threads_per_worker, so give
-each Dask worker one thread (one point at a time) and a core budget of threads_per_worker
-cores. On a workstation with 4 cores and threads_per_worker: 2::
+by this machine and every worker, mounted at the same path** (the workers write the run files
+and sweep.log there; this machine writes the manifest and the summary and reads the run files
+back). Each point runs in a fresh child process of its Dask worker, with NUMBA_NUM_THREADS =
+threads_per_worker, so give each Dask worker one thread (one point at a time) and a budget of
+threads_per_worker cores. On a workstation with 4 cores and threads_per_worker: 2::
 
     dask scheduler                                   # prints tcp://192.168.1.5:8786
     dask worker tcp://192.168.1.5:8786 --nworkers 2 --nthreads 1
@@ -106,15 +106,17 @@ Resume. Running a sweep again skips the points whose file is complete with the s
 (RunConfig.result_key: output, threads and checkpoint settings do not count), resumes the
 interrupted ones from their checkpoints, and reruns the failed, missing or unreadable ones (an
 unreadable file is kept as ``<name>.h5.corrupt``). A point whose file holds another config,
-or a base that changed since the last run in a way that changes a point's results (compared
-with the base stored in manifest.yaml), is refused with exit code 2 and one line naming what
-changed; ``--force`` reruns those points (points that still match are kept).
+or whose results the last run recorded in manifest.yaml says would change (its stored base
+with the point's values gives another config, or the point's initial state changed: a ladder
+added, removed or reordered), is refused with exit code 2 and one line naming what changed;
+``--force`` reruns those points from scratch (points that still match are kept).
 
 Dry run. ``sheargear sweep sweep.yaml --dry-run`` prints the table of points, their files,
-what a run would do with each (new, skip, resume, rerun), the particle-steps, and a wall
-time estimated from a short calibration run of the first point in this process
-(``--calibration-steps``, 0 to skip) at threads_per_worker threads: particle-steps to run /
-(particle-steps per second x workers), or the longest ladder if that takes longer. The
+what a run would do with each (new, skip, resume, rerun, or changed: refused without
+--force), the particle-steps, and a wall time estimated from a short calibration run of the
+first point in this process (``--calibration-steps``, 0 to skip) at threads_per_worker
+threads: particle-steps to run / (particle-steps per second x workers), or the longest ladder
+if that takes longer. The
 calibration runs from the random initial state, whose contact count differs from the steady
 state's, and the first point stands for all: treat the estimate as a factor-of-two guide.
 
@@ -985,9 +987,19 @@ class DaskPool:
 
     def __init__(self, address=None, scheduler_file=None):
         import uuid
-        from dask.distributed import Client, Event
-        self.client = (Client(scheduler_file=scheduler_file) if scheduler_file
-                       else Client(address))
+        key, value = ("--scheduler-file", scheduler_file) if scheduler_file else \
+            ("--scheduler", address)
+        try:
+            from dask.distributed import Client, Event
+        except ImportError:
+            raise _error(key, value, "needs dask distributed: pip install "
+                                     "'sheargear[sweep]'") from None
+        try:
+            self.client = (Client(scheduler_file=scheduler_file, timeout=30)
+                           if scheduler_file else Client(address, timeout=30))
+        except (OSError, ValueError) as e:   # TimeoutError is an OSError
+            raise _error(key, value, f"cannot connect to the scheduler "
+                                     f"({type(e).__name__}: {e})") from None
         self.kind = f"dask scheduler {self.client.scheduler.address}"
         self.stop_name = f"sheargear-sweep-stop-{uuid.uuid4().hex}"
         self.stop = Event(self.stop_name, client=self.client)
@@ -1178,8 +1190,9 @@ def run_sweep(sw: Sweep, *, scheduler=None, scheduler_file=None, force=False, qu
     """Run every point of the sweep that is not done; return the exit code (module docstring).
 
     scheduler / scheduler_file: a Dask scheduler's address or scheduler file (default: the
-    local pool). pool: an object with the LocalPool interface (tests). Raises ConfigError for
-    a bad sweep or a refused change (exit code 2: nothing is run).
+    local pool). pool: an object with the LocalPool interface (tests), closed at the end.
+    Raises ConfigError for a bad sweep, an unreachable scheduler or a refused change (exit
+    code 2: nothing is run).
     """
     points = sweep_points(sw)
     valid = [p for p in points if p.config is not None]
@@ -1192,18 +1205,25 @@ def run_sweep(sw: Sweep, *, scheduler=None, scheduler_file=None, force=False, qu
     if local and workers * sw.threads_per_worker > cores:
         raise _error("workers", workers, f"times threads_per_worker = {sw.threads_per_worker} "
                                          f"must be at most the {cores} cores available")
+    if pool is None and (scheduler or scheduler_file):
+        pool = DaskPool(scheduler, scheduler_file)   # connected before anything is written
     try:
-        os.makedirs(sw.output_dir, exist_ok=True)
-        probe = os.path.join(sw.output_dir, f".sweep-probe-{os.getpid()}")
-        open(probe, "w").close()
-        os.remove(probe)
-    except OSError as e:
-        raise _error("output_dir", sw.output_dir, f"cannot be written ({e.strerror})") from None
-    with _Lock(sw.output_dir):
-        return _run_locked(sw, points, scheduler, scheduler_file, force, quiet, pool, workers)
+        try:
+            os.makedirs(sw.output_dir, exist_ok=True)
+            probe = os.path.join(sw.output_dir, f".sweep-probe-{os.getpid()}")
+            open(probe, "w").close()
+            os.remove(probe)
+        except OSError as e:
+            raise _error("output_dir", sw.output_dir,
+                         f"cannot be written ({e.strerror})") from None
+        with _Lock(sw.output_dir):
+            return _run_locked(sw, points, force, quiet, pool, workers)
+    finally:
+        if pool is not None:
+            pool.close()
 
 
-def _run_locked(sw, points, scheduler, scheduler_file, force, quiet, pool, workers):
+def _run_locked(sw, points, force, quiet, pool, workers):
     manifest = read_manifest(sw.output_dir)
     on_disk = plan(sw, points, force, manifest)
     log_path = os.path.join(sw.output_dir, LOG)
@@ -1234,14 +1254,17 @@ def _run_locked(sw, points, scheduler, scheduler_file, force, quiet, pool, worke
     successors = {p.prev: p.index for p in points if p.prev is not None}
 
     def block_successors(i, why):
-        j = successors.get(i)
+        """Fail the ladder points after i that needed its final state; return how many."""
+        j, n = successors.get(i), 0
         while j is not None:
             sj = states[j]
             if sj.status == PENDING and sj.action != "resume":
                 sj.status, sj.error = FAILED, why
+                n += 1
             else:
                 break
             j = successors.get(j)
+        return n
 
     for p in points:
         if states[p.index].status == FAILED:
@@ -1260,12 +1283,10 @@ def _run_locked(sw, points, scheduler, scheduler_file, force, quiet, pool, worke
 
     exit_signal = None
     if todo:
-        if pool is None:
-            if scheduler or scheduler_file:
-                pool = DaskPool(scheduler, scheduler_file)
-            else:   # a ladder runs its points one after the other: one worker per ladder
-                lanes = len({_root(points, i) for i in todo})
-                pool = LocalPool(min(workers, lanes), sw.threads_per_worker)
+        own = pool is None
+        if own:   # a ladder runs its points one after the other: one worker per ladder
+            lanes = len({_root(points, i) for i in todo})
+            pool = LocalPool(min(workers, lanes), sw.threads_per_worker)
         where = pool.kind if not isinstance(pool, LocalPool) else \
             f"local pool of {len(pool.slots)} workers x {sw.threads_per_worker} threads"
         _log(log_path, f"sweep {sw.path or '(mapping)'}: {len(points)} points, {len(todo)} to "
@@ -1274,7 +1295,8 @@ def _run_locked(sw, points, scheduler, scheduler_file, force, quiet, pool, worke
             exit_signal = _loop(sw, points, states, ready, todo, pool, quiet, log_path,
                                 block_successors, successors)
         finally:
-            pool.close()
+            if own:
+                pool.close()
             write_manifest(sw, points, states)
             write_summary(sw, points, states)
 
@@ -1410,8 +1432,7 @@ def _finish(sw, points, states, i, res, ready, bar, log_path, quiet, stopping,
     s.status = FAILED
     _log(log_path, f"{p.name}: failed: {s.error}")
     _echo(f"failed: {p.name}: {s.error}", quiet)
-    bar.update(1)
-    block_successors(i, f"not run: its ladder predecessor {p.name} failed")
+    bar.update(1 + block_successors(i, f"not run: its ladder predecessor {p.name} failed"))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1458,7 +1479,7 @@ def dry_run(sw: Sweep, *, force=False, calibration_steps=300, scheduler=None,
         on_disk = plan(sw, points, force, manifest)
     except _config().ConfigError as e:
         refusal = str(e)
-        on_disk = {p.index: inspect_file(p) for p in points if p.config is not None}
+        on_disk = plan(sw, points, True, manifest)   # the changed points marked
     keys = sw.axis_keys
     rows, total, to_run = [], 0, 0
     chain_cost = {}
@@ -1520,7 +1541,8 @@ def dry_run(sw: Sweep, *, force=False, calibration_steps=300, scheduler=None,
 
 @click.command("sweep", context_settings={"help_option_names": ["-h", "--help"]})
 @click.argument("sweep_file", type=click.Path(dir_okay=False))
-@click.option("--dry-run", "dry", is_flag=True, help="Print the points and a cost estimate; run nothing.")
+@click.option("--dry-run", "dry", is_flag=True,
+              help="Print the points and a cost estimate; run nothing.")
 @click.option("--force", is_flag=True,
               help="Rerun the points whose config changed instead of refusing.")
 @click.option("--scheduler", metavar="ADDRESS", default=None,
@@ -1543,6 +1565,9 @@ def sweep_command(sweep_file, dry, force, scheduler, scheduler_file, workers,
       sheargear sweep configs/sweep_demo.yaml --dry-run
       sheargear sweep configs/sweep_demo.yaml --workers 2
       sheargear sweep sweep.yaml --scheduler tcp://192.168.1.5:8786
+
+    Exit codes: 0 every point done, 1 some point failed, 2 a bad sweep file or a refused
+    change, 130 stopped by Ctrl-C, 143 stopped by SIGTERM (rerun to continue).
     """
     ConfigError = _config().ConfigError
     if scheduler and scheduler_file:
