@@ -136,6 +136,22 @@ def test_ranges_and_names():
     assert sweep.point_name({"gamma_dot": 1e20}) == "gamma_dot=1e20"
 
 
+def test_the_documented_sweep_file_reference_holds(tmp_path):
+    text = sweep.__doc__.split("Sweep file reference::")[1].split("\n\n")[1]
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    text = text.replace("cross_beta0.5.yaml", os.path.join(root, "configs", "cross_beta0.5.yaml"))
+    (tmp_path / "sweep.yaml").write_text(text)
+    sw = sweep.load_sweep(tmp_path / "sweep.yaml")
+    assert dict(sw.axes) == {"phi": (0.70, 0.72, 0.74), "gamma_dot": (1e-3, 1e-4, 1e-5),
+                             "shape.beta": (0.25, 0.5, 0.75, 1.0), "seed": (1, 2, 3, 4)}
+    assert (sw.combine, sw.ladder, sw.workers, sw.threads_per_worker, sw.retries) == \
+        ("grid", None, None, 1, 1)
+    points = sweep.sweep_points(sw)
+    assert len(points) == 3 * 3 * 4 * 4 and all(p.config is not None for p in points)
+    assert points[0].name == "phi=0.7_gamma_dot=0.001_shape.beta=0.25_seed=1"
+    assert points[-1].config.shape["beta"] == 1.0 and points[-1].config.N == 512
+
+
 def test_grid_zip_and_ladder_chains(tmp_path):
     grid = sweep.sweep_points(sweep.load_sweep(
         {"base": TINY, "axes": {"phi": [0.5, 0.6], "gamma_dot": [0.01, 0.005]},

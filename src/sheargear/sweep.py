@@ -1562,8 +1562,8 @@ def sweep_command(sweep_file, dry, force, scheduler, scheduler_file, workers,
 
     \b
     Example:
-      sheargear sweep configs/sweep_demo.yaml --dry-run
-      sheargear sweep configs/sweep_demo.yaml --workers 2
+      sheargear sweep sweep.yaml --dry-run
+      sheargear sweep sweep.yaml --workers 2 --threads-per-worker 2
       sheargear sweep sweep.yaml --scheduler tcp://192.168.1.5:8786
 
     Exit codes: 0 every point done, 1 some point failed, 2 a bad sweep file or a refused
