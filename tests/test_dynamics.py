@@ -121,7 +121,7 @@ SCRIPT = textwrap.dedent("""
     import hashlib, sys
     sys.path.insert(0, {tests!r})
     from conftest import make_sim
-    sim = make_sim("cross0.5", N=150, phi=0.72, gamma_dot=1e-2, seed=11)
+    sim = make_sim("cross0.5", N=150, phi=0.72, gamma_dot=1e-2, seed=11, **{kw})
     sim.run(300)
     m = sim.measure()
     h = hashlib.sha256(sim.pos.tobytes() + m["forces"].tobytes() + m["stress"].tobytes())
@@ -129,9 +129,10 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
-def test_same_result_on_one_and_two_threads(warm):
+@pytest.mark.parametrize("kw", ["{}", "dict(integrator='adaptive', dt=0.3, tol=1e-3)"])
+def test_same_result_on_one_and_two_threads(warm, kw):
     out = []
-    script = SCRIPT.format(tests=os.path.dirname(__file__))
+    script = SCRIPT.format(tests=os.path.dirname(__file__), kw=kw)
     for threads in ("1", "2"):
         env = dict(os.environ, NUMBA_NUM_THREADS=threads)
         res = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,

@@ -17,7 +17,8 @@ below is measured in it.
     strain: 100.0           # total strain gamma_max; required iff gamma_dot > 0
     time: 1000.0            # total time [t0]; required iff gamma_dot = 0, forbidden otherwise
     dt: 0.02                # step [t0], in (0, stability_bound]; default 0.02 (paper)
-    integrator: heun        # one of dynamics.INTEGRATORS (euler, heun); default heun (paper)
+    integrator: heun        # one of dynamics.INTEGRATORS (euler, heun, adaptive); default
+                            # heun (paper); adaptive: embedded Heun-Euler, dt = largest step
     transient: 10.0         # [clock] discarded before sampling, in [0, total); default 10 %
     sample_interval: 0.01   # [clock] between samples, one step .. total; default below
     snapshot_interval: 1.0  # [clock] between configuration snapshots; null or 0 = none
@@ -25,6 +26,7 @@ below is measured in it.
     output: run.h5          # HDF5 output path, non-empty; default run.h5
     threads: 0              # numba threads, integer >= 0; 0 = all cores; default 0
     skin: null              # neighbour-list skin [D] > 0; null = engine default
+    tol: null               # adaptive only: local error per step [D] > 0; null = default
     checkpoint: {strain: 1.0, minutes: 10.0}   # every this much [clock] and wall minutes;
                                                # both > 0, .inf disables that trigger
 
@@ -82,6 +84,7 @@ import numpy as np
 import yaml
 
 from . import dynamics, shapes
+from .adaptive import TICKS
 from .box import box_length
 from .shapes import MISSING, Shape, ShapeError
 from .system import Species, System, species_counts
@@ -93,7 +96,7 @@ __all__ = [
 
 TOP_KEYS = ("shape", "mixture", "N", "phi", "gamma_dot", "strain", "time", "dt", "integrator",
             "transient", "sample_interval", "snapshot_interval", "seed", "output", "threads",
-            "skin", "checkpoint")
+            "skin", "tol", "checkpoint")
 _REQUIRED = ("shape", "N", "phi", "gamma_dot")  # plus strain or time, decided by gamma_dot
 _MIXTURE_KEYS = ("D", "fraction")
 _CHECKPOINT_KEYS = ("strain", "minutes")
@@ -579,8 +582,11 @@ def _validate(raw) -> "RunConfig":
                           f"{_min_box(shape, mixture):.4g} D (twice the particle extent); "
                           f"use N >= {min_particles(shape, mixture, phi)} at phi = {phi:g}")
 
-    per_step = gamma_dot * dt if shearing else dt
-    step_name = "gamma_dot*dt" if shearing else "dt"
+    # the adaptive scheme counts its clock in ticks of dt / adaptive.TICKS (dt = largest step)
+    tick = dt / TICKS if integrator == "adaptive" else dt
+    per_step = gamma_dot * tick if shearing else tick
+    step_name = ("gamma_dot*dt" if shearing else "dt") + (
+        f"/{TICKS}, the adaptive tick" if integrator == "adaptive" else "")
     if "transient" in raw:
         transient = _real("transient", raw["transient"], f"a number in [0, {total:g})")
         if not 0.0 <= transient < total:
@@ -620,6 +626,15 @@ def _validate(raw) -> "RunConfig":
             raise ConfigError("skin", raw["skin"],
                               "must be a number > 0 [D], or null for the engine default")
 
+    tol = raw.get("tol")
+    if tol is not None:
+        tol = _real("tol", tol, "a number > 0 [D] (adaptive local error tolerance), or null")
+        if not tol > 0.0:
+            raise ConfigError("tol", raw["tol"], "must be a number > 0 [D], or null for the "
+                              "default")
+        if integrator != "adaptive":
+            raise ConfigError("tol", raw["tol"], "only applies to integrator: adaptive")
+
     checkpoint = raw.get("checkpoint")
     if checkpoint is None:
         checkpoint = {}
@@ -647,7 +662,8 @@ def _validate(raw) -> "RunConfig":
         strain=total if shearing else None, time=None if shearing else total,
         dt=dt, integrator=integrator, transient=transient, sample_interval=sample_interval,
         snapshot_interval=snapshot_interval, seed=seed, output=output, threads=threads,
-        skin=skin, checkpoint_strain=checkpoint_strain, checkpoint_minutes=checkpoint_minutes,
+        skin=skin, tol=tol, checkpoint_strain=checkpoint_strain,
+        checkpoint_minutes=checkpoint_minutes,
     )
 
 
@@ -699,6 +715,7 @@ class RunConfig:
     output: str = DEFAULT_OUTPUT
     threads: int = 0
     skin: float | None = None
+    tol: float | None = None
     checkpoint_strain: float = 1.0
     checkpoint_minutes: float = DEFAULT_CHECKPOINT_MINUTES
 
@@ -728,8 +745,10 @@ class RunConfig:
 
     @property
     def per_step(self) -> float:
-        """Clock advance of one step: gamma_dot*dt, or dt when gamma_dot = 0."""
-        return self.gamma_dot * self.dt if self.gamma_dot > 0.0 else self.dt
+        """Clock advance of one step: gamma_dot*dt, or dt when gamma_dot = 0 (for the adaptive
+        scheme, a "step" is one tick of dt / adaptive.TICKS)."""
+        tick = self.dt / TICKS if self.integrator == "adaptive" else self.dt
+        return self.gamma_dot * tick if self.gamma_dot > 0.0 else tick
 
     def steps(self, amount: float) -> int:
         """Whole steps nearest to `amount` [clock] (how every interval becomes a period)."""
@@ -789,6 +808,7 @@ class RunConfig:
             "output": self.output,
             "threads": self.threads,
             "skin": self.skin,
+            "tol": self.tol,
             "checkpoint": {"strain": self.checkpoint_strain, "minutes": self.checkpoint_minutes},
         })
         return d

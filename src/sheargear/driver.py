@@ -155,7 +155,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     total, every_sample = config.n_steps, config.sample_steps
     every_snap, every_ckpt = config.snapshot_steps, config.checkpoint_steps or total
     kw = dict(gamma_dot=config.gamma_dot, dt=config.dt, integrator=config.integrator,
-              skin=config.skin)
+              skin=config.skin, tol=config.tol)
     try:
         if mode == "resume":
             if not output.is_writable(path):

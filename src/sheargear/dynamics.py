@@ -23,7 +23,8 @@ from .neighbours import build, needs_rebuild
 
 EULER = 0
 HEUN = 1
-INTEGRATORS = {"euler": EULER, "heun": HEUN}
+ADAPTIVE = 2  # embedded Heun-Euler with error control: adaptive.advance_adaptive
+INTEGRATORS = {"euler": EULER, "heun": HEUN, "adaptive": ADAPTIVE}
 
 # advance() status codes
 OK = 0

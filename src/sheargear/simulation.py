@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import dynamics
+from . import adaptive, dynamics
 from .box import box_strain
 from .contacts import N_EXT, N_SLOT, contact_list, pair_kind, update_world
 from .initial import random_state
@@ -71,15 +71,24 @@ class Simulation:
     """A System stepped by Eqs. (13)-(14) under steady shear gamma_dot [1/t0]."""
 
     def __init__(self, system, gamma_dot, dt=0.02, integrator="heun", seed=None, pos=None,
-                 step=0, skin=None):
+                 step=0, skin=None, tol=None):
+        """dt [t0] is the step, or for integrator="adaptive" the largest step, with time then
+        counted in ticks of dt / adaptive.TICKS (step counts and .dt are in ticks); tol [D] is
+        the adaptive scheme's local error tolerance (default adaptive.DEFAULT_TOL)."""
         if system.L <= min_box_length(system):
             raise BoxTooSmall(f"box length L = {system.L:.4g} is not larger than twice the "
                               f"particle extent (4 R_max = {min_box_length(system):.4g})")
         self.system = system
         self.gamma_dot = float(gamma_dot)
-        self.dt = float(dt)
         self.integrator = integrator
         self._code = dynamics.INTEGRATORS[integrator]
+        self.adaptive = self._code == dynamics.ADAPTIVE
+        self.dt_max = float(dt)
+        self.dt = self.dt_max / adaptive.TICKS if self.adaptive else self.dt_max
+        self.tol = float(adaptive.DEFAULT_TOL if tol is None else tol)
+        # adaptive controller state: ticks per step (start at dt_max / 16), force evaluations,
+        # rejected steps; fixed-step schemes count their force evaluations in [1]
+        self._actl = np.array([adaptive.TICKS // 16, 0, 0], dtype=np.int64)
         free = 0.5 * system.L - 2.0 * system.R_max  # the list cut must stay below L/2
         self.skin = float(min(DEFAULT_SKIN if skin is None else skin, 0.999 * free))
         self.step_count = int(step)
@@ -92,6 +101,7 @@ class Simulation:
                       np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 4)))
         update_world(self.pos, system.body, system.n_arms, self.world, self._work[5])
         self._ints = np.array([-1, 0, 0, 0], dtype=np.int64)
+        self._err = np.zeros(N)
         # the pair kernel: disks and one-arm particles get specialised paths (same results)
         self._kind = pair_kind(system.body, system.n_arms)
         self._allocate(max(16, 8 * N))
@@ -139,16 +149,39 @@ class Simulation:
         s = self.system
         done = 0
         while done < n_steps:
+            if self.adaptive:
+                status, k = adaptive.advance_adaptive(
+                    self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
+                    self._work, self._err, self._ints, self._actl, s.L, self.gamma_dot,
+                    self.dt, self.tol, self.skin, self.step_count, n_steps - done, self._kind)
+                done += k
+                self.step_count += k
+                if status == dynamics.OVERFLOW:
+                    self._grow()
+                elif status == dynamics.UNSTABLE:
+                    raise Unstable(self.step_count, self.strain, int(self._ints[3]))
+                continue
             status, k = dynamics.advance(
                 self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
                 self._work, self._ints, s.L, self.gamma_dot, self.dt, self.skin, self._code,
                 self.step_count, n_steps - done, check_every, self._kind)
             done += k
             self.step_count += k
+            self._actl[1] += k * (2 if self._code == dynamics.HEUN else 1)
             if status == dynamics.OVERFLOW:
                 self._grow()
             elif status == dynamics.UNSTABLE:
                 raise Unstable(self.step_count, self.strain, int(self._ints[3]))
+
+    @property
+    def force_evaluations(self):
+        """Force evaluations so far (two per Heun step; rejected adaptive tries count)."""
+        return int(self._actl[1])
+
+    @property
+    def rejected_steps(self):
+        """Adaptive steps rejected and retried shorter."""
+        return int(self._actl[2])
 
     def _ensure_list(self):
         s = self.system

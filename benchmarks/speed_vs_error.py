@@ -1,0 +1,227 @@
+"""Work-precision study: trajectory and steady-state errors against force evaluations and wall
+time, for Euler, Heun at fixed dt and the adaptive embedded Heun-Euler scheme.
+
+    python benchmarks/speed_vs_error.py              # the study in README "Performance"
+    python benchmarks/speed_vs_error.py --quick      # minutes: fewer settings, shorter ramps
+
+Two error measures, both from the same sheared dense starting state of each scene:
+1. trajectory: positions and angles after a fixed strain, against Heun dt = 0.001 (max and rms
+   displacement [D] and angle [rad] errors);
+2. steady state: p/gamma_dot, Z, -<theta_dot>/gamma_dot, S2 (S4 for 4-fold shapes) over a
+   strain ramp, with block-averaging error bars, against the paper's Heun dt = 0.02, and
+   whether every observable agrees within the combined error (|a - b| <= 2 sqrt(ea^2 + eb^2)).
+Writes benchmarks/results/speed_vs_error.json and .md, and speed_vs_error.png when matplotlib
+is there. Force evaluations are counted by the engine (Simulation.force_evaluations).
+"""
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+
+from sheargear import shapes
+from sheargear.observables import sample
+from sheargear.order import order_parameter
+from sheargear.simulation import Simulation
+from sheargear.statistics import block_average, jackknife_blocks
+from sheargear.system import Species, System
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+RESULTS = os.path.join(HERE, "results")
+
+SCENES = {
+    "cross0.5_phi0.65": (lambda: shapes.cross(4.0, beta=0.5), (Species(),), 0.65),
+    "cross0.5_phi0.78": (lambda: shapes.cross(4.0, beta=0.5), (Species(),), 0.78),
+    "rods4_phi0.85": (lambda: shapes.rod(4.0), (Species(1.0, 0.5), Species(1.4, 0.5)), 0.85),
+}
+
+
+def machine():
+    model = platform.machine()
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores"
+
+
+def settings(quick):
+    fixed = [("euler", 0.01), ("euler", 0.02), ("heun", 0.02), ("heun", 0.05), ("heun", 0.1),
+             ("heun", 0.2)]
+    if not quick:
+        fixed = [("euler", 0.005)] + fixed[:2] + [("heun", 0.005), ("heun", 0.01)] + fixed[2:]
+    tols = [1e-3, 1e-2] if quick else [1e-4, 1e-3, 3e-3, 1e-2, 3e-2]
+    return [dict(integrator=i, dt=dt) for i, dt in fixed] + [
+        dict(integrator="adaptive", dt=dtmax, tol=tol) for tol in tols for dtmax in (0.5,)]
+
+
+def label(s):
+    if s["integrator"] == "adaptive":
+        return f"adaptive tol={s['tol']:g} dt<={s['dt']:g}"
+    return f"{s['integrator']} dt={s['dt']:g}"
+
+
+def prepared_state(scene, N, gamma_dot, seed=1):
+    make, mixture, phi = SCENES[scene]
+    system = System(make(), mixture, N=N, phi=phi)
+    sim = Simulation(system, gamma_dot=1e-2, seed=seed)
+    sim.run(int(round(1.0 / (1e-2 * 0.02))))  # strain 1 at a fast rate
+    sim = Simulation(system, gamma_dot=gamma_dot, pos=sim.pos)
+    sim.run(int(round(0.2 / (gamma_dot * 0.02))))  # strain 0.2 at the study's rate
+    return system, sim.pos.copy()
+
+
+def make_sim(system, pos, gamma_dot, s):
+    kw = dict(tol=s["tol"]) if s["integrator"] == "adaptive" else {}
+    return Simulation(system, gamma_dot=gamma_dot, dt=s["dt"], integrator=s["integrator"],
+                      pos=pos, **kw)
+
+
+def advance_strain(sim, strain):
+    sim.run(int(round(strain / (sim.gamma_dot * sim.dt))))
+
+
+def trajectory_errors(system, pos, gamma_dot, strain, setups):
+    ref = make_sim(system, pos, gamma_dot, dict(integrator="heun", dt=0.001))
+    advance_strain(ref, strain)
+    L = system.L
+    out = []
+    for s in setups:
+        sim = make_sim(system, pos, gamma_dot, s)
+        t = time.perf_counter()
+        advance_strain(sim, strain)
+        wall = time.perf_counter() - t
+        d = sim.pos[:, :2] - ref.pos[:, :2]
+        d -= L * np.round(d / L)  # the same particle may sit at opposite edges
+        dr = np.hypot(d[:, 0], d[:, 1])
+        dth = np.angle(np.exp(1j * (sim.pos[:, 2] - ref.pos[:, 2])))
+        out.append(dict(setting=label(s), **s, force_evals=sim.force_evaluations, wall=wall,
+                        max_dr=float(dr.max()), rms_dr=float(np.sqrt((dr**2).mean())),
+                        max_dtheta=float(np.abs(dth).max()),
+                        rms_dtheta=float(np.sqrt((dth**2).mean()))))
+    return out
+
+
+def steady_observables(system, pos, gamma_dot, strain, every, s, fourfold):
+    sim = make_sim(system, pos, gamma_dot, s)
+    n = int(round(strain / every))
+    steps = int(round(every / (gamma_dot * sim.dt)))
+    rows = []
+    t = time.perf_counter()
+    for _ in range(n):
+        sim.run(steps)
+        rows.append(sample(sim))
+    wall = time.perf_counter() - t
+    x = {k: np.array([r[k] for r in rows]) for k in rows[0]}
+    m = 4 if fourfold else 2
+    res = {}
+    for name, series in (("p_over_gamma_dot", x["pressure"] / gamma_dot), ("Z", x["Z"]),
+                         ("rotation", -x["theta_dot"])):
+        b = block_average(series)
+        res[name] = (b.mean, b.stderr)
+    jk = jackknife_blocks(lambda c, s_: np.hypot(c, s_), x[f"cos{m}"], x[f"sin{m}"])
+    res[f"S{m}"] = (float(jk.value), float(jk.stderr))
+    return dict(setting=label(s), **s, force_evals=sim.force_evaluations, wall=wall,
+                observables=res)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--N", type=int, default=256)
+    ap.add_argument("--gamma-dot", type=float, nargs="+", default=[1e-4])
+    ap.add_argument("--strain", type=float, default=None, help="steady-state ramp per setting")
+    ap.add_argument("--scenes", nargs="+", default=list(SCENES))
+    args = ap.parse_args()
+    strain = args.strain or (1.0 if args.quick else 6.0)
+    setups = settings(args.quick)
+    report = dict(machine=machine(), N=args.N, strain=strain, scenes={})
+    for scene in args.scenes:
+        for gd in args.gamma_dot:
+            t0 = time.perf_counter()
+            system, pos = prepared_state(scene, args.N, gd)
+            fourfold = system.shape.C < 1e-9
+            traj = trajectory_errors(system, pos, gd, 0.002 if args.quick else 0.005,
+                                     [s for s in setups if s["dt"] <= 0.5])
+            steady = [steady_observables(system, pos, gd, strain, 0.01, s, fourfold)
+                      for s in setups]
+            ref = next(r for r in steady if r["setting"] == "heun dt=0.02")
+            for r in steady:
+                ok = True
+                for k, (v, e) in r["observables"].items():
+                    rv, re_ = ref["observables"][k]
+                    ok &= abs(v - rv) <= 2 * np.hypot(e, re_)
+                r["agrees_with_reference"] = bool(ok)
+                r["force_eval_ratio"] = ref["force_evals"] / r["force_evals"]
+            key = f"{scene}_gd{gd:g}"
+            report["scenes"][key] = dict(trajectory=traj, steady=steady,
+                                         seconds=time.perf_counter() - t0)
+            best = max((r for r in steady if r["agrees_with_reference"]),
+                       key=lambda r: r["force_eval_ratio"])
+            print(f"{key}: fastest setting within error bars of Heun dt=0.02: "
+                  f"{best['setting']} ({best['force_eval_ratio']:.1f}x fewer force evaluations)")
+    os.makedirs(RESULTS, exist_ok=True)
+    with open(os.path.join(RESULTS, "speed_vs_error.json"), "w") as fh:
+        json.dump(report, fh, indent=1)
+    write_markdown(report)
+    plot(report)
+
+
+def write_markdown(report):
+    lines = [f"# Work-precision study\n\nMachine: {report['machine']}; N = {report['N']}; "
+             f"steady-state ramp: strain {report['strain']:g} per setting.\n"]
+    for key, sc in report["scenes"].items():
+        lines.append(f"\n## {key}\n\n| setting | force evals | wall [s] | max dr [D] | "
+                     "rms dr [D] | max dtheta |\n|---|---|---|---|---|---|")
+        for r in sc["trajectory"]:
+            lines.append(f"| {r['setting']} | {r['force_evals']} | {r['wall']:.2f} | "
+                         f"{r['max_dr']:.2e} | {r['rms_dr']:.2e} | {r['max_dtheta']:.2e} |")
+        names = list(sc["steady"][0]["observables"])
+        lines.append("\n| setting | force evals | x fewer than Heun 0.02 | " +
+                     " | ".join(names) + " | within errors |")
+        lines.append("|---" * (len(names) + 4) + "|")
+        for r in sc["steady"]:
+            obs = " | ".join(f"{v:.4g} ± {e:.2g}" for v, e in r["observables"].values())
+            lines.append(f"| {r['setting']} | {r['force_evals']} | "
+                         f"{r['force_eval_ratio']:.1f} | {obs} | "
+                         f"{'yes' if r['agrees_with_reference'] else 'NO'} |")
+    with open(os.path.join(RESULTS, "speed_vs_error.md"), "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+
+
+def plot(report):
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib not installed: no plot (pip install matplotlib)")
+        return
+    keys = list(report["scenes"])
+    fig, axes = plt.subplots(2, len(keys), figsize=(4.5 * len(keys), 7), squeeze=False)
+    for c, key in enumerate(keys):
+        tr = report["scenes"][key]["trajectory"]
+        for fam, mk in (("euler", "s"), ("heun", "o"), ("adaptive", "^")):
+            rs = [r for r in tr if r["integrator"] == fam]
+            if not rs:
+                continue
+            for row, xk in ((0, "force_evals"), (1, "wall")):
+                ax = axes[row, c]
+                ax.loglog([r[xk] for r in rs], [max(r["max_dr"], 1e-16) for r in rs], mk + "-",
+                          label=fam)
+                ax.set_xlabel("force evaluations" if xk == "force_evals" else "wall time [s]")
+                ax.set_ylabel("max displacement error [D]")
+        axes[0, c].set_title(key)
+        axes[0, c].legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(RESULTS, "speed_vs_error.png"), dpi=90)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,149 @@
+"""the adaptive integrator: an embedded Heun-Euler pair with local error control.
+
+Each step is a Heun step (the paper's scheme, the same kernels as dynamics.advance); the
+difference between its Euler and Heun results, dt |v(r~) - v(r)| / 2, estimates the local error
+of the Euler solution, in D for displacements and, times the particle's bounding radius R_i,
+for rotations. A step whose largest error exceeds tol [D] is rejected and retried shorter; an
+accepted one sets the next step from (tol / err)^(1/2) (first-order estimate), growing at most
+2x per step and never beyond dt_max, the stability-bounded largest step.
+
+Time is counted in integer ticks of dt_max / TICKS, so that strain = ticks x gamma_dot x tick
+exactly and the Lees-Edwards offset comes from an integer counter as in the fixed-step
+schemes; steps are whole numbers of ticks, clipped so that runs land exactly on sample and
+checkpoint times.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from ._jit import JIT, PJIT
+from .box import box_strain
+from .contacts import P_R, arm_world, gather, pair_forces
+from .dynamics import OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct, _stage_predict
+from .dynamics import velocity
+from .neighbours import build, needs_rebuild
+
+TICKS = 4096          # ticks per dt_max
+DEFAULT_TOL = 1e-3    # [D] local error per step; see benchmarks/speed_vs_error.py
+SAFETY = 0.9
+GROW_MAX = 2.0
+SHRINK_MIN = 0.2
+# actl (3,) int64 carried between calls: [ticks per step now, force evaluations, rejected steps]
+
+
+@njit(**PJIT)
+def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
+                 trig, err):
+    """err_i = dt/2 max(|v2 - v1|, R_i |w2 - w1|): the Euler-Heun difference of particle i."""
+    for i in prange(pred.shape[0]):
+        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+        vx, vy, w = velocity(i, pred, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2], trig[i, 3])
+        ex = vx - vel[i, 0]
+        ey = vy - vel[i, 1]
+        et = pdata[i, P_R] * abs(w - vel[i, 2])
+        err[i] = 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
+
+
+@njit(**JIT)
+def _ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, step, k, strain_per_tick,
+                 k_last):
+    """dynamics.ensure_list for a coming step of k ticks (the last one had k_last)."""
+    nbr_start, nbr_j, rev_start, rev_k = lists
+    grow = (k / max(k_last, 1)) ** 2
+    if ints[0] >= 0 and not needs_rebuild(u2[:, 0].max(), grow * u2[:, 1].max(),
+                                          (step + k - ints[1]) * abs(strain_per_tick),
+                                          pdata[:, 1].max(), skin):
+        return True
+    got = build(pos, pdata[:, 1].copy(), skin, L, offset, nbr_start, nbr_j, rev_start, rev_k)
+    if got < 0:
+        ints[0] = -1
+        ints[3] = -got
+        return False
+    ints[0] = got
+    ints[1] = step
+    ints[2] += 1
+    u[:] = 0.0
+    u2[:, 0] = 0.0
+    return True
+
+
+@njit(**JIT)
+def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
+                     L, gamma_dot, tick, tol, skin, step, n_ticks, kind):
+    """Advance by exactly n_ticks ticks of adaptive Heun-Euler steps (see module docstring).
+
+    Arrays as in dynamics.advance; err (N,) scratch; actl (3,) the controller state.
+    Returns (status, ticks done).
+    """
+    nbr_start, nbr_j, rev_start, rev_k = lists
+    pslot, pext = slots
+    vel, pred, world_pred, u, u2, trig = work
+    spt = gamma_dot * tick
+    done = 0
+    k_last = actl[0]
+    have_v1 = False
+    while done < n_ticks:
+        now = step + done
+        k = min(actl[0], n_ticks - done, TICKS)
+        if k < 1:
+            k = 1
+        offset = box_strain(now, spt) * L
+        if not have_v1:
+            if not _ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, now, k, spt,
+                                k_last):
+                return OVERFLOW, done
+            pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot,
+                        pext, False, kind)
+            actl[1] += 1
+        dt = k * tick
+        offset_new = box_strain(now + k, spt) * L
+        # stage 1 velocities come from the state's forces: recomputed only after an accepted step
+        if not have_v1:
+            _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                           gamma_dot, L, dt, vel, pred, world_pred, trig)
+            have_v1 = True
+        else:
+            _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
+        pair_forces(pred, world_pred, body, pdata, n_arms, nbr_start, nbr_j, L, offset_new,
+                    pslot, pext, False, kind)
+        actl[1] += 1
+        _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
+                     trig, err)
+        e = err.max() / tol
+        if not np.isfinite(e):
+            ints[3] = _first_non_finite(pred)
+            return UNSTABLE, done
+        if e > 1.0 and k > 1:
+            actl[2] += 1
+            fac = max(SHRINK_MIN, SAFETY / np.sqrt(e))
+            actl[0] = max(1, int(k * fac))
+            continue
+        _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                       gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, trig, True)
+        done += k
+        have_v1 = False
+        k_last = k
+        fac = GROW_MAX if e == 0.0 else min(GROW_MAX, max(SHRINK_MIN, SAFETY / np.sqrt(e)))
+        # a step clipped to land on an event does not shrink the controller's step
+        if k == actl[0]:
+            actl[0] = min(TICKS, max(1, int(k * fac)))
+    bad = _first_non_finite(pos)
+    if bad >= 0:
+        ints[3] = bad
+        return UNSTABLE, done
+    return OK, done
+
+
+@njit(**PJIT)
+def _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig):
+    """The predictor r + dt v(r) again, for a shorter retry of a rejected step."""
+    for i in prange(pos.shape[0]):
+        pred[i, 0] = pos[i, 0] + dt * vel[i, 0]
+        pred[i, 1] = pos[i, 1] + dt * vel[i, 1]
+        th = pos[i, 2] + dt * vel[i, 2]
+        pred[i, 2] = th
+        c = np.cos(th)
+        sn = np.sin(th)
+        trig[i, 2] = c
+        trig[i, 3] = sn
+        arm_world(body[i], n_arms[i], c, sn, world_pred[i])

@@ -1,0 +1,74 @@
+"""the adaptive embedded Heun-Euler scheme: exact clock, error control, determinism."""
+
+import numpy as np
+import pytest
+from conftest import BIDISPERSE, make_sim
+
+from sheargear import adaptive
+from sheargear.simulation import Simulation
+
+
+@pytest.fixture(scope="module")
+def dense_state(warm):
+    base = make_sim("cross0.5", N=60, phi=0.72, gamma_dot=1e-2)
+    base.run(1500)
+    return base.system, base.pos.copy()
+
+
+def test_clock_is_exact_integer_ticks(dense_state):
+    system, pos = dense_state
+    sim = Simulation(system, gamma_dot=1e-3, dt=0.3, integrator="adaptive", pos=pos, tol=1e-3)
+    assert sim.dt == 0.3 / adaptive.TICKS
+    sim.run(12345)
+    sim.run(1)
+    assert sim.step_count == 12346
+    assert sim.strain == 12346 * 1e-3 * (0.3 / adaptive.TICKS)
+    assert sim.force_evaluations >= 2
+
+
+def test_error_falls_with_tolerance_and_matches_heun(dense_state):
+    system, pos = dense_state
+    T = 2.0  # [t0]
+
+    def final(integrator, dt, tol=None):
+        sim = Simulation(system, gamma_dot=1e-2, dt=dt, integrator=integrator, pos=pos, tol=tol)
+        sim.run(int(round(T / sim.dt)))
+        return sim
+
+    ref = final("heun", 0.0005).pos
+    errs, evals = [], []
+    for tol in (1e-2, 1e-4, 1e-6):
+        sim = final("adaptive", 0.25, tol)
+        d = np.abs(sim.pos - ref)
+        errs.append(d.max())
+        evals.append(sim.force_evaluations)
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[2] < 1e-4
+    assert evals[0] < evals[1] < evals[2]
+
+
+def test_loose_tolerance_reaches_the_stability_limit_without_blowing_up(dense_state):
+    system, pos = dense_state
+    sim = Simulation(system, gamma_dot=1e-4, dt=0.5, integrator="adaptive", pos=pos, tol=1e-1)
+    sim.run(50 * adaptive.TICKS)  # 50 largest steps worth of time
+    m = sim.measure()
+    assert np.all(np.isfinite(sim.pos)) and np.isfinite(m["energy"])
+    assert np.abs(m["forces"][:, :2].sum(0)).max() < 1e-10
+
+
+def test_adaptive_run_through_the_cli(warm, tmp_path):
+    import yaml
+    from click.testing import CliRunner
+
+    from sheargear import output
+    from sheargear.cli import main
+    cfg = dict(shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5,
+               gamma_dot=0.01, dt=0.2, integrator="adaptive", tol=1e-3, strain=0.2,
+               transient=0.05, sample_interval=0.002, snapshot_interval=None, seed=4,
+               output=str(tmp_path / "a.h5"))
+    (tmp_path / "a.yaml").write_text(yaml.safe_dump(cfg))
+    res = CliRunner().invoke(main, ["run", str(tmp_path / "a.yaml"), "-q"])
+    assert res.exit_code == 0, res.output
+    ts = output.read_timeseries(tmp_path / "a.h5")
+    # samples land exactly on the requested strains, whatever steps the controller took
+    assert np.allclose(ts["strain"], np.arange(101) * 0.002, rtol=0, atol=1e-15)
