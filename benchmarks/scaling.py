@@ -63,7 +63,10 @@ def main():
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
     args = ap.parse_args()
     Ns = [n for n in (512, 2048, 8192, 32768, 65536, 131072) if n <= args.max_n]
-    # the memory baseline: the same script at N = 512, without the timed run
+    # the memory baseline: the same script at N = 512, without the timed run. Twice, keeping
+    # the second: a first process may compile (LLVM alone adds ~100 MB of peak RSS), later
+    # ones load the kernels from the cache like every measured N.
+    child(512, 1, time_it=False)
     base = child(512, 1, time_it=False)["maxrss_kb"]
     rows = []
     for N in Ns:

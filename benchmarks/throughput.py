@@ -53,7 +53,8 @@ def machine():
         layer = "not initialised"
     return {"cpu": model, "cores": os.cpu_count(), "numba": numba.__version__,
             "numba_threads": numba.config.NUMBA_NUM_THREADS, "threading_layer": layer,
-            "python": platform.python_version()}
+            "python": platform.python_version(),
+            "load_average_1min": os.getloadavg()[0]}  # other users' work on a shared machine
 
 
 def sheared(system, prep_steps, skin=None):
@@ -154,7 +155,8 @@ def markdown(res):
         "# Heun throughput, N = 512, steady shear",
         "",
         f"Machine: {m['cpu']}, {m['cores']} cores, numba {m['numba']} ({m['threading_layer']}), "
-        f"Python {m['python']}. Shared machine: best of {res['reps']} interleaved repetitions of "
+        f"Python {m['python']}; 1-min load average {m.get('load_average_1min', float('nan')):.1f} "
+        f"at the end (2 cores). Shared machine: best of {res['reps']} interleaved repetitions of "
         f"{res['steps']} steps, after {res['prep_steps']} steps at gamma_dot = 1e-2; timed at "
         "gamma_dot = 1e-4." + (" **Quick run.**" if res["quick"] else ""),
         "",
