@@ -15,6 +15,7 @@ For gamma_dot = 0 (pure relaxation) intervals are in time units instead of strai
 import os
 import signal
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 
@@ -28,6 +29,9 @@ from .simulation import BoxTooSmall, Simulation, Unstable
 from .summary import format_table, summarize, write_csv
 
 COMPLETE, INTERRUPTED, FAILED = "complete", "interrupted", "failed"
+
+# What h5py raises for a file that is not HDF5, truncated or corrupted.
+_UNREADABLE = (OSError, RuntimeError, KeyError, ValueError)
 
 
 class RunError(RuntimeError):
@@ -50,21 +54,41 @@ def summary_path(path):
     return root + ".summary.csv"
 
 
+def _can_create_in(d):
+    """Can a file be created in directory d? Tried, not asked: os.access answers yes to root
+    in a read-only directory and for pseudo file systems such as /proc."""
+    if not os.access(d, os.W_OK | os.X_OK):
+        return False
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".sheargear-probe-", dir=d)
+    except OSError:
+        return False
+    os.close(fd)
+    os.unlink(probe)
+    return True
+
+
 def _check_output(config, resume, force):
     """What to do with the output path: 'new' or 'resume'; raise ConfigError otherwise."""
     path = str(config.output)
     d = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(d):
         raise ConfigError("output", path, f"the directory {d} does not exist")
-    if not os.access(d, os.W_OK):
+    if not _can_create_in(d):
         raise ConfigError("output", path, f"the directory {d} is not writable")
+    if os.path.isdir(path):
+        raise ConfigError("output", path, "is a directory; give a file path such as run.h5")
+    if os.path.isdir(summary_path(path)):
+        raise ConfigError("output", path, f"its summary CSV {summary_path(path)} would "
+                          "overwrite a directory; choose another output")
     if not os.path.exists(path):
         return "new"
     try:
         attrs = output.read_attrs(path)
-    except OSError:
-        raise ConfigError("output", path, "exists and is not a sheargear HDF5 file; "
-                          "choose another output (it is never overwritten)") from None
+    except _UNREADABLE:
+        raise ConfigError("output", path, "exists and cannot be read as a sheargear HDF5 file "
+                          "(another file, or a corrupted one); choose another output (it is "
+                          "never overwritten)") from None
     if "sheargear_version" not in attrs:
         raise ConfigError("output", path, "exists and is not a sheargear run file; "
                           "choose another output (it is never overwritten)")
@@ -73,29 +97,58 @@ def _check_output(config, resume, force):
         return "new"
     if resume and status != COMPLETE:
         _check_same_config(config, attrs, path)
-        output.read_checkpoint(path)  # raises CorruptCheckpoint
         return "resume"
     if status == COMPLETE:
         raise ConfigError("output", path, "holds a complete run; use --force to overwrite it "
                           "or choose another output")
-    raise ConfigError("output", path, "holds an interrupted run; use --resume to continue it "
-                      "or --force to start over")
+    raise ConfigError("output", path, f"holds an unfinished run (status {status!r}); use "
+                      "--resume to continue it or --force to start over")
 
 
 def _check_same_config(config, attrs, path):
     import yaml
-    stored = yaml.safe_load(attrs["config"])
     from .config import load_config
     try:
+        stored = yaml.safe_load(attrs["config"])
         old = load_config(stored).result_key()
-    except ConfigError as e:
-        raise ConfigError("output", path, f"its stored config is invalid ({e})") from None
+    except (KeyError, TypeError, yaml.YAMLError, ConfigError) as e:
+        raise ConfigError("output", path, f"corrupted: its stored config cannot be read "
+                          f"({' '.join(str(e).split())}); use --force to start over") from None
     new = config.result_key()
     diff = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
     if diff:
         what = ", ".join(f"{k}: {old.get(k)!r} there, {new.get(k)!r} here" for k in diff)
         raise ConfigError("output", path, f"its checkpoint is from another config ({what}); "
                           "use --force to start over or choose another output")
+
+
+def _checkpoint_to_resume(config, system, path):
+    """The output's last checkpoint (None if it has none), checked against the run before
+    anything is written: ConfigError when it cannot be read or cannot be this run's."""
+    def corrupted(why):
+        return ConfigError("output", path, f"corrupted checkpoint: {why}; use --force to "
+                           "start over")
+    try:
+        ck = output.read_checkpoint(path)
+    except output.CorruptCheckpoint as e:
+        raise corrupted(str(e).removeprefix(f"{path}: ")) from None
+    if ck is None:
+        return None
+    pos, step = ck["pos"], ck["step"]
+    if pos.shape != (system.N, 3):
+        raise corrupted(f"positions of shape {pos.shape}, not ({system.N}, 3)")
+    # outside the box the cell lists of the kernels would index out of bounds
+    if not (np.all(pos[:, :2] >= 0.0) and np.all(pos[:, :2] <= system.L)):
+        raise corrupted(f"positions outside the box [0, {system.L:.6g}]^2")
+    if step > config.n_steps:
+        raise corrupted(f"step {step} is beyond the run's {config.n_steps} steps")
+    # a checkpoint at step s holds every sample and snapshot of the steps 0..s
+    snap = config.snapshot_steps
+    expected = (step // config.sample_steps + 1, step // snap + 1 if snap else 0)
+    if (ck["n_samples"], ck["n_snapshots"]) != expected:
+        raise corrupted(f"{ck['n_samples']} samples and {ck['n_snapshots']} snapshots at step "
+                        f"{step}, where the run takes {expected[0]} and {expected[1]}")
+    return ck
 
 
 def _start_state(pos, system):
@@ -156,33 +209,34 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     every_snap, every_ckpt = config.snapshot_steps, config.checkpoint_steps or total
     kw = dict(gamma_dot=config.gamma_dot, dt=config.dt, integrator=config.integrator,
               skin=config.skin, tol=config.tol)
+    # read and checked before the file is touched (a repair below rewrites it)
+    ck = _checkpoint_to_resume(config, system, path) if mode == "resume" else None
     try:
+        if ck is None and initial_pos is not None:
+            sim = Simulation(system, pos=_start_state(initial_pos, system), step=0, **kw)
+        elif ck is None:
+            sim = Simulation(system, seed=config.seed, **kw)
+        else:
+            sim = Simulation(system, pos=ck["pos"], step=ck["step"], **kw)
         if mode == "resume":
             if not output.is_writable(path):
                 output.repair(path)
-            ck = output.read_checkpoint(path)
-            if ck is None:
-                sim = Simulation(system, seed=config.seed, **kw)
-            else:
-                if ck["pos"].shape != (system.N, 3):
-                    raise output.CorruptCheckpoint(f"{path}: checkpoint has the wrong shape")
-                sim = Simulation(system, pos=ck["pos"], step=ck["step"], **kw)
             log(f"resuming {path} at step {sim.step_count} (strain {sim.strain:.6g})")
-        elif initial_pos is not None:
-            sim = Simulation(system, pos=_start_state(initial_pos, system), step=0, **kw)
-        else:
-            sim = Simulation(system, seed=config.seed, **kw)
     except PlacementError as e:
-        raise ConfigError("phi", config.phi, str(e)) from None
+        raise ConfigError("phi", config.phi, f"must be low enough to place the particles at "
+                          f"random without crossing spines ({e.reason}); lower it") from None
     except BoxTooSmall as e:
         raise ConfigError("N", config.N, str(e)) from None
     except output.CorruptCheckpoint as e:
         raise ConfigError("output", path, f"corrupted checkpoint: {e}") from None
     if mode == "new":
         tmp = f"{path}.creating"
-        output.create(tmp, config.to_dict(), system, total)
-        os.replace(tmp, path)
-        output.commit(path, [], [], sim.pos, sim.step_count, 0)
+        try:
+            output.create(tmp, config.to_dict(), system, total)
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
 
     samples, snaps = [], []
     t0 = time.monotonic()
@@ -210,10 +264,14 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         last_ckpt_wall = time.monotonic()
         last_ckpt_step = sim.step_count
 
+    if ck is None:
+        # the first checkpoint holds the step-0 sample and snapshot: a checkpoint at step s
+        # then always holds those of steps 0..s, so a resume never records one twice or never
+        record()
+        commit()
+
     status, caught = COMPLETE, None
     with _Signals() as sigs:
-        if mode == "new":
-            record()
         try:
             while sim.step_count < total:
                 s = sim.step_count

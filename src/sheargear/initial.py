@@ -20,7 +20,16 @@ TRIALS_PER_PARTICLE = 20000
 
 
 class PlacementError(ValueError):
-    """phi too high for random placement without crossing spines."""
+    """phi too high for random placement without crossing spines.
+
+    ``reason`` says how far the placement got ("50 of 64 placed after 1281024 random trials").
+    """
+
+    def __init__(self, phi, placed, N, trials):
+        self.phi, self.placed, self.N, self.trials = phi, placed, N, trials
+        self.reason = f"{placed} of {N} placed after {trials} random trials"
+        super().__init__(f"phi = {phi:g}: could only place {placed} of {N} particles without "
+                         f"crossing spines after {trials} random trials; lower phi")
 
 
 @njit(**JIT)
@@ -121,7 +130,5 @@ def random_state(system, seed, box_strain=0.0):
                               head, nxt, spine_reach)
         spent += used
         if placed < N and (used < len(candidates) or spent > budget):
-            raise PlacementError(
-                f"phi = {system.phi:g}: could only place {placed} of {N} particles without "
-                f"crossing spines after {spent} random trials; lower phi")
+            raise PlacementError(system.phi, placed, N, spent)
     return pos

@@ -11,7 +11,8 @@ Layout (all datasets readable with plain h5py; units in each dataset's "units" a
     /timeseries/<field>  (n_samples,) one per observables.SAMPLE_FIELDS, plus step (int64)
     /snapshots/pos       (n_snapshots, N, 3) [D, D, rad] x, y in [0, L), theta in [-pi, pi)
     /snapshots/strain    (n_snapshots,), /snapshots/step (n_snapshots,) int64
-    /checkpoint/slot0|1  pos (N, 3), meta (4,) int64: step, n_samples, n_snapshots, rebuilds
+    /checkpoint/slot0|1  pos (N, 3), meta (4,) int64: step, n_samples, n_snapshots, rebuilds;
+                         Fletcher-32 checksummed, so a damaged checkpoint fails to read
     /checkpoint/current  (1,) int64: the slot holding the last complete checkpoint (-1: none)
     /summary             attrs: steady-state means and errors (when status is complete)
     /analysis            written by `sheargear analyze`
@@ -102,8 +103,12 @@ def create(path, config_dict, system, n_steps):
         sn.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(256,))
         ck = f.create_group("checkpoint")
         for slot in ("slot0", "slot1"):
-            ck.create_dataset(f"{slot}/pos", shape=(N, 3), dtype="f8")
-            ck.create_dataset(f"{slot}/meta", shape=(4,), dtype="i8")
+            # one checksummed chunk each: damaged bytes fail the read instead of resuming
+            # from plausible garbage
+            ck.create_dataset(f"{slot}/pos", shape=(N, 3), dtype="f8", chunks=(N, 3),
+                              fletcher32=True)
+            ck.create_dataset(f"{slot}/meta", shape=(4,), dtype="i8", chunks=(4,),
+                              fletcher32=True)
         ck.create_dataset("current", data=np.array([-1], dtype=np.int64))
         f.create_group("summary")
 
@@ -173,11 +178,17 @@ def read_checkpoint(path):
                 return None
             pos = f[f"checkpoint/slot{cur}/pos"][...]
             meta = f[f"checkpoint/slot{cur}/meta"][...]
-    except (OSError, KeyError, ValueError) as e:
+            stored = (f["timeseries/step"].shape[0], f["snapshots/step"].shape[0])
+    except (OSError, RuntimeError, KeyError, ValueError) as e:
         raise CorruptCheckpoint(f"{path}: cannot read its checkpoint ({e})") from None
+    if pos.ndim != 2 or pos.shape[1:] != (3,) or meta.shape != (4,):
+        raise CorruptCheckpoint(f"{path}: its checkpoint has datasets of the wrong shape")
     step, n_s, n_p, rebuilds = (int(v) for v in meta)
-    if pos.shape[1:] != (3,) or not np.all(np.isfinite(pos)) or min(step, n_s, n_p) < 0:
+    if not np.all(np.isfinite(pos)) or min(step, n_s, n_p) < 0:
         raise CorruptCheckpoint(f"{path}: its checkpoint holds invalid values")
+    if n_s > stored[0] or n_p > stored[1]:
+        raise CorruptCheckpoint(f"{path}: its checkpoint counts {n_s} samples and {n_p} "
+                                f"snapshots, the file holds {stored[0]} and {stored[1]}")
     return {"pos": pos, "step": step, "n_samples": n_s, "n_snapshots": n_p,
             "rebuilds": rebuilds}
 
@@ -239,8 +250,8 @@ def repair(path):
             elif name.startswith("snapshots/"):
                 data = data[:n_p]
             kw = {}
-            if obj.maxshape[0] is None:
-                kw = dict(maxshape=obj.maxshape, chunks=obj.chunks)
+            if obj.chunks is not None:  # resizable or checksummed: keep its layout
+                kw = dict(maxshape=obj.maxshape, chunks=obj.chunks, fletcher32=obj.fletcher32)
             d = dst.create_dataset(name, data=data, **kw)
             for k, v in obj.attrs.items():
                 d.attrs[k] = v
