@@ -280,7 +280,9 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
                     nxt = min(nxt, (s // every_snap + 1) * every_snap)
                 nxt = min(nxt, last_ckpt_step + every_ckpt)
                 tic = time.monotonic()
-                sim.run(nxt - s, check_every=max(1, nxt - s))
+                # checked every step: a non-finite coordinate carried into the next step's
+                # neighbour-list build would index its cells out of bounds
+                sim.run(nxt - s, check_every=1)
                 elapsed = time.monotonic() - tic
                 # aim at ~0.25 s per chunk: responsive to signals, negligible call overhead
                 if elapsed > 0:
@@ -310,6 +312,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         return RunResult(INTERRUPTED, path, None, sim.step_count - step0, wall, caught)
     ts = output.read_timeseries(path)
     cfg = config.to_dict()
+    cfg.setdefault("strain", None)  # a relaxation has a time instead; the row has both
     transient = config.transient if config.gamma_dot > 0 else 0.0
     row = summarize(ts, cfg, transient)
     row["wall_seconds"] = wall
