@@ -381,7 +381,8 @@ def test_unstable_run_stops_keeping_its_last_checkpoint(warm, one_thread, tmp_pa
     # checkpoints and snapshots every 400 and 200 steps: the last good checkpoint is at step
     # 400; chunks stop at samples (every 20 steps): the poison enters at 600, caught at 601
     assert lines[0] == ("error: the integration went unstable at step 601 (strain 0.1202): "
-                        f"particle 0 has a non-finite coordinate; lower dt; "
+                        f"particle 0 got a non-finite coordinate or moved more than half a "
+                        f"particle width in one step; lower dt; "
                         f"{tmp_path / 'run.h5'} keeps its last checkpoint")
     path = tmp_path / "run.h5"
     assert output.read_attrs(path)["status"] == "failed"
@@ -435,9 +436,6 @@ def _read_lines(proc, timeouts):
     return lines
 
 
-@pytest.mark.xfail(reason="with box.minimum_image_near in contacts.pair_interaction (work in "
-                   "progress) the predictor of a runaway step loops forever: dy - L == dy "
-                   "for |dy| >= 2^53 L", strict=False)
 def test_far_too_large_dt_stops_with_unstable(warm, tmp_path):
     # dt = 50, 150 times the bound, stays finite (contact forces saturate at 1/D_ij): only an
     # absurd dt overflows to a non-finite coordinate, which the step check must catch

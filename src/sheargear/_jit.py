@@ -1,4 +1,35 @@
-"""jit flags, in one place."""
+"""jit flags, in one place, and where compiled kernels are cached."""
+
+import hashlib
+import os
+
+import numba
+
+
+def _kernel_cache_dir():
+    """A cache directory keyed by the source of every kernel module.
+
+    Numba checks only the file of the function it loads from its cache: a cached
+    dynamics.advance keeps running an old contacts.pair_forces inlined into it after
+    contacts.py changes (numba PR #8396 is unmerged). Keying the directory by all kernel
+    sources makes any edit start from a clean cache, so a stale, wrong force can never run.
+    NUMBA_CACHE_DIR, if set, is the base directory.
+    """
+    here = os.path.dirname(os.path.abspath(__file__))
+    h = hashlib.sha256()
+    for name in sorted(os.listdir(here)):
+        if name.endswith(".py"):
+            with open(os.path.join(here, name), "rb") as fh:
+                text = fh.read()
+            if b"njit" in text:
+                h.update(name.encode() + b"\0" + text)
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+        "sheargear")
+    return os.path.join(base, f"numba-{numba.__version__}-{h.hexdigest()[:16]}")
+
+
+numba.config.CACHE_DIR = _kernel_cache_dir()
 
 # error_model="numpy": no Python-style ZeroDivisionError checks in kernels (measured 1.4x on a
 # Heun step); fastmath stays off so that results are IEEE-exact and reproducible.

@@ -41,7 +41,11 @@ def minimum_image_near(dx, dy, L, half_L, offset):
     Compares instead of dividing and flooring (the hot path of the pair forces). It picks the
     same image as minimum_image whenever the choice matters, |separation| < L/2 - 0 (any
     pair within the list cut): the shifts are the same exact multiples of L and offset.
+    A runaway separation (a blown-up predictor, |d| > 2 L, or not finite) takes the floor
+    path instead, where the loops below would never end.
     """
+    if not (abs(dy) < 2.0 * L and abs(dx) < 3.0 * L):
+        return minimum_image(dx, dy, L, offset)
     while dy >= half_L:
         dy -= L
         dx -= offset
@@ -57,18 +61,21 @@ def minimum_image_near(dx, dy, L, half_L, offset):
 
 @njit(inline="always", **JIT)
 def wrap(x, y, L, offset):
-    """Bring a position back into [0, L)^2; crossing y = 0 or L shifts x by the offset."""
-    if y >= L:
-        y -= L
-        x -= offset
-    elif y < 0.0:
-        yn = y + L
-        if yn < L:
-            y = yn
-            x += offset
-        else:
-            # y is a negative round-off of 0: it belongs to this row, no image shift
-            y = 0.0
+    """Bring a position back into [0, L)^2; crossing y = 0 or L shifts x by the offset
+    (once per box crossed: a normal step crosses at most one)."""
+    n = np.floor(y / L)
+    if n != 0.0:
+        yn = y - n * L
+        # y / L rounded across an integer: y = L - ulp (stays), or y = -tiny whose y + L
+        # rounds to L (it belongs to this row at y = 0, no image shift)
+        if yn < 0.0:
+            yn += L
+            n -= 1.0
+        elif yn >= L:
+            yn -= L
+            n += 1.0
+        y = yn
+        x -= n * offset
     x -= np.floor(x / L) * L
     if x >= L:  # floor leaves x == L for a tiny negative x
         x = 0.0

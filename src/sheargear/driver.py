@@ -312,7 +312,6 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         return RunResult(INTERRUPTED, path, None, sim.step_count - step0, wall, caught)
     ts = output.read_timeseries(path)
     cfg = config.to_dict()
-    cfg.setdefault("strain", None)  # a relaxation has a time instead; the row has both
     transient = config.transient if config.gamma_dot > 0 else 0.0
     row = summarize(ts, cfg, transient)
     row["wall_seconds"] = wall

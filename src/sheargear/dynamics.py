@@ -130,6 +130,22 @@ def _first_non_finite(pos):
     return -1
 
 
+# A step that moves a particle (relative to the host flow) by more than this fraction of the
+# smallest width has left the regime where a harmonic contact force is resolved: the step is
+# far beyond the stability bound, even if every number is still finite.
+RUNAWAY = 0.5
+
+
+@njit(**JIT)
+def _runaway(u2, pdata):
+    """The first particle whose last step's non-affine displacement exceeds RUNAWAY D_min."""
+    lim = (RUNAWAY * pdata[:, 0].min()) ** 2
+    for i in range(u2.shape[0]):
+        if u2[i, 1] > lim:
+            return i
+    return -1
+
+
 @njit(**JIT)
 def ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, step, strain_per_step):
     """Rebuild the neighbour list at this step if it may miss a pair; False on overflow."""
@@ -168,8 +184,9 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     build_step, rebuilds, pairs needed on OVERFLOW or the bad particle on UNSTABLE].
     kind: the pair kernel, a contacts.KIND_* flag (contacts.pair_kind).
     Returns (status, steps done). Stops early on OVERFLOW (grow lists, call again) and on
-    UNSTABLE (a non-finite coordinate; ints[3] names the particle, and the caller falls back on
-    its last good copy of the state).
+    UNSTABLE (a non-finite coordinate, or a step moving a particle by more than RUNAWAY D_min
+    relative to the host flow; ints[3] names the particle, and the caller falls back on its
+    last good copy of the state).
     """
     nbr_start, nbr_j, rev_start, rev_k = lists
     pslot, pext = slots
@@ -196,6 +213,8 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
                        gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, trig, heun)
         if check_every > 0 and (s + 1) % check_every == 0:
             bad = _first_non_finite(pos)
+            if bad < 0:
+                bad = _runaway(u2, pdata)
             if bad >= 0:
                 ints[3] = bad
                 return UNSTABLE, s + 1

@@ -22,7 +22,8 @@ from .box import minimum_image
 
 @njit(inline="always", **JIT)
 def _cell_index(x, w, nc):
-    c = int(x / w)
+    # clamped both ways: a position is in [0, L) by construction, but never index out of range
+    c = int(x / w) if x > 0.0 else 0
     if c >= nc:
         c = nc - 1
     return c

@@ -33,7 +33,8 @@ class Unstable(RuntimeError):
 
     def __init__(self, step, strain, particle):
         super().__init__(f"the integration went unstable at step {step} (strain {strain:.6g}): "
-                         f"particle {particle} has a non-finite coordinate; lower dt")
+                         f"particle {particle} got a non-finite coordinate or moved more than "
+                         f"half a particle width in one step; lower dt")
         self.step, self.strain, self.particle = step, strain, particle
 
 

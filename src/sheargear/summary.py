@@ -71,7 +71,8 @@ def summarize(ts, config, transient):
         "alpha": config["shape"].get("alpha", float("nan")),
         "beta": config["shape"].get("beta", float("nan")),
         "N": config["N"], "phi": config["phi"], "gamma_dot": gd, "dt": config["dt"],
-        "integrator": config["integrator"], "strain": config["strain"],
+        "integrator": config["integrator"], "strain": config.get("strain"),
+        "time": config.get("time"),
         "transient": transient, "seed": config["seed"],
         "output": os.path.basename(str(config["output"])),
     }
