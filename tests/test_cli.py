@@ -152,10 +152,10 @@ def _arrays(path):
     return ts, pos, output.read_checkpoint(path)
 
 
-# 50 000 steps of 64 crosses: a few seconds, long enough to be killed mid-run
-LONG = dict(strain=10.0, gamma_dot=0.01, sample_interval=0.02, snapshot_interval=1.0,
+# 25 000 steps of 64 crosses: a couple of seconds, long enough to be killed mid-run
+LONG = dict(strain=5.0, gamma_dot=0.01, sample_interval=0.02, snapshot_interval=1.0,
             transient=1.0, checkpoint={"strain": 0.1, "minutes": 10.0}, N=64, phi=0.6)
-LONG_STEPS = 50000
+LONG_STEPS = 25000
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
@@ -164,7 +164,7 @@ def test_killed_run_resumes_bit_identically(warm, tmp_path, sig):
     assert cli("run", ref_cfg, "-q").exit_code == 0
     cfg = write_config(tmp_path, **LONG)
     proc = _spawn(cfg)
-    _wait_for_checkpoint(tmp_path / "run.h5", 5000)
+    _wait_for_checkpoint(tmp_path / "run.h5", 3000)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=120)
     if sig == signal.SIGTERM:
