@@ -25,7 +25,7 @@ import numpy as np
 from sheargear import shapes
 from sheargear.observables import sample
 from sheargear.order import order_parameter
-from sheargear.simulation import Simulation
+from sheargear.simulation import Simulation, Unstable
 from sheargear.statistics import block_average, jackknife_blocks
 from sheargear.system import Species, System
 
@@ -52,11 +52,10 @@ def machine():
 
 
 def settings(quick):
-    fixed = [("euler", 0.01), ("euler", 0.02), ("heun", 0.02), ("heun", 0.05), ("heun", 0.1),
-             ("heun", 0.2)]
+    fixed = [("euler", 0.02), ("heun", 0.02), ("heun", 0.05), ("heun", 0.1), ("heun", 0.2)]
     if not quick:
-        fixed = [("euler", 0.005)] + fixed[:2] + [("heun", 0.005), ("heun", 0.01)] + fixed[2:]
-    tols = [1e-3, 1e-2] if quick else [1e-4, 1e-3, 3e-3, 1e-2, 3e-2]
+        fixed = [("euler", 0.01)] + fixed[:1] + [("heun", 0.01)] + fixed[1:] + [("heun", 0.3)]
+    tols = [1e-2, 3e-2] if quick else [1e-3, 3e-3, 1e-2, 3e-2]
     return [dict(integrator=i, dt=dt) for i, dt in fixed] + [
         dict(integrator="adaptive", dt=dtmax, tol=tol) for tol in tols for dtmax in (0.5,)]
 
@@ -95,7 +94,11 @@ def trajectory_errors(system, pos, gamma_dot, strain, setups):
     for s in setups:
         sim = make_sim(system, pos, gamma_dot, s)
         t = time.perf_counter()
-        advance_strain(sim, strain)
+        try:
+            advance_strain(sim, strain)
+        except Unstable:
+            out.append(dict(setting=label(s), **s, unstable=True))
+            continue
         wall = time.perf_counter() - t
         d = sim.pos[:, :2] - ref.pos[:, :2]
         d -= L * np.round(d / L)  # the same particle may sit at opposite edges
@@ -114,9 +117,13 @@ def steady_observables(system, pos, gamma_dot, strain, every, s, fourfold):
     steps = int(round(every / (gamma_dot * sim.dt)))
     rows = []
     t = time.perf_counter()
-    for _ in range(n):
-        sim.run(steps)
-        rows.append(sample(sim))
+    try:
+        for _ in range(n):
+            sim.run(steps)
+            rows.append(sample(sim))
+    except Unstable:
+        return dict(setting=label(s), **s, unstable=True, force_evals=sim.force_evaluations,
+                    agrees_with_reference=False)
     wall = time.perf_counter() - t
     x = {k: np.array([r[k] for r in rows]) for k in rows[0]}
     m = 4 if fourfold else 2
@@ -153,6 +160,9 @@ def main():
                       for s in setups]
             ref = next(r for r in steady if r["setting"] == "heun dt=0.02")
             for r in steady:
+                if r.get("unstable"):
+                    r["force_eval_ratio"] = float("nan")
+                    continue
                 ok = True
                 for k, (v, e) in r["observables"].items():
                     rv, re_ = ref["observables"][k]
@@ -162,15 +172,20 @@ def main():
             key = f"{scene}_gd{gd:g}"
             report["scenes"][key] = dict(trajectory=traj, steady=steady,
                                          seconds=time.perf_counter() - t0)
-            best = max((r for r in steady if r["agrees_with_reference"]),
+            best = max((r for r in steady if r.get("agrees_with_reference")),
                        key=lambda r: r["force_eval_ratio"])
             print(f"{key}: fastest setting within error bars of Heun dt=0.02: "
-                  f"{best['setting']} ({best['force_eval_ratio']:.1f}x fewer force evaluations)")
+                  f"{best['setting']} ({best['force_eval_ratio']:.1f}x fewer force evaluations)",
+                  flush=True)
+            save(report)  # after every scene: a long study that is stopped keeps what it has
+    plot(report)
+
+
+def save(report):
     os.makedirs(RESULTS, exist_ok=True)
     with open(os.path.join(RESULTS, "speed_vs_error.json"), "w") as fh:
         json.dump(report, fh, indent=1)
     write_markdown(report)
-    plot(report)
 
 
 def write_markdown(report):
@@ -180,13 +195,19 @@ def write_markdown(report):
         lines.append(f"\n## {key}\n\n| setting | force evals | wall [s] | max dr [D] | "
                      "rms dr [D] | max dtheta |\n|---|---|---|---|---|---|")
         for r in sc["trajectory"]:
+            if r.get("unstable"):
+                lines.append(f"| {r['setting']} | unstable | | | | |")
+                continue
             lines.append(f"| {r['setting']} | {r['force_evals']} | {r['wall']:.2f} | "
                          f"{r['max_dr']:.2e} | {r['rms_dr']:.2e} | {r['max_dtheta']:.2e} |")
-        names = list(sc["steady"][0]["observables"])
+        names = list(next(r for r in sc["steady"] if "observables" in r)["observables"])
         lines.append("\n| setting | force evals | x fewer than Heun 0.02 | " +
                      " | ".join(names) + " | within errors |")
         lines.append("|---" * (len(names) + 4) + "|")
         for r in sc["steady"]:
+            if r.get("unstable"):
+                lines.append(f"| {r['setting']} | unstable |" + " |" * (len(names) + 2))
+                continue
             obs = " | ".join(f"{v:.4g} ± {e:.2g}" for v, e in r["observables"].values())
             lines.append(f"| {r['setting']} | {r['force_evals']} | "
                          f"{r['force_eval_ratio']:.1f} | {obs} | "
@@ -208,7 +229,7 @@ def plot(report):
     for c, key in enumerate(keys):
         tr = report["scenes"][key]["trajectory"]
         for fam, mk in (("euler", "s"), ("heun", "o"), ("adaptive", "^")):
-            rs = [r for r in tr if r["integrator"] == fam]
+            rs = [r for r in tr if r["integrator"] == fam and not r.get("unstable")]
             if not rs:
                 continue
             for row, xk in ((0, "force_evals"), (1, "wall")):
