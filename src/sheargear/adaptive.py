@@ -19,9 +19,8 @@ from numba import njit, prange
 from ._jit import JIT, PJIT
 from .box import box_strain
 from .contacts import P_R, arm_world, gather, pair_forces
-from .dynamics import OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct, _stage_predict
-from .dynamics import velocity
-from .neighbours import build, needs_rebuild
+from .dynamics import (OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct,
+                       _stage_predict, ensure_list, velocity)
 
 TICKS = 4096          # ticks per dt_max
 DEFAULT_TOL = 1e-3    # [D] local error per step; see benchmarks/speed_vs_error.py
@@ -42,29 +41,6 @@ def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
         ey = vy - vel[i, 1]
         et = pdata[i, P_R] * abs(w - vel[i, 2])
         err[i] = 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
-
-
-@njit(**JIT)
-def _ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, step, k, strain_per_tick,
-                 k_last):
-    """dynamics.ensure_list for a coming step of k ticks (the last one had k_last)."""
-    nbr_start, nbr_j, rev_start, rev_k = lists
-    grow = (k / max(k_last, 1)) ** 2
-    if ints[0] >= 0 and not needs_rebuild(u2[:, 0].max(), grow * u2[:, 1].max(),
-                                          (step + k - ints[1]) * abs(strain_per_tick),
-                                          pdata[:, 1].max(), skin):
-        return True
-    got = build(pos, pdata[:, 1].copy(), skin, L, offset, nbr_start, nbr_j, rev_start, rev_k)
-    if got < 0:
-        ints[0] = -1
-        ints[3] = -got
-        return False
-    ints[0] = got
-    ints[1] = step
-    ints[2] += 1
-    u[:] = 0.0
-    u2[:, 0] = 0.0
-    return True
 
 
 @njit(**JIT)
@@ -89,8 +65,8 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
             k = 1
         offset = box_strain(now, spt) * L
         if not have_v1:
-            if not _ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, now, k, spt,
-                                k_last):
+            if not ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, now, spt, k,
+                               k / max(k_last, 1)):
                 return OVERFLOW, done
             pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot,
                         pext, False, kind)

@@ -147,12 +147,16 @@ def _runaway(u2, pdata):
 
 
 @njit(**JIT)
-def ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, step, strain_per_step):
-    """Rebuild the neighbour list at this step if it may miss a pair; False on overflow."""
+def ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, step, strain_per_step,
+                ahead=1, grow=1.0):
+    """Rebuild the neighbour list at this step if it may miss a pair; False on overflow.
+
+    Looks ahead over the coming step (ahead clock units; its predictor and the step itself must
+    stay within the skin too), whose displacement is bounded by grow^2 times the last one's.
+    """
     nbr_start, nbr_j, rev_start, rev_k = lists
-    # look one step ahead: the predictor and the coming step must stay within the skin too
-    if ints[0] >= 0 and not needs_rebuild(u2[:, 0].max(), u2[:, 1].max(),
-                                          (step + 1 - ints[1]) * abs(strain_per_step),
+    if ints[0] >= 0 and not needs_rebuild(u2[:, 0].max(), grow * grow * u2[:, 1].max(),
+                                          (step + ahead - ints[1]) * abs(strain_per_step),
                                           pdata[:, 1].max(), skin):
         return True
     got = build(pos, pdata[:, 1].copy(), skin, L, offset, nbr_start, nbr_j, rev_start, rev_k)
