@@ -18,7 +18,7 @@ from numba import njit, prange
 
 from ._jit import JIT, PJIT
 from .box import box_strain
-from .contacts import P_R, arm_world, gather, pair_forces
+from .contacts import P_R, gather, orient, pair_forces
 from .dynamics import (OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct,
                        _stage_predict, ensure_list, velocity)
 
@@ -118,8 +118,4 @@ def _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig):
         pred[i, 1] = pos[i, 1] + dt * vel[i, 1]
         th = pos[i, 2] + dt * vel[i, 2]
         pred[i, 2] = th
-        c = np.cos(th)
-        sn = np.sin(th)
-        trig[i, 2] = c
-        trig[i, 3] = sn
-        arm_world(body[i], n_arms[i], c, sn, world_pred[i])
+        orient(body[i], n_arms[i], th, trig[i], 2, world_pred[i])

@@ -80,3 +80,21 @@ def wrap(x, y, L, offset):
     if x >= L:  # floor leaves x == L for a tiny negative x
         x = 0.0
     return x, y
+
+
+@njit(inline="always", **JIT)
+def sheared_row(cy, dcy, x, nc, L, offset):
+    """Cell row cy + dcy (periodic in nc rows) and where to look in it for neighbours of x.
+
+    Rows across the sheared boundary hold images displaced by -/+ offset in x, so the search
+    there centres on x +/- offset. Returns (row, x in [0, L) to search around).
+    """
+    row = cy + dcy
+    xs = x
+    if row < 0:
+        row += nc
+        xs += offset
+    elif row >= nc:
+        row -= nc
+        xs -= offset
+    return row, xs - np.floor(xs / L) * L

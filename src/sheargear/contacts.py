@@ -50,6 +50,16 @@ def arm_world(body, n, cth, sth, world):
 
 
 @njit(inline="always", **JIT)
+def orient(body, n, theta, trig, col, world):
+    """Arms of one particle at angle theta into world (n, 4); cos, sin theta into trig[col:]."""
+    c = np.cos(theta)
+    sn = np.sin(theta)
+    trig[col] = c
+    trig[col + 1] = sn
+    arm_world(body, n, c, sn, world)
+
+
+@njit(inline="always", **JIT)
 def _point_segment_dist2(px, py, q0x, q0y, dx, dy):
     e = dx * dx + dy * dy
     t = 0.0
@@ -335,11 +345,7 @@ def gather(i, pslot, nbr_start, rev_start, rev_k):
 def update_world(pos, body, n_arms, world, trig):
     """World-frame arms of every particle from its angle; trig (N, >=2) gets cos, sin theta."""
     for i in prange(pos.shape[0]):
-        c = np.cos(pos[i, 2])
-        sn = np.sin(pos[i, 2])
-        trig[i, 0] = c
-        trig[i, 1] = sn
-        arm_world(body[i], n_arms[i], c, sn, world[i])
+        orient(body[i], n_arms[i], pos[i, 2], trig[i], 0, world[i])
 
 
 @njit(**JIT)

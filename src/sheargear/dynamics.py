@@ -18,7 +18,7 @@ from numba import njit, prange
 
 from ._jit import JIT, PJIT
 from .box import box_strain, wrap
-from .contacts import P_C2, P_MOBR, P_MOBT, P_S2, arm_world, gather, pair_forces, sum_extras
+from .contacts import P_C2, P_MOBR, P_MOBT, P_S2, gather, orient, pair_forces, sum_extras
 from .neighbours import build, needs_rebuild
 
 EULER = 0
@@ -68,11 +68,7 @@ def _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
         pred[i, 1] = pos[i, 1] + dt * vy
         th = pos[i, 2] + dt * w
         pred[i, 2] = th
-        c = np.cos(th)
-        sn = np.sin(th)
-        trig[i, 2] = c
-        trig[i, 3] = sn
-        arm_world(body[i], n_arms[i], c, sn, world_pred[i])
+        orient(body[i], n_arms[i], th, trig[i], 2, world_pred[i])
 
 
 @njit(**PJIT)
@@ -104,11 +100,7 @@ def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
         pos[i, 0] = x
         pos[i, 1] = y
         pos[i, 2] = th
-        c = np.cos(th)
-        sn = np.sin(th)
-        trig[i, 0] = c
-        trig[i, 1] = sn
-        arm_world(body[i], n_arms[i], c, sn, world[i])
+        orient(body[i], n_arms[i], th, trig[i], 0, world[i])
 
 
 @njit(**PJIT)

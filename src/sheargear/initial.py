@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from ._jit import JIT
-from .box import minimum_image
+from .box import minimum_image, sheared_row
 from .contacts import arm_world
 from .geometry import segment_closest
 
@@ -39,16 +39,8 @@ def _crosses(i, pos, world, body, n_arms, L, offset, nc, head, nxt, reach):
     cy = int(pos[i, 1] / w) % nc
     span = 1 if nc >= 3 else 0
     for dcy in range(-span, span + 1):
-        ncy = cy + dcy
-        xs = pos[i, 0]
-        # rows across the sheared boundary hold images displaced by -/+ offset
-        if ncy < 0:
-            ncy += nc
-            xs += offset
-        elif ncy >= nc:
-            ncy -= nc
-            xs -= offset
-        cx = int((xs - np.floor(xs / L) * L) / w) % nc
+        ncy, xs = sheared_row(cy, dcy, pos[i, 0], nc, L, offset)
+        cx = int(xs / w) % nc
         for dcx in range(-span, span + 1):
             c = (cx + dcx) % nc + nc * ncy
             j = head[c]

@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._jit import JIT, PJIT
-from .box import minimum_image
+from .box import minimum_image, sheared_row
 
 
 @njit(inline="always", **JIT)
@@ -71,16 +71,7 @@ def _scan(i, pos, R, skin, L, offset, nc, cell_start, members, out, base):
     w = L / nc
     cy = _cell_index(pos[i, 1], w, nc)
     for dcy in range(-1, 2):
-        ncy = cy + dcy
-        xs = pos[i, 0]
-        # a neighbour row across the sheared boundary: its images are displaced by -/+ offset
-        if ncy < 0:
-            ncy += nc
-            xs += offset
-        elif ncy >= nc:
-            ncy -= nc
-            xs -= offset
-        xs -= np.floor(xs / L) * L
+        ncy, xs = sheared_row(cy, dcy, pos[i, 0], nc, L, offset)
         cx = _cell_index(xs, w, nc)
         for dcx in range(-1, 2):
             ncx = cx + dcx
