@@ -194,17 +194,6 @@ def test_bad_inputs_exit_2(summary_csv, tmp_path):
 # run-file figures, from a real tiny run
 # ----------------------------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def run_file(tmp_path_factory, warm):
-    from sheargear.config import load_config
-    from sheargear.driver import run
-    path = tmp_path_factory.mktemp("run") / "tiny.h5"
-    cfg = load_config({"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16,
-                       "phi": 0.5, "gamma_dot": 0.01, "dt": 0.02, "strain": 0.2,
-                       "transient": 0.05, "sample_interval": 0.002, "snapshot_interval": 0.05,
-                       "output": str(path)})
-    run(cfg, quiet=True)
-    return str(path)
 
 
 @pytest.mark.parametrize("name", ["timeseries", "contacts", "correlations"])
