@@ -24,7 +24,7 @@ import numpy as np
 
 from sheargear import shapes
 from sheargear.observables import sample
-from sheargear.order import order_parameter
+from sheargear.config import stability_bound
 from sheargear.simulation import Simulation, Unstable
 from sheargear.statistics import block_average, jackknife_blocks
 from sheargear.system import Species, System
@@ -56,14 +56,23 @@ def settings(quick):
     if not quick:
         fixed = [("euler", 0.01)] + fixed[:1] + [("heun", 0.01)] + fixed[1:] + [("heun", 0.3)]
     tols = [1e-2, 3e-2] if quick else [1e-3, 3e-3, 1e-2, 3e-2]
+    # dt_max: the scene's linear stability bound (what the config allows, and the default),
+    # and 0.5 beyond it, to show what the bound costs
     return [dict(integrator=i, dt=dt) for i, dt in fixed] + [
-        dict(integrator="adaptive", dt=dtmax, tol=tol) for tol in tols for dtmax in (0.5,)]
+        dict(integrator="adaptive", dt=dtmax, tol=tol) for tol in tols
+        for dtmax in ("bound", 0.5)]
 
 
 def label(s):
     if s["integrator"] == "adaptive":
-        return f"adaptive tol={s['tol']:g} dt<={s['dt']:g}"
+        return f"adaptive tol={s['tol']:g} dt<={s['dt']}"
     return f"{s['integrator']} dt={s['dt']:g}"
+
+
+def resolve(setups, system):
+    """Setups with dt_max = "bound" replaced by the scene's stability bound."""
+    bound = stability_bound(system.shape, system.mixture, "adaptive")
+    return [dict(s, dt=round(bound, 4)) if s["dt"] == "bound" else s for s in setups]
 
 
 def prepared_state(scene, N, gamma_dot, seed=1):
@@ -147,12 +156,12 @@ def main():
     ap.add_argument("--scenes", nargs="+", default=list(SCENES))
     args = ap.parse_args()
     strain = args.strain or (1.0 if args.quick else 6.0)
-    setups = settings(args.quick)
     report = dict(machine=machine(), N=args.N, strain=strain, scenes={})
     for scene in args.scenes:
         for gd in args.gamma_dot:
             t0 = time.perf_counter()
             system, pos = prepared_state(scene, args.N, gd)
+            setups = resolve(settings(args.quick), system)
             fourfold = system.shape.C < 1e-9
             traj = trajectory_errors(system, pos, gd, 0.002 if args.quick else 0.005,
                                      [s for s in setups if s["dt"] <= 0.5])
@@ -182,8 +191,18 @@ def main():
 
 
 def save(report):
+    """Write the report, keeping scenes of earlier invocations that this one did not rerun."""
     os.makedirs(RESULTS, exist_ok=True)
-    with open(os.path.join(RESULTS, "speed_vs_error.json"), "w") as fh:
+    path = os.path.join(RESULTS, "speed_vs_error.json")
+    try:
+        with open(path) as fh:
+            old = json.load(fh)
+    except (OSError, ValueError):
+        old = None
+    if old and old.get("N") == report["N"] and old.get("strain") == report["strain"]:
+        report["scenes"] = {**{k: v for k, v in old["scenes"].items()
+                               if k not in report["scenes"]}, **report["scenes"]}
+    with open(path, "w") as fh:
         json.dump(report, fh, indent=1)
     write_markdown(report)
 

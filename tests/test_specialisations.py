@@ -56,7 +56,58 @@ def test_specialised_kernels_directly_match_general_on_one_state(warm):
         for kind in (sim._kind, contacts.KIND_GENERAL):
             pslot = np.zeros_like(sim._slots[0])
             contacts.pair_forces(sim.pos, sim.world, s.body, s.pdata, s.n_arms, nbr_start, nbr_j,
-                                 s.L, sim.offset, pslot, sim._slots[1], False, kind)
+                                 s.L, sim.offset, pslot, kind)
             slots.append(pslot[:nbr_start[-1]])
         assert np.count_nonzero(slots[1][:, 0]) > 0
         np.testing.assert_allclose(slots[0], slots[1], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("shape,phi", [("cross0.5", 0.8), ("staple", 0.7), ("rod", 0.85)])
+def test_force_kernel_matches_the_kernel_with_extras(warm, shape, phi):
+    # The step loop's pair_forces and measure's pair_extras share pair_interaction; the
+    # extras only add their own accumulators, so the force slots are the same bits.
+    sim = make_sim(shape, N=120, phi=phi, gamma_dot=1e-2, seed=3, step=5)
+    sim.measure()
+    s = sim.system
+    nbr_start, nbr_j = sim._lists[0], sim._lists[1]
+    plain = np.zeros_like(sim._slots[0])
+    with_extras = np.zeros_like(sim._slots[0])
+    contacts.pair_forces(sim.pos, sim.world, s.body, s.pdata, s.n_arms, nbr_start, nbr_j,
+                         s.L, sim.offset, plain, sim._kind)
+    contacts.pair_extras(sim.pos, sim.world, s.body, s.pdata, s.n_arms, nbr_start, nbr_j,
+                         s.L, sim.offset, with_extras, np.zeros_like(sim._slots[1]))
+    assert np.count_nonzero(plain[:nbr_start[-1], 0]) > 0
+    np.testing.assert_array_equal(plain, with_extras)
+
+
+def test_turned_orientation_matches_libm():
+    # cos, sin of theta + delta by the addition formula and series, against libm: a few ulp
+    # over the whole range where it is used, and the libm path beyond it.
+    from numba import njit
+
+    @njit
+    def both(body, theta, delta):
+        trig = np.empty(4)
+        world = np.empty((body.shape[0], 4))
+        trig[0] = np.cos(theta)
+        trig[1] = np.sin(theta)
+        contacts.orient_turned(body, body.shape[0], theta, delta, trig, 2, world)
+        return trig, world
+
+    rng = np.random.default_rng(4)
+    body = np.array([[0.3, -0.2, 1.5, 0.5, np.hypot(1.5, 0.5)]])
+    lim = contacts.TURN_SERIES
+    deltas = np.concatenate([rng.uniform(-lim, lim, 300), [0.0, 1e-300, -lim * (1 - 1e-16),
+                                                           0.9 * lim, 2 * lim, -3.0, 40.0]])
+    for delta in deltas:
+        theta = rng.uniform(-np.pi, np.pi)
+        trig, world = both(body, theta, delta)
+        c, s = np.cos(theta + delta), np.sin(theta + delta)
+        # 1e-15: the reference rounds theta + delta itself (2e-16 at |theta| ~ pi); a missing
+        # delta^9 term would be 2e-14 at the edge
+        assert abs(trig[2] - c) <= 1e-15 and abs(trig[3] - s) <= 1e-15
+        mx, my, hx, hy = body[0, :4]
+        np.testing.assert_allclose(world[0], [c * mx - s * my, s * mx + c * my,
+                                              c * hx - s * hy, s * hx + c * hy], atol=2e-15)
+    _, world = both(body, 0.1, np.nan)
+    assert np.all(np.isnan(world))

@@ -18,7 +18,7 @@ from numba import njit, prange
 
 from ._jit import JIT, PJIT
 from .box import box_strain
-from .contacts import P_R, gather, orient, pair_forces
+from .contacts import P_R, gather, orient_turned, pair_forces
 from .dynamics import (OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct,
                        _stage_predict, ensure_list, velocity)
 
@@ -52,7 +52,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
     Returns (status, ticks done).
     """
     nbr_start, nbr_j, rev_start, rev_k = lists
-    pslot, pext = slots
+    pslot = slots[0]
     vel, pred, world_pred, u, u2, trig = work
     spt = gamma_dot * tick
     done = 0
@@ -69,7 +69,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
                                k / max(k_last, 1)):
                 return OVERFLOW, done
             pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot,
-                        pext, False, kind)
+                        kind)
             actl[1] += 1
         dt = k * tick
         offset_new = box_strain(now + k, spt) * L
@@ -81,7 +81,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
         else:
             _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
         pair_forces(pred, world_pred, body, pdata, n_arms, nbr_start, nbr_j, L, offset_new,
-                    pslot, pext, False, kind)
+                    pslot, kind)
         actl[1] += 1
         _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
                      trig, err)
@@ -116,6 +116,5 @@ def _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig):
     for i in prange(pos.shape[0]):
         pred[i, 0] = pos[i, 0] + dt * vel[i, 0]
         pred[i, 1] = pos[i, 1] + dt * vel[i, 1]
-        th = pos[i, 2] + dt * vel[i, 2]
-        pred[i, 2] = th
-        orient(body[i], n_arms[i], th, trig[i], 2, world_pred[i])
+        pred[i, 2] = pos[i, 2] + dt * vel[i, 2]
+        orient_turned(body[i], n_arms[i], pos[i, 2], dt * vel[i, 2], trig[i], 2, world_pred[i])

@@ -18,7 +18,8 @@ from numba import njit, prange
 
 from ._jit import JIT, PJIT
 from .box import box_strain, wrap
-from .contacts import P_C2, P_MOBR, P_MOBT, P_S2, gather, orient, pair_forces, sum_extras
+from .contacts import (P_C2, P_MOBR, P_MOBT, P_S2, gather, orient, orient_turned,
+                       pair_extras, pair_forces, sum_extras)
 from .neighbours import build, needs_rebuild
 
 EULER = 0
@@ -66,9 +67,8 @@ def _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
         vel[i, 2] = w
         pred[i, 0] = pos[i, 0] + dt * vx
         pred[i, 1] = pos[i, 1] + dt * vy
-        th = pos[i, 2] + dt * w
-        pred[i, 2] = th
-        orient(body[i], n_arms[i], th, trig[i], 2, world_pred[i])
+        pred[i, 2] = pos[i, 2] + dt * w
+        orient_turned(body[i], n_arms[i], pos[i, 2], dt * w, trig[i], 2, world_pred[i])
 
 
 @njit(**PJIT)
@@ -185,7 +185,7 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     last good copy of the state).
     """
     nbr_start, nbr_j, rev_start, rev_k = lists
-    pslot, pext = slots
+    pslot = slots[0]
     vel, pred, world_pred, u, u2, trig = work
     strain_per_step = gamma_dot * dt
     heun = integrator == HEUN
@@ -196,13 +196,12 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
                            strain_per_step):
             return OVERFLOW, s
         offset_new = box_strain(n_now + 1, strain_per_step) * L
-        pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext,
-                    False, kind)
+        pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, kind)
         if heun:
             _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                            gamma_dot, L, dt, vel, pred, world_pred, trig)
             pair_forces(pred, world_pred, body, pdata, n_arms, nbr_start, nbr_j, L, offset_new,
-                        pslot, pext, False, kind)
+                        pslot, kind)
         else:
             _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
@@ -228,7 +227,7 @@ def measure(pos, world, body, pdata, n_arms, lists, slots, L, gamma_dot, offset,
     """
     nbr_start, nbr_j, rev_start, rev_k = lists
     pslot, pext = slots
-    pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext, True)
+    pair_extras(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext)
     for i in range(pos.shape[0]):
         fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
         forces[i, 0] = fx

@@ -3,7 +3,8 @@
 As in the paper: random positions and orientations, with the one constraint that spines of
 different particles do not cross (overlaps of the soft bodies are allowed and relax away).
 Random sequential addition; candidates come from numpy's PCG64 seeded by the user's seed, so a
-state is reproducible from the seed alone.
+state is reproducible from the seed alone. The placed particles are then numbered in spatial
+order (`spatial_order`), which the force loop's memory access depends on.
 """
 
 import numpy as np
@@ -104,7 +105,7 @@ def random_state(system, seed, box_strain=0.0):
         pos = rng.random((N, 3))
         pos[:, :2] *= L
         pos[:, 2] = (2.0 * pos[:, 2] - 1.0) * np.pi
-        return pos
+        return pos[spatial_order(pos, system.D, 2.0 * system.R_max)]
     nc = int(L / spine_reach)
     if nc < 3:  # one cell: every placed particle is checked
         nc = 1
@@ -123,4 +124,21 @@ def random_state(system, seed, box_strain=0.0):
         spent += used
         if placed < N and (used < len(candidates) or spent > budget):
             raise PlacementError(system.phi, placed, N, spent)
-    return pos
+    return pos[spatial_order(pos, system.D, 2.0 * system.R_max)]
+
+
+def spatial_order(pos, D, band):
+    """A permutation that numbers particles by horizontal band of height `band`, then by x,
+    within each run of equal width D (particles of one species are interchangeable).
+
+    Neighbours then sit close in memory, and stay so under shear: the flow slides whole bands
+    along x, and only the slow non-affine motion moves particles between bands. Measured 1.45x
+    on the Heun step at N = 16384 (benchmarks/scaling.py); nothing at N = 512, where every
+    array fits in the L2 cache.
+    """
+    key = np.floor(pos[:, 1] / band)
+    order = np.arange(len(pos))
+    starts = np.flatnonzero(np.r_[True, D[1:] != D[:-1], True])
+    for a, b in zip(starts[:-1], starts[1:]):
+        order[a:b] = a + np.lexsort((pos[a:b, 0], key[a:b]))
+    return order
