@@ -29,7 +29,8 @@ from sheargear.system import Species
 
 TINY = dict(
     shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,
-    dt=0.02, strain=0.2, transient=0.05, sample_interval=0.002, snapshot_interval=0.05,
+    dt=0.02, integrator="heun", strain=0.2, transient=0.05, sample_interval=0.002,
+    snapshot_interval=0.05,
     seed=4,
 )
 CROSS = shapes.cross(4.0, beta=0.5)

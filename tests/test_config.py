@@ -42,8 +42,9 @@ skin: null
 checkpoint: {strain: 1.0, minutes: 10.0}
 """
 
+# integrator heun: most tests below count fixed steps of the default dt = 0.02
 BASE = {"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 512, "phi": 0.72,
-        "gamma_dot": 1e-4, "strain": 100.0}
+        "gamma_dot": 1e-4, "strain": 100.0, "integrator": "heun"}
 BIDISPERSE = [{"D": 1.0, "fraction": 0.5}, {"D": 1.4, "fraction": 0.5}]
 
 # The paper's scenes (Sec. 3 and Fig. 5): crosses N = 512, staples and bidisperse rods N = 1024.
@@ -106,14 +107,21 @@ def test_defaults_filled():
                        "gamma_dot": 1e-4, "strain": 100.0})
     assert cfg.shape == {"name": "cross", "alpha": 4.0, "beta": 0.5}
     assert cfg.mixture == (Species(1.0, 1.0),)
-    assert (cfg.dt, cfg.integrator, cfg.seed, cfg.output, cfg.threads, cfg.skin) == \
-        (0.02, "heun", 1, "run.h5", 0, None)
+    # the recommended scheme: adaptive, its largest step at the stability bound
+    bound = stability_bound(shapes.cross(4.0, beta=0.5), (Species(),), "adaptive")
+    assert (cfg.dt, cfg.integrator, cfg.seed, cfg.output, cfg.threads, cfg.skin, cfg.tol) == \
+        (bound, "adaptive", 1, "run.h5", 0, None, None)
     assert cfg.transient == pytest.approx(10.0)           # 10 % of the strain
     assert cfg.sample_interval == 0.01                     # min(0.01, strain / 100)
     assert cfg.snapshot_interval == pytest.approx(1.0)     # strain / 100
     assert (cfg.checkpoint_strain, cfg.checkpoint_minutes) == (1.0, 10.0)
     # A single species may leave out its fraction.
     assert load_config(with_(mixture=[{"D": 1.0}])).mixture == (Species(1.0, 1.0),)
+
+
+def test_fixed_step_schemes_default_to_the_papers_step():
+    for integrator in ("heun", "euler"):
+        assert load_config(with_(integrator=integrator, dt=DROP)).dt == 0.02
 
 
 def test_short_run_defaults_never_go_below_one_step():

@@ -267,6 +267,7 @@ def test_strain_ten_thousand_at_unit_rate(warm, one_thread):
 def test_pure_relaxation_through_the_cli(warm, one_thread, tmp_path):
     cfg = write_config(tmp_path, shape={"name": "cross", "beta": 0.5}, N=32, phi=0.8,
                        gamma_dot=0.0, time=10.0, sample_interval=0.2, snapshot_interval=2.0,
+                       integrator="heun", dt=0.02,
                        seed=3)
     res = cli("run", cfg, "-q")
     assert res.exit_code == 0, res.output
@@ -279,8 +280,8 @@ def test_pure_relaxation_through_the_cli(warm, one_thread, tmp_path):
     assert (tmp_path / "run.summary.csv").exists()
 
 
-TINY_RUN = dict(shape={"name": "cross", "beta": 0.5}, gamma_dot=0.01, dt=0.02, strain=0.4,
-                transient=0.1, sample_interval=0.004, snapshot_interval=0.04, seed=7)
+TINY_RUN = dict(shape={"name": "cross", "beta": 0.5}, gamma_dot=0.01, dt=0.02, integrator="heun",
+                strain=0.4, transient=0.1, sample_interval=0.004, snapshot_interval=0.04, seed=7)
 
 
 def test_one_particle_through_the_cli(warm, one_thread, tmp_path):
@@ -502,6 +503,7 @@ def _assert_identical(a, b):
 
 # 20 000 steps of 64 crosses: a second or two on 2 threads, long enough to be stopped mid-run
 RESUMED = dict(shape={"name": "cross", "beta": 0.5}, N=64, phi=0.7, gamma_dot=0.01, dt=0.02,
+               integrator="heun",
                strain=4.0, transient=1.0, sample_interval=0.02, snapshot_interval=0.5,
                checkpoint={"strain": 0.02}, seed=11)
 

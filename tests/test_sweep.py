@@ -27,7 +27,8 @@ from sheargear.sweep import sweep_command
 
 TINY = dict(
     shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,
-    dt=0.02, strain=0.2, transient=0.05, sample_interval=0.002, snapshot_interval=0.05,
+    dt=0.02, integrator="heun", strain=0.2, transient=0.05, sample_interval=0.002,
+    snapshot_interval=0.05,
 )
 GRID = {"phi": [0.5, 0.55], "seed": [1, 2]}
 NAMES = ["phi=0.5_seed=1", "phi=0.5_seed=2", "phi=0.55_seed=1", "phi=0.55_seed=2"]

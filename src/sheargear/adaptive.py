@@ -23,7 +23,9 @@ from .dynamics import (OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct
                        _stage_predict, ensure_list, velocity)
 
 TICKS = 4096          # ticks per dt_max
-DEFAULT_TOL = 1e-3    # [D] local error per step; see benchmarks/speed_vs_error.py
+# [D] local error per step: the tighter of the two tolerances that kept every steady-state
+# observable within error bars in benchmarks/speed_vs_error.py (README "Performance")
+DEFAULT_TOL = 1e-2
 SAFETY = 0.9
 GROW_MAX = 2.0
 SHRINK_MIN = 0.2

@@ -16,9 +16,11 @@ below is measured in it.
     gamma_dot: 1.0e-4       # required; strain rate [1/t0], >= 0 (0 = pure relaxation)
     strain: 100.0           # total strain gamma_max; required iff gamma_dot > 0
     time: 1000.0            # total time [t0]; required iff gamma_dot = 0, forbidden otherwise
-    dt: 0.02                # step [t0], in (0, stability_bound]; default 0.02 (paper)
-    integrator: heun        # one of dynamics.INTEGRATORS (euler, heun, adaptive); default
-                            # heun (paper); adaptive: embedded Heun-Euler, dt = largest step
+    integrator: adaptive    # one of dynamics.INTEGRATORS (euler, heun, adaptive); default
+                            # adaptive (embedded Heun-Euler; README "Performance" has the
+                            # evidence); heun with dt 0.02 is the paper's scheme
+    dt: null                # step [t0], in (0, stability_bound]; for adaptive the largest
+                            # step; null = the stability bound (adaptive), 0.02 (heun, euler)
     transient: 10.0         # [clock] discarded before sampling, in [0, total); default 10 %
     sample_interval: 0.01   # [clock] between samples, one step .. total; default below
     snapshot_interval: 1.0  # [clock] between configuration snapshots; null or 0 = none
@@ -102,8 +104,9 @@ _MIXTURE_KEYS = ("D", "fraction")
 _CHECKPOINT_KEYS = ("strain", "minutes")
 
 DEFAULT_MIXTURE = (Species(1.0, 1.0),)
-DEFAULT_DT = 0.02           # [t0], the paper's Heun step (Sec. 3)
-DEFAULT_INTEGRATOR = "heun"
+DEFAULT_DT = 0.02           # [t0], the paper's Heun step (Sec. 3); heun and euler default
+# The recommended scheme (benchmarks/speed_vs_error.py): adaptive, dt_max = the stability bound.
+DEFAULT_INTEGRATOR = "adaptive"
 DEFAULT_SEED = 1
 DEFAULT_OUTPUT = "run.h5"
 DEFAULT_CHECKPOINT_MINUTES = 10.0
@@ -565,13 +568,16 @@ def _validate(raw) -> "RunConfig":
     if not isinstance(integrator, str) or integrator not in dynamics.INTEGRATORS:
         raise ConfigError("integrator", integrator,
                           "must be one of " + ", ".join(map(repr, dynamics.INTEGRATORS)))
-    dt_raw = raw.get("dt", DEFAULT_DT)
-    dt = _real("dt", dt_raw, "a number > 0 [t0]")
+    dt_max = stability_bound(shape, mixture, integrator)
+    dt_raw = raw.get("dt")
+    if dt_raw is None:
+        dt = dt_max if integrator == "adaptive" else DEFAULT_DT
+    else:
+        dt = _real("dt", dt_raw, "a number > 0 [t0], or null for the default")
     if not dt > 0.0:
         raise ConfigError("dt", dt_raw, "must be a number > 0 [t0]")
-    dt_max = stability_bound(shape, mixture, integrator)
     if dt > dt_max:
-        raise ConfigError("dt", dt_raw,
+        raise ConfigError("dt", dt if dt_raw is None else dt_raw,
                           f"must be <= {dt_max:.4g} [t0], the {integrator} stability bound "
                           f"for this shape and mixture (config.stability_bound)")
 
