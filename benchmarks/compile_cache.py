@@ -34,10 +34,11 @@ from sheargear.system import Species, System
 t_import = time.perf_counter() - t0
 steps, reps = int(sys.argv[1]), int(sys.argv[2])
 t1 = time.perf_counter()
-tiny = Simulation(System(shapes.cross(4.0, beta=0.5), (Species(),), N=16, phi=0.3),
-                  gamma_dot=1e-3, seed=1)
-tiny.run(2)
-tiny.measure()
+for integrator in ("heun", "adaptive"):  # the paper's scheme and the default
+    tiny = Simulation(System(shapes.cross(4.0, beta=0.5), (Species(),), N=16, phi=0.3),
+                      gamma_dot=1e-3, seed=1, integrator=integrator)
+    tiny.run(2)
+    tiny.measure()
 t_first = time.perf_counter() - t1
 out = {"import_s": t_import, "first_run_s": t_first, "startup_s": time.perf_counter() - t0}
 if steps:
@@ -61,8 +62,6 @@ TINY = """shape: {name: cross, alpha: 4.0, beta: 0.5}
 N: 32
 phi: 0.5
 gamma_dot: 1.0e-1
-dt: 0.02
-integrator: heun
 strain: 0.2
 transient: 0.1
 sample_interval: 0.02
@@ -159,8 +158,8 @@ def main():
              f"NUMBA_CACHE_DIR a temporary directory; {args.pairs} cold/warm pairs, best values.",
              "",
              "| quantity | value |", "|---|---|",
-             f"| cold compile (first tiny run, all kernels) | {s['cold_compile_s']:.1f} s "
-             "(target <= 60 s) |",
+             "| cold compile (first tiny runs, Heun and adaptive: every kernel a run uses) | "
+             f"{s['cold_compile_s']:.1f} s (target <= 60 s) |",
              f"| warm start-up (import + tiny run + measure) | {s['warm_startup_s']:.2f} s |",
              f"| warm `sheargear run` on a 32-particle config (whole command) | {cli_line} |",
              f"| fresh code, particle-steps/s, 1 / 2 threads | {s['fresh_rate_1']:.3g} / "
