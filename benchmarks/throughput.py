@@ -3,7 +3,8 @@
 For each scene: shear a random state at gamma_dot = 1e-2 for 5000 steps (strain 1), then time
 Heun steps at gamma_dot = 1e-4 (compile excluded; 1 and 2 threads interleaved, best of the
 repetitions, since the machine is shared). Also: the disk specialisation against the general
-kernel on the same scene, and the skin trade-off on beta = 0.5 crosses at phi = 0.75.
+kernel on the same scene, the force kernel of the step loop against the one with the sampled
+observables, and the skin trade-off on beta = 0.5 crosses at phi = 0.75.
 Writes benchmarks/results/throughput.json and throughput.md.
 
     python benchmarks/throughput.py [--quick] [--reps 5] [--steps 1000]
@@ -85,6 +86,32 @@ def time_runs(sims, steps, reps, threads=(1, 2)):
     return best, {lab: r / n for lab, (r, n) in rebuilt.items()}
 
 
+def kernel_rates(sim, calls, reps):
+    """Force evaluations/s of contacts.pair_forces and of contacts.pair_extras on one state."""
+    s = sim.system
+    nbr_start, nbr_j = sim._lists[0], sim._lists[1]
+    pslot, pext = np.zeros_like(sim._slots[0]), np.zeros_like(sim._slots[1])
+    args = (sim.pos, sim.world, s.body, s.pdata, s.n_arms, nbr_start, nbr_j, s.L, sim.offset,
+            pslot)
+    kernels = {"forces": lambda: contacts.pair_forces(*args, sim._kind),
+               "extras": lambda: contacts.pair_extras(*args, pext)}
+    best = {(k, t): 0.0 for k in kernels for t in (1, 2)}
+    for _ in range(reps):
+        for t in (1, 2):
+            numba.set_num_threads(t)
+            for k, f in kernels.items():
+                f()
+                t0 = time.perf_counter()
+                for _ in range(calls):
+                    f()
+                best[k, t] = max(best[k, t], calls / (time.perf_counter() - t0))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    return {"scene": "cross beta=0.5", "phi": 0.75, "pairs": int(nbr_start[-1]),
+            **{f"{k}_evals_per_s_{t}": v for (k, t), v in best.items()},
+            "gain_1": best["forces", 1] / best["extras", 1],
+            "gain_2": best["forces", 2] / best["extras", 2]}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="short preparation and timing")
@@ -123,6 +150,14 @@ def main():
     print(f"disk kernel gain: x{special[0]['gain_1']:.2f} (1 thread), "
           f"x{special[0]['gain_2']:.2f} (2 threads)", flush=True)
 
+    # observables only on sampled steps: the step loop's force kernel against the kernel that
+    # also accumulates energy, stress and contact counts (what every step would cost otherwise)
+    system = System(shapes.cross(4.0, beta=0.5), MONO, N=N, phi=0.75)
+    sim = sheared(system, prep_steps)
+    extras = kernel_rates(sim, max(steps, 2000), reps)
+    print(f"forces only vs with extras: x{extras['gain_1']:.2f} (1 thread), "
+          f"x{extras['gain_2']:.2f} (2 threads)", flush=True)
+
     # skin trade-off: more pairs per force evaluation against more rebuilds
     system = System(shapes.cross(4.0, beta=0.5), MONO, N=N, phi=0.75)
     base = sheared(system, prep_steps)
@@ -141,7 +176,7 @@ def main():
 
     result = {"machine": machine(), "quick": args.quick, "steps": steps, "reps": reps,
               "prep_steps": prep_steps, "default_skin": DEFAULT_SKIN, "targets": TARGETS,
-              "scenes": rows, "specialisations": special, "skin": skin_rows}
+              "scenes": rows, "specialisations": special, "extras": extras, "skin": skin_rows}
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "throughput.json"), "w") as f:
         json.dump(result, f, indent=1)
@@ -178,7 +213,16 @@ def markdown(res):
     for r in res["specialisations"]:
         lines.append(f"| {r['scene']} | {r['specialised']} | {r['specialised_1']:.3g} | "
                      f"{r['general_1']:.3g} | {r['gain_1']:.2f} | {r['gain_2']:.2f} |")
+    e = res["extras"]
     lines += ["", "A one-arm (rod) kernel was tried and dropped (0.99x on the rods scene).", "",
+              "## Observables only on sampled steps (force evaluations/s, one state)", "",
+              f"{e['scene']}, phi = {e['phi']:.2f}, {e['pairs']} listed pairs: the step loop's "
+              "kernel (forces and torques) against the one that also sums energy, stress and "
+              "contact counts per pair, which sampled steps use.", "",
+              "| kernel | 1 thread | 2 threads |", "|---|---|---|",
+              f"| forces only | {e['forces_evals_per_s_1']:.0f} | {e['forces_evals_per_s_2']:.0f} |",
+              f"| with extras | {e['extras_evals_per_s_1']:.0f} | {e['extras_evals_per_s_2']:.0f} |",
+              f"| gain | {e['gain_1']:.2f} | {e['gain_2']:.2f} |", "",
               "## Skin (beta = 0.5 crosses, phi = 0.75, 1 thread)", "",
               f"Default skin: {res['default_skin']} D.", "",
               "| skin [D] | listed pairs | particle-steps/s | steps rebuilding |", "|---|---|---|---|"]
