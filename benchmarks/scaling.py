@@ -36,15 +36,17 @@ sim = Simulation(system, gamma_dot=1e-4, pos=prep.pos, step=0)
 sim.run(20)
 out = {"N": N, "pairs": int(sim._lists[0][-1])}
 if time_it:
-    steps = max(20, int(2e6 / N))
+    steps = max(50, int(1e7 / N))
     best = {1: 0.0, 2: 0.0}
+    b0 = sim.rebuilds
     for _ in range(reps):
         for t in (1, 2):
             numba.set_num_threads(t)
             t0 = time.perf_counter()
             sim.run(steps)
             best[t] = max(best[t], steps * N / (time.perf_counter() - t0))
-    out.update(steps=steps, s_per_particle_step_1=1 / best[1], s_per_particle_step_2=1 / best[2])
+    out.update(steps=steps, s_per_particle_step_1=1 / best[1], s_per_particle_step_2=1 / best[2],
+               rebuild_fraction=(sim.rebuilds - b0) / (2 * reps * steps))
 out["maxrss_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 print(json.dumps(out))
 """
@@ -91,12 +93,12 @@ def main():
              "repetitions per thread count, in a fresh process per N. Memory: peak RSS minus "
              f"the N = 512 process ({base} kB), per extra particle.", "",
              "| N | listed pairs | ns / particle-step, 1 thread | 2 threads | 2/1 | "
-             "bytes / particle |", "|---|---|---|---|---|---|"]
+             "steps rebuilding the list | bytes / particle |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         bpp = r["bytes_per_particle"]
         lines.append(f"| {r['N']} | {r['pairs']} | {1e9 * r['s_per_particle_step_1']:.1f} | "
                      f"{1e9 * r['s_per_particle_step_2']:.1f} | {r['speedup_2']:.2f} | "
-                     f"{'-' if bpp is None else f'{bpp:.0f}'} |")
+                     f"{100 * r['rebuild_fraction']:.2f} % | {'-' if bpp is None else f'{bpp:.0f}'} |")
     by_n = {r["N"]: r for r in rows}
     if 2048 in by_n and max(by_n) > 2048:
         big = by_n[max(by_n)]
