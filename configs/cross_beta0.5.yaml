@@ -1,14 +1,14 @@
 # Paper scene (Marschall & Teitel, Sec. 2): N = 512 crosses, alpha = 4, beta = 0.5, near their
-# jamming point phi_J ~ 0.75, at the paper's smallest-but-one rate and step.
-# Cost at the paper's setting: strain 110 / (gamma_dot dt = 2e-7) = 5.5e8 Heun steps
-# = 2.8e11 particle-steps, about 1.5 days at 2e6 particle-steps/s (see README, Performance).
+# jamming point phi_J ~ 0.75, at the paper's smallest-but-one rate.
 # For the other rates use --gamma-dot 1e-4 (10x cheaper) or 1e-6 (10x dearer).
+# Cost (benchmarks/results/budget.md, 2 cores): the default scheme (adaptive, dt_max at the
+# stability bound) runs about 102 strain units per hour here, strain 110 in 1.1 h;
+# the paper's exact protocol (add `integrator: heun` and `dt: 0.02`) runs 6.92 per hour,
+# 16 h. Accuracy of the default: README, Performance.
 shape: {name: cross, alpha: 4.0, beta: 0.5}
 N: 512
 phi: 0.74
 gamma_dot: 1.0e-5
-dt: 0.02
-integrator: heun
 strain: 110.0
 transient: 10.0
 sample_interval: 0.01
