@@ -1,5 +1,6 @@
 import os
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -53,3 +54,23 @@ def run_file(tmp_path_factory, warm):
                        "output": str(path)})
     run(cfg, quiet=True)
     return str(path)
+
+
+def wait_for_checkpoint(path, min_step, proc, timeout=120):
+    """Poll a running `sheargear run` subprocess's file until its checkpoint reaches min_step.
+
+    Fails at once, with the run's stderr, if the process ends first."""
+    from sheargear import output
+    t = time.time()
+    while time.time() - t < timeout:
+        if proc.poll() is not None:
+            raise AssertionError(f"the run ended (exit {proc.returncode}) before it could be "
+                                 f"stopped: {proc.stderr.read() if proc.stderr else ''}")
+        try:
+            ck = output.read_checkpoint(path)
+            if ck is not None and ck["step"] >= min_step:
+                return ck
+        except (OSError, output.CorruptCheckpoint):
+            pass
+        time.sleep(0.02)
+    raise AssertionError(f"no checkpoint at step >= {min_step} after {timeout} s")

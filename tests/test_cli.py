@@ -6,13 +6,13 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import h5py
 import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
+from conftest import wait_for_checkpoint
 
 from sheargear import output
 from sheargear.cli import main
@@ -134,19 +134,6 @@ def _spawn(cfg, *extra):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
 
 
-def _wait_for_checkpoint(path, min_step, timeout=120):
-    t = time.time()
-    while time.time() - t < timeout:
-        try:
-            ck = output.read_checkpoint(path)
-            if ck is not None and ck["step"] >= min_step:
-                return ck
-        except Exception:
-            pass
-        time.sleep(0.05)
-    raise AssertionError("no checkpoint appeared")
-
-
 def _arrays(path):
     ts = output.read_timeseries(path)
     pos, strain, step = output.read_snapshots(path)
@@ -165,7 +152,7 @@ def test_killed_run_resumes_bit_identically(warm, tmp_path, sig):
     assert cli("run", ref_cfg, "-q").exit_code == 0
     cfg = write_config(tmp_path, **LONG)
     proc = _spawn(cfg)
-    _wait_for_checkpoint(tmp_path / "run.h5", 3000)
+    wait_for_checkpoint(tmp_path / "run.h5", 3000, proc)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=120)
     if sig == signal.SIGTERM:
@@ -193,7 +180,7 @@ def test_killed_run_resumes_bit_identically(warm, tmp_path, sig):
 def test_resume_refuses_another_config(warm, tmp_path):
     cfg = write_config(tmp_path, **LONG)
     proc = _spawn(cfg)
-    _wait_for_checkpoint(tmp_path / "run.h5", 1000)
+    wait_for_checkpoint(tmp_path / "run.h5", 1000, proc)
     proc.send_signal(signal.SIGTERM)
     proc.communicate(timeout=120)
     before = (tmp_path / "run.h5").read_bytes()

@@ -26,6 +26,7 @@ import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
+from conftest import wait_for_checkpoint
 from reference import _segments_intersect, energy_forces_stress, segment_distance, world_arms
 
 from sheargear import box, driver, output, shapes
@@ -471,20 +472,6 @@ def _spawn(cfg, threads, *extra):
                             text=True, env=env)
 
 
-def _wait_for_checkpoint(path, min_step, proc, timeout=120):
-    t = time.time()
-    while time.time() - t < timeout:
-        assert proc.poll() is None, "the run ended before it could be stopped"
-        try:
-            ck = output.read_checkpoint(path)
-            if ck is not None and ck["step"] >= min_step:
-                return ck
-        except (OSError, output.CorruptCheckpoint):
-            pass
-        time.sleep(0.02)
-    raise AssertionError("no checkpoint appeared")
-
-
 def _contents(path):
     ts = output.read_timeseries(path)
     snaps, strain, step = output.read_snapshots(path)
@@ -513,7 +500,7 @@ def test_same_seed_on_one_and_two_threads_through_a_resume(warm, tmp_path):
     cfg = write_config(tmp_path, **RESUMED)
     ref_proc = _spawn(ref, 1)
     proc = _spawn(cfg, 2)
-    _wait_for_checkpoint(tmp_path / "run.h5", 500, proc)
+    wait_for_checkpoint(tmp_path / "run.h5", 500, proc)
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err
