@@ -174,7 +174,14 @@ def main():
         print(f"skin {r['skin']:.1f}: {r['pairs']} pairs, {r['particle_steps_per_s_1']:.3g}, "
               f"rebuilds {100 * r['rebuild_fraction']:.2f} %", flush=True)
 
+    # compile times come from their own fresh-process benchmark; quoted here when it has run
+    try:
+        with open(os.path.join(args.out, "compile_cache.json")) as f:
+            compile_times = json.load(f)["summary"]
+    except (OSError, ValueError, KeyError):
+        compile_times = None
     result = {"machine": machine(), "quick": args.quick, "steps": steps, "reps": reps,
+              "compile": compile_times,
               "prep_steps": prep_steps, "default_skin": DEFAULT_SKIN, "targets": TARGETS,
               "scenes": rows, "specialisations": special, "extras": extras, "skin": skin_rows}
     os.makedirs(args.out, exist_ok=True)
@@ -229,6 +236,17 @@ def markdown(res):
     for r in res["skin"]:
         lines.append(f"| {r['skin']:.1f} | {r['pairs']} | {r['particle_steps_per_s_1']:.3g} | "
                      f"{100 * r['rebuild_fraction']:.2f} % |")
+    c = res.get("compile")
+    lines += ["", "## JIT compilation (benchmarks/compile_cache.py, fresh processes)", ""]
+    if c:
+        lines += ["| cold compile, every kernel a run uses | warm-cache start-up (import + tiny "
+                  "run) | warm `sheargear run`, tiny config | cached / fresh code, 1 / 2 threads |",
+                  "|---|---|---|---|",
+                  f"| {c['cold_compile_s']:.1f} s | {c['warm_startup_s']:.2f} s | "
+                  f"{c['cli_warm_s']:.2f} s | {c['cached_over_fresh_1']:.2f} / "
+                  f"{c['cached_over_fresh_2']:.2f} |"]
+    else:
+        lines.append("Not measured yet: run `python benchmarks/compile_cache.py` first.")
     return "\n".join(lines) + "\n"
 
 

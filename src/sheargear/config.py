@@ -28,7 +28,7 @@ below is measured in it.
     output: run.h5          # HDF5 output path, non-empty; default run.h5
     threads: 0              # numba threads, integer >= 0; 0 = all cores; default 0
     skin: null              # neighbour-list skin [D] > 0; null = engine default
-    tol: null               # adaptive only: local error per step [D] > 0; null = default
+    tol: null               # adaptive only: local error per step [D] > 0; null = 0.01
     checkpoint: {strain: 1.0, minutes: 10.0}   # every this much [clock] and wall minutes;
                                                # both > 0, .inf disables that trigger
 
