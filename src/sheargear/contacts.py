@@ -189,8 +189,14 @@ def arms_apart(mx, my, hax, hay, la, hbx, hby, lb, Dij):
 
 
 @njit(inline="always", **JIT)
-def pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset, pslot, pext, k, extras):
-    """All arm-pair contacts of particles i and j (half-list slot k), Eqs. (1)-(3) and (24)."""
+def pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset, pslot, pext, k, extras,
+                     centred):
+    """All arm-pair contacts of particles i and j (half-list slot k), Eqs. (1)-(3) and (24).
+
+    extras, centred: literal flags at every call site, so that the code they switch off
+    compiles away. centred: every arm's midpoint is the particle's centre (rods, crosses), so
+    arm offsets are not loaded or added; the same arithmetic on the non-zero terms.
+    """
     dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
     fx = 0.0
     fy = 0.0
@@ -208,17 +214,27 @@ def pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset, pslot, pe
         nc = 0.0
         ns = 0.0
         for a in range(n_arms[i]):
-            ax = world[i, a, 0]
-            ay = world[i, a, 1]
+            if centred:
+                ax = 0.0
+                ay = 0.0
+            else:
+                ax = world[i, a, 0]
+                ay = world[i, a, 1]
             hax = world[i, a, 2]
             hay = world[i, a, 3]
             ra = body[i, a, 4]
             for b in range(n_arms[j]):
-                bx = dx + world[j, b, 0]
-                by = dy + world[j, b, 1]
+                if centred:
+                    bx = dx
+                    by = dy
+                    mx = dx
+                    my = dy
+                else:
+                    bx = dx + world[j, b, 0]
+                    by = dy + world[j, b, 1]
+                    mx = bx - ax
+                    my = by - ay
                 reach = ra + body[j, b, 4] + Dij
-                mx = bx - ax
-                my = by - ay
                 if mx * mx + my * my >= reach * reach:
                     continue
                 hbx = world[j, b, 2]
@@ -280,15 +296,19 @@ def pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset, pslot, pe
 # A one-arm (rod) path without the arm loops was tried and dropped: 0.99x of the general
 # path on bidisperse rods at phi = 0.9 (the loops over one arm cost nothing measurable).
 KIND_GENERAL = 0
+KIND_CENTRED = 1   # every arm's midpoint at the particle's centre (rods, crosses): no offsets
 KIND_DISK = 2      # every particle one point-like arm at its centre: no segment geometry
 
 
 def pair_kind(body, n_arms):
     """The cheapest pair kernel that is exact for these arm tables (body (N, A, 5), n_arms (N,))."""
-    if body.shape[0] == 0 or not np.all(n_arms == 1):
+    if body.shape[0] == 0:
         return KIND_GENERAL
-    if np.all(body[:, 0, :5] == 0.0):
+    if np.all(n_arms == 1) and np.all(body[:, 0, :5] == 0.0):
         return KIND_DISK
+    used = np.arange(body.shape[1])[None, :] < n_arms[:, None]
+    if np.all(body[:, :, :2][used] == 0.0):
+        return KIND_CENTRED
     return KIND_GENERAL
 
 
@@ -339,42 +359,29 @@ def _block(blk, nbr_start, n_pairs):
 
 
 @njit(**PJIT)
-def _general_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot):
-    n_pairs = nbr_start[pos.shape[0]]
-    for blk in prange((n_pairs + PAIR_BLOCK - 1) // PAIR_BLOCK):
-        k0, k1, i = _block(blk, nbr_start, n_pairs)
-        for k in range(k0, k1):
-            while k >= nbr_start[i + 1]:
-                i += 1
-            # extras=False as a literal: the stress and counting code compiles away
-            pair_interaction(i, nbr_j[k], pos, world, body, pdata, n_arms, L, offset,
-                             pslot, pslot, k, False)
-
-
-@njit(**PJIT)
-def _disk_forces(pos, pdata, nbr_start, nbr_j, L, offset, pslot):
-    n_pairs = nbr_start[pos.shape[0]]
-    for blk in prange((n_pairs + PAIR_BLOCK - 1) // PAIR_BLOCK):
-        k0, k1, i = _block(blk, nbr_start, n_pairs)
-        for k in range(k0, k1):
-            while k >= nbr_start[i + 1]:
-                i += 1
-            disk_interaction(i, nbr_j[k], pos, pdata, L, offset, pslot, k)
-
-
-@njit(**JIT)
 def pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot,
                 kind=KIND_GENERAL):
     """Forces and torques of every pair of the half neighbour list into its slot (the step loop).
 
-    kind: a KIND_* flag from pair_kind. Each kernel is its own parallel region with no
-    per-pair flag tests: measured 1.12x on the general kernel against one loop that tested
-    kind and extras at every pair.
+    kind: a KIND_* flag from pair_kind. Each branch calls its kernel with literal flags, so
+    no flag is tested inside the arm loops: measured 1.12x on the general kernel against
+    testing a run-time extras flag there; the per-pair test of kind is always predicted.
     """
-    if kind == KIND_DISK:
-        _disk_forces(pos, pdata, nbr_start, nbr_j, L, offset, pslot)
-    else:
-        _general_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot)
+    n_pairs = nbr_start[pos.shape[0]]
+    for blk in prange((n_pairs + PAIR_BLOCK - 1) // PAIR_BLOCK):
+        k0, k1, i = _block(blk, nbr_start, n_pairs)
+        for k in range(k0, k1):
+            while k >= nbr_start[i + 1]:
+                i += 1
+            j = nbr_j[k]
+            if kind == KIND_DISK:
+                disk_interaction(i, j, pos, pdata, L, offset, pslot, k)
+            elif kind == KIND_CENTRED:
+                pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset,
+                                 pslot, pslot, k, False, True)
+            else:
+                pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset,
+                                 pslot, pslot, k, False, False)
 
 
 @njit(**PJIT)
@@ -387,7 +394,7 @@ def pair_extras(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, ps
             while k >= nbr_start[i + 1]:
                 i += 1
             pair_interaction(i, nbr_j[k], pos, world, body, pdata, n_arms, L, offset,
-                             pslot, pext, k, True)
+                             pslot, pext, k, True, False)
 
 
 @njit(inline="always", **JIT)
