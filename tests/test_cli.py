@@ -102,6 +102,24 @@ def test_overrides_reach_the_run(warm, tmp_path):
     assert stored["phi"] == 0.45 and stored["seed"] == 9 and stored["shape"]["beta"] == 0.25
 
 
+def test_a_config_without_a_scheme_runs_the_recommended_default(warm, tmp_path):
+    # no integrator, no dt: adaptive with its largest step at the stability bound
+    from sheargear import shapes
+    from sheargear.config import stability_bound
+    from sheargear.system import Species
+    cfg = write_config(tmp_path)
+    raw = yaml.safe_load(cfg.read_text())
+    del raw["integrator"], raw["dt"]
+    cfg.write_text(yaml.safe_dump(raw))
+    res = cli("run", cfg, "-q")
+    assert res.exit_code == 0, res.output
+    stored = yaml.safe_load(output.read_attrs(tmp_path / "run.h5")["config"])
+    assert stored["integrator"] == "adaptive"
+    assert stored["dt"] == stability_bound(shapes.cross(4.0, beta=0.5), (Species(),), "adaptive")
+    with open(tmp_path / "run.summary.csv") as f:
+        assert next(csv.DictReader(f))["integrator"] == "adaptive"
+
+
 @pytest.mark.parametrize("path", sorted(glob.glob(os.path.join(ROOT, "configs", "*.yaml"))))
 def test_validate_accepts_every_shipped_config(path):
     res = cli("validate", path)
