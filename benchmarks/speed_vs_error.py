@@ -154,7 +154,15 @@ def main():
     ap.add_argument("--gamma-dot", type=float, nargs="+", default=[1e-4])
     ap.add_argument("--strain", type=float, default=None, help="steady-state ramp per setting")
     ap.add_argument("--scenes", nargs="+", default=list(SCENES))
+    ap.add_argument("--plot-only", action="store_true",
+                    help="remake the table and plot from the stored results")
     args = ap.parse_args()
+    if args.plot_only:
+        with open(os.path.join(RESULTS, "speed_vs_error.json")) as fh:
+            report = json.load(fh)
+        write_markdown(report)
+        plot(report)
+        return
     strain = args.strain or (1.0 if args.quick else 6.0)
     report = dict(machine=machine(), N=args.N, strain=strain, scenes={})
     for scene in args.scenes:
@@ -235,6 +243,12 @@ def write_markdown(report):
         fh.write("\n".join(lines) + "\n")
 
 
+def deviation(r, ref):
+    """Largest |observable - reference| over the combined standard error, across observables."""
+    return max(abs(v - ref["observables"][k][0]) / np.hypot(e, ref["observables"][k][1])
+               for k, (v, e) in r["observables"].items())
+
+
 def plot(report):
     try:
         import matplotlib
@@ -244,23 +258,42 @@ def plot(report):
         print("matplotlib not installed: no plot (pip install matplotlib)")
         return
     keys = list(report["scenes"])
-    fig, axes = plt.subplots(2, len(keys), figsize=(4.5 * len(keys), 7), squeeze=False)
+    fig, axes = plt.subplots(3, len(keys), figsize=(4.2 * len(keys), 10), squeeze=False)
+    families = (("euler", "s"), ("heun", "o"), ("adaptive, dt <= bound", "^"),
+                ("adaptive, dt <= 0.5", "v"))
+
+    def family(r):
+        if r["integrator"] != "adaptive":
+            return r["integrator"]
+        return "adaptive, dt <= 0.5" if r["dt"] == 0.5 else "adaptive, dt <= bound"
+
     for c, key in enumerate(keys):
-        tr = report["scenes"][key]["trajectory"]
-        for fam, mk in (("euler", "s"), ("heun", "o"), ("adaptive", "^")):
-            rs = [r for r in tr if r["integrator"] == fam and not r.get("unstable")]
-            if not rs:
-                continue
+        sc = report["scenes"][key]
+        ref = next(r for r in sc["steady"] if r["setting"] == "heun dt=0.02")
+        for fam, mk in families:
+            rs = sorted((r for r in sc["trajectory"] if family(r) == fam and not r.get("unstable")),
+                        key=lambda r: r["force_evals"])
             for row, xk in ((0, "force_evals"), (1, "wall")):
-                ax = axes[row, c]
-                ax.loglog([r[xk] for r in rs], [max(r["max_dr"], 1e-16) for r in rs], mk + "-",
-                          label=fam)
-                ax.set_xlabel("force evaluations" if xk == "force_evals" else "wall time [s]")
-                ax.set_ylabel("max displacement error [D]")
+                if rs:
+                    axes[row, c].loglog([r[xk] for r in rs],
+                                        [max(r["max_dr"], 1e-16) for r in rs], mk + "-",
+                                        label=fam)
+            ss = sorted((r for r in sc["steady"] if family(r) == fam and "observables" in r),
+                        key=lambda r: r["force_evals"])
+            if ss:
+                axes[2, c].semilogx([r["force_evals"] for r in ss], [deviation(r, ref) for r in ss],
+                                    mk + "-", label=fam)
+        axes[0, c].set_xlabel("force evaluations (trajectory)")
+        axes[1, c].set_xlabel("wall time [s] (trajectory)")
+        for row in (0, 1):
+            axes[row, c].set_ylabel("max displacement error [D]")
+        axes[2, c].axhline(2.0, color="k", lw=0.8, ls="--")
+        axes[2, c].set_xlabel("force evaluations (steady state)")
+        axes[2, c].set_ylabel("max |obs - Heun 0.02| / combined error")
         axes[0, c].set_title(key)
-        axes[0, c].legend()
+        axes[0, c].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(RESULTS, "speed_vs_error.png"), dpi=90)
+    fig.savefig(os.path.join(RESULTS, "speed_vs_error.png"), dpi=80)
 
 
 if __name__ == "__main__":
