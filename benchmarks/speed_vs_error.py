@@ -58,14 +58,18 @@ def settings(quick):
     tols = [1e-2, 3e-2] if quick else [1e-3, 3e-3, 1e-2, 3e-2]
     # dt_max: the scene's linear stability bound (what the config allows, and the default),
     # and 0.5 beyond it, to show what the bound costs
+    # the max norm at both tolerances and both largest steps; the default (rms norm, tol 0.01,
+    # the bound) and the rms norm at the looser tolerance
     return [dict(integrator=i, dt=dt) for i, dt in fixed] + [
-        dict(integrator="adaptive", dt=dtmax, tol=tol) for tol in tols
-        for dtmax in ("bound", 0.5)]
+        dict(integrator="adaptive", dt=dtmax, tol=tol, norm="max") for tol in tols
+        for dtmax in ("bound", 0.5)] + [
+        dict(integrator="adaptive", dt="bound", tol=tol, norm="rms") for tol in (1e-2, 3e-2)]
 
 
 def label(s):
     if s["integrator"] == "adaptive":
-        return f"adaptive tol={s['tol']:g} dt<={s['dt']}"
+        # results stored before the rms norm existed used the max norm
+        return f"adaptive {s.get('norm', 'max')} tol={s['tol']:g} dt<={s['dt']}"
     return f"{s['integrator']} dt={s['dt']:g}"
 
 
@@ -86,7 +90,8 @@ def prepared_state(scene, N, gamma_dot, seed=1):
 
 
 def make_sim(system, pos, gamma_dot, s):
-    kw = dict(tol=s["tol"]) if s["integrator"] == "adaptive" else {}
+    kw = dict(tol=s["tol"], error_norm=s.get("norm", "max")) if s["integrator"] == "adaptive" \
+        else {}
     return Simulation(system, gamma_dot=gamma_dot, dt=s["dt"], integrator=s["integrator"],
                       pos=pos, **kw)
 
@@ -156,15 +161,31 @@ def main():
     ap.add_argument("--scenes", nargs="+", default=list(SCENES))
     ap.add_argument("--plot-only", action="store_true",
                     help="remake the table and plot from the stored results")
+    ap.add_argument("--reuse", action="store_true",
+                    help="keep stored steady-state rows of this scene and rate, run only the "
+                         "settings they lack (trajectory rows are always rerun: they need one "
+                         "starting state)")
     args = ap.parse_args()
     if args.plot_only:
         with open(os.path.join(RESULTS, "speed_vs_error.json")) as fh:
             report = json.load(fh)
+        for sc in report["scenes"].values():
+            for r in sc["trajectory"] + sc["steady"]:
+                r["setting"] = label(r)
         write_markdown(report)
         plot(report)
         return
     strain = args.strain or (1.0 if args.quick else 6.0)
     report = dict(machine=machine(), N=args.N, strain=strain, scenes={})
+    stored = {}
+    if args.reuse:
+        try:
+            with open(os.path.join(RESULTS, "speed_vs_error.json")) as fh:
+                old = json.load(fh)
+            if old.get("N") == args.N and old.get("strain") == strain:
+                stored = old["scenes"]
+        except (OSError, ValueError):
+            pass
     for scene in args.scenes:
         for gd in args.gamma_dot:
             t0 = time.perf_counter()
@@ -173,7 +194,11 @@ def main():
             fourfold = system.shape.C < 1e-9
             traj = trajectory_errors(system, pos, gd, 0.002 if args.quick else 0.005,
                                      [s for s in setups if s["dt"] <= 0.5])
-            steady = [steady_observables(system, pos, gd, strain, 0.01, s, fourfold)
+            key = f"{scene}_gd{gd:g}"
+            kept = {label(r): dict(r, setting=label(r))
+                    for r in stored.get(key, {}).get("steady", [])}
+            steady = [kept.get(label(s)) or
+                      steady_observables(system, pos, gd, strain, 0.01, s, fourfold)
                       for s in setups]
             ref = next(r for r in steady if r["setting"] == "heun dt=0.02")
             for r in steady:
@@ -186,7 +211,6 @@ def main():
                     ok &= abs(v - rv) <= 2 * np.hypot(e, re_)
                 r["agrees_with_reference"] = bool(ok)
                 r["force_eval_ratio"] = ref["force_evals"] / r["force_evals"]
-            key = f"{scene}_gd{gd:g}"
             report["scenes"][key] = dict(trajectory=traj, steady=steady,
                                          seconds=time.perf_counter() - t0)
             best = max((r for r in steady if r.get("agrees_with_reference")),
@@ -259,13 +283,14 @@ def plot(report):
         return
     keys = list(report["scenes"])
     fig, axes = plt.subplots(3, len(keys), figsize=(4.2 * len(keys), 10), squeeze=False)
-    families = (("euler", "s"), ("heun", "o"), ("adaptive, dt <= bound", "^"),
-                ("adaptive, dt <= 0.5", "v"))
+    families = (("euler", "s"), ("heun", "o"), ("adaptive max, dt <= bound", "^"),
+                ("adaptive max, dt <= 0.5", "v"), ("adaptive rms, dt <= bound", "D"))
 
     def family(r):
         if r["integrator"] != "adaptive":
             return r["integrator"]
-        return "adaptive, dt <= 0.5" if r["dt"] == 0.5 else "adaptive, dt <= bound"
+        norm = r.get("norm", "max")
+        return f"adaptive {norm}, dt <= " + ("0.5" if r["dt"] == 0.5 else "bound")
 
     for c, key in enumerate(keys):
         sc = report["scenes"][key]

@@ -26,12 +26,14 @@ def test_clock_is_exact_integer_ticks(dense_state):
     assert sim.force_evaluations >= 2
 
 
-def test_error_falls_with_tolerance_and_matches_heun(dense_state):
+@pytest.mark.parametrize("norm", list(adaptive.NORMS))
+def test_error_falls_with_tolerance_and_matches_heun(dense_state, norm):
     system, pos = dense_state
     T = 2.0  # [t0]
 
     def final(integrator, dt, tol=None):
-        sim = Simulation(system, gamma_dot=1e-2, dt=dt, integrator=integrator, pos=pos, tol=tol)
+        kw = dict(tol=tol, error_norm=norm) if integrator == "adaptive" else {}
+        sim = Simulation(system, gamma_dot=1e-2, dt=dt, integrator=integrator, pos=pos, **kw)
         sim.run(int(round(T / sim.dt)))
         return sim
 
@@ -72,3 +74,17 @@ def test_adaptive_run_through_the_cli(warm, tmp_path):
     ts = output.read_timeseries(tmp_path / "a.h5")
     # samples land exactly on the requested strains, whatever steps the controller took
     assert np.allclose(ts["strain"], np.arange(101) * 0.002, rtol=0, atol=1e-15)
+
+
+def test_rms_norm_takes_longer_steps_than_max_at_the_same_tol(dense_state):
+    # rms <= max for any error vector: from any state the rms controller accepts every step
+    # the max controller would, and proposes longer ones; over a stretch with 60 particles of
+    # unequal errors it needs fewer force evaluations
+    system, pos = dense_state
+    evals = {}
+    for norm in adaptive.NORMS:
+        sim = Simulation(system, gamma_dot=1e-2, dt=0.25, integrator="adaptive", pos=pos,
+                         tol=1e-4, error_norm=norm)
+        sim.run(int(round(2.0 / sim.dt)))
+        evals[norm] = sim.force_evaluations
+    assert evals["rms"] < evals["max"]

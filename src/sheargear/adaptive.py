@@ -3,7 +3,8 @@
 Each step is a Heun step (the paper's scheme, the same kernels as dynamics.advance); the
 difference between its Euler and Heun results, dt |v(r~) - v(r)| / 2, estimates the local error
 of the Euler solution, in D for displacements and, times the particle's bounding radius R_i,
-for rotations. A step whose largest error exceeds tol [D] is rejected and retried shorter; an
+for rotations. A step whose error norm (NORMS: root mean square over particles by default, or
+the largest) exceeds tol [D] is rejected and retried shorter; an
 accepted one sets the next step from (tol / err)^(1/2) (first-order estimate), growing at most
 2x per step and never beyond dt_max, the stability-bounded largest step.
 
@@ -26,6 +27,13 @@ TICKS = 4096          # ticks per dt_max
 # [D] local error per step: the tighter of the two tolerances that kept every steady-state
 # observable within error bars in benchmarks/speed_vs_error.py (README "Performance")
 DEFAULT_TOL = 1e-2
+# The norm of the per-particle errors that the controller holds at tol: the root mean square
+# (the usual norm of ODE solvers, and what averages over particles care about), or the
+# largest (every particle's local error below tol). The max norm keeps steps near 0.025 in
+# nematic rods: a torque that jumps as two rods pass through parallel makes one particle's
+# Euler-Heun difference O(dt), not O(dt^2), somewhere in the system at nearly every step.
+NORMS = {"rms": 0, "max": 1}
+DEFAULT_NORM = "rms"
 SAFETY = 0.9
 GROW_MAX = 2.0
 SHRINK_MIN = 0.2
@@ -47,10 +55,11 @@ def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
 
 @njit(**JIT)
 def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
-                     L, gamma_dot, tick, tol, skin, step, n_ticks, kind):
+                     L, gamma_dot, tick, tol, skin, step, n_ticks, kind, norm=0):
     """Advance by exactly n_ticks ticks of adaptive Heun-Euler steps (see module docstring).
 
-    Arrays as in dynamics.advance; err (N,) scratch; actl (3,) the controller state.
+    Arrays as in dynamics.advance; err (N,) scratch; actl (3,) the controller state;
+    norm: a value of NORMS.
     Returns (status, ticks done).
     """
     nbr_start, nbr_j, rev_start, rev_k = lists
@@ -87,7 +96,10 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
         actl[1] += 1
         _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
                      trig, err)
-        e = err.max() / tol
+        if norm == 0:
+            e = np.sqrt(np.mean(err * err)) / tol
+        else:
+            e = err.max() / tol
         if not np.isfinite(e):
             ints[3] = _first_non_finite(pred)
             return UNSTABLE, done

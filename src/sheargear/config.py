@@ -29,6 +29,8 @@ below is measured in it.
     threads: 0              # numba threads, integer >= 0; 0 = all cores; default 0
     skin: null              # neighbour-list skin [D] > 0; null = engine default
     tol: null               # adaptive only: local error per step [D] > 0; null = 0.01
+    error_norm: rms         # adaptive only: the norm over particles held at tol, rms or max;
+                            # default rms
     checkpoint: {strain: 1.0, minutes: 10.0}   # every this much [clock] and wall minutes;
                                                # both > 0, .inf disables that trigger
 
@@ -86,7 +88,7 @@ import numpy as np
 import yaml
 
 from . import dynamics, shapes
-from .adaptive import TICKS
+from .adaptive import NORMS, TICKS
 from .box import box_length
 from .shapes import MISSING, Shape, ShapeError
 from .system import Species, System, species_counts
@@ -98,7 +100,7 @@ __all__ = [
 
 TOP_KEYS = ("shape", "mixture", "N", "phi", "gamma_dot", "strain", "time", "dt", "integrator",
             "transient", "sample_interval", "snapshot_interval", "seed", "output", "threads",
-            "skin", "tol", "checkpoint")
+            "skin", "tol", "error_norm", "checkpoint")
 _REQUIRED = ("shape", "N", "phi", "gamma_dot")  # plus strain or time, decided by gamma_dot
 _MIXTURE_KEYS = ("D", "fraction")
 _CHECKPOINT_KEYS = ("strain", "minutes")
@@ -640,6 +642,13 @@ def _validate(raw) -> "RunConfig":
                               "default")
         if integrator != "adaptive":
             raise ConfigError("tol", raw["tol"], "only applies to integrator: adaptive")
+    error_norm = raw.get("error_norm")
+    if error_norm is not None:
+        if not isinstance(error_norm, str) or error_norm not in NORMS:
+            raise ConfigError("error_norm", error_norm,
+                              "must be one of " + ", ".join(map(repr, NORMS)) + ", or null")
+        if integrator != "adaptive":
+            raise ConfigError("error_norm", error_norm, "only applies to integrator: adaptive")
 
     checkpoint = raw.get("checkpoint")
     if checkpoint is None:
@@ -668,7 +677,7 @@ def _validate(raw) -> "RunConfig":
         strain=total if shearing else None, time=None if shearing else total,
         dt=dt, integrator=integrator, transient=transient, sample_interval=sample_interval,
         snapshot_interval=snapshot_interval, seed=seed, output=output, threads=threads,
-        skin=skin, tol=tol, checkpoint_strain=checkpoint_strain,
+        skin=skin, tol=tol, error_norm=error_norm, checkpoint_strain=checkpoint_strain,
         checkpoint_minutes=checkpoint_minutes,
     )
 
@@ -722,6 +731,7 @@ class RunConfig:
     threads: int = 0
     skin: float | None = None
     tol: float | None = None
+    error_norm: str | None = None
     checkpoint_strain: float = 1.0
     checkpoint_minutes: float = DEFAULT_CHECKPOINT_MINUTES
 
@@ -815,6 +825,7 @@ class RunConfig:
             "threads": self.threads,
             "skin": self.skin,
             "tol": self.tol,
+            "error_norm": self.error_norm,
             "checkpoint": {"strain": self.checkpoint_strain, "minutes": self.checkpoint_minutes},
         })
         return d

@@ -72,10 +72,11 @@ class Simulation:
     """A System stepped by Eqs. (13)-(14) under steady shear gamma_dot [1/t0]."""
 
     def __init__(self, system, gamma_dot, dt=0.02, integrator="heun", seed=None, pos=None,
-                 step=0, skin=None, tol=None):
+                 step=0, skin=None, tol=None, error_norm=None):
         """dt [t0] is the step, or for integrator="adaptive" the largest step, with time then
         counted in ticks of dt / adaptive.TICKS (step counts and .dt are in ticks); tol [D] is
-        the adaptive scheme's local error tolerance (default adaptive.DEFAULT_TOL)."""
+        the adaptive scheme's local error tolerance (default adaptive.DEFAULT_TOL) and
+        error_norm the norm it applies to (a key of adaptive.NORMS, default "rms")."""
         if system.L <= min_box_length(system):
             raise BoxTooSmall(f"box length L = {system.L:.4g} is not larger than twice the "
                               f"particle extent (4 R_max = {min_box_length(system):.4g})")
@@ -87,6 +88,8 @@ class Simulation:
         self.dt_max = float(dt)
         self.dt = self.dt_max / adaptive.TICKS if self.adaptive else self.dt_max
         self.tol = float(adaptive.DEFAULT_TOL if tol is None else tol)
+        self.error_norm = adaptive.DEFAULT_NORM if error_norm is None else error_norm
+        self._norm = adaptive.NORMS[self.error_norm]
         # adaptive controller state: ticks per step (start at dt_max / 16), force evaluations,
         # rejected steps; fixed-step schemes count their force evaluations in [1]
         self._actl = np.array([adaptive.TICKS // 16, 0, 0], dtype=np.int64)
@@ -154,7 +157,8 @@ class Simulation:
                 status, k = adaptive.advance_adaptive(
                     self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
                     self._work, self._err, self._ints, self._actl, s.L, self.gamma_dot,
-                    self.dt, self.tol, self.skin, self.step_count, n_steps - done, self._kind)
+                    self.dt, self.tol, self.skin, self.step_count, n_steps - done, self._kind,
+                    self._norm)
                 done += k
                 self.step_count += k
                 if status == dynamics.OVERFLOW:
