@@ -3,8 +3,8 @@
 Each step is a Heun step (the paper's scheme, the same kernels as dynamics.advance); the
 difference between its Euler and Heun results, dt |v(r~) - v(r)| / 2, estimates the local error
 of the Euler solution, in D for displacements and, times the particle's bounding radius R_i,
-for rotations. A step whose error norm (NORMS: root mean square over particles by default, or
-the largest) exceeds tol [D] is rejected and retried shorter; an
+for rotations. A step whose error norm (NORMS: the largest over particles by default, or the
+root mean square) exceeds tol [D] is rejected and retried shorter; an
 accepted one sets the next step from (tol / err)^(1/2) (first-order estimate), growing at most
 2x per step and never beyond dt_max, the stability-bounded largest step.
 
@@ -27,13 +27,14 @@ TICKS = 4096          # ticks per dt_max
 # [D] local error per step: the tighter of the two tolerances that kept every steady-state
 # observable within error bars in benchmarks/speed_vs_error.py (README "Performance")
 DEFAULT_TOL = 1e-2
-# The norm of the per-particle errors that the controller holds at tol: the root mean square
-# (the usual norm of ODE solvers, and what averages over particles care about), or the
-# largest (every particle's local error below tol). The max norm keeps steps near 0.025 in
-# nematic rods: a torque that jumps as two rods pass through parallel makes one particle's
-# Euler-Heun difference O(dt), not O(dt^2), somewhere in the system at nearly every step.
+# The norm of the per-particle errors that the controller holds at tol: the largest (every
+# particle's local error below tol; the default, the one benchmarks/speed_vs_error.py
+# validates on every scene) or the root mean square (the usual norm of ODE solvers). In dense
+# nematic rods the max norm keeps steps short (a torque that jumps as two rods pass through
+# parallel makes one particle's Euler-Heun difference O(dt), not O(dt^2), somewhere in the
+# system at nearly every step); rms there runs at the stability bound (README, Performance).
 NORMS = {"rms": 0, "max": 1}
-DEFAULT_NORM = "rms"
+DEFAULT_NORM = "max"
 SAFETY = 0.9
 GROW_MAX = 2.0
 SHRINK_MIN = 0.2

@@ -29,8 +29,8 @@ below is measured in it.
     threads: 0              # numba threads, integer >= 0; 0 = all cores; default 0
     skin: null              # neighbour-list skin [D] > 0; null = engine default
     tol: null               # adaptive only: local error per step [D] > 0; null = 0.01
-    error_norm: rms         # adaptive only: the norm over particles held at tol, rms or max;
-                            # default rms
+    error_norm: max         # adaptive only: the norm over particles held at tol, max or rms;
+                            # default max
     checkpoint: {strain: 1.0, minutes: 10.0}   # every this much [clock] and wall minutes;
                                                # both > 0, .inf disables that trigger
 

@@ -76,7 +76,7 @@ class Simulation:
         """dt [t0] is the step, or for integrator="adaptive" the largest step, with time then
         counted in ticks of dt / adaptive.TICKS (step counts and .dt are in ticks); tol [D] is
         the adaptive scheme's local error tolerance (default adaptive.DEFAULT_TOL) and
-        error_norm the norm it applies to (a key of adaptive.NORMS, default "rms")."""
+        error_norm the norm it applies to (a key of adaptive.NORMS, default "max")."""
         if system.L <= min_box_length(system):
             raise BoxTooSmall(f"box length L = {system.L:.4g} is not larger than twice the "
                               f"particle extent (4 R_max = {min_box_length(system):.4g})")
