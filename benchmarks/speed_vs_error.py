@@ -58,8 +58,8 @@ def settings(quick):
     tols = [1e-2, 3e-2] if quick else [1e-3, 3e-3, 1e-2, 3e-2]
     # dt_max: the scene's linear stability bound (what the config allows, and the default),
     # and 0.5 beyond it, to show what the bound costs
-    # the max norm at both tolerances and both largest steps; the default (rms norm, tol 0.01,
-    # the bound) and the rms norm at the looser tolerance
+    # the max norm at both tolerances and both largest steps (the default: max, tol 0.03, the
+    # bound), and the rms norm at both tolerances
     return [dict(integrator=i, dt=dt) for i, dt in fixed] + [
         dict(integrator="adaptive", dt=dtmax, tol=tol, norm="max") for tol in tols
         for dtmax in ("bound", 0.5)] + [

@@ -24,9 +24,10 @@ from .dynamics import (OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct
                        _stage_predict, ensure_list, velocity)
 
 TICKS = 4096          # ticks per dt_max
-# [D] local error per step: the tighter of the two tolerances that kept every steady-state
-# observable within error bars in benchmarks/speed_vs_error.py (README "Performance")
-DEFAULT_TOL = 1e-2
+# [D] local error per step: with the max norm and dt_max at the stability bound, the
+# loosest tolerance that kept every steady-state observable of every scene of
+# benchmarks/speed_vs_error.py within error bars of the paper's Heun (README "Performance")
+DEFAULT_TOL = 3e-2
 # The norm of the per-particle errors that the controller holds at tol: the largest (every
 # particle's local error below tol; the default, the one benchmarks/speed_vs_error.py
 # validates on every scene) or the root mean square (the usual norm of ODE solvers). In dense

@@ -28,7 +28,7 @@ below is measured in it.
     output: run.h5          # HDF5 output path, non-empty; default run.h5
     threads: 0              # numba threads, integer >= 0; 0 = all cores; default 0
     skin: null              # neighbour-list skin [D] > 0; null = engine default
-    tol: null               # adaptive only: local error per step [D] > 0; null = 0.01
+    tol: null               # adaptive only: local error per step [D] > 0; null = 0.03
     error_norm: max         # adaptive only: the norm over particles held at tol, max or rms;
                             # default max
     checkpoint: {strain: 1.0, minutes: 10.0}   # every this much [clock] and wall minutes;
