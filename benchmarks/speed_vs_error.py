@@ -66,6 +66,14 @@ def settings(quick):
         dict(integrator="adaptive", dt="bound", tol=tol, norm="rms") for tol in (1e-2, 3e-2)]
 
 
+def trajectory_only():
+    """Settings cheap enough for the trajectory error only: the small and the large fixed steps
+    (0.5 is beyond every scene's stability bound: it shows the bound) and tight tolerances."""
+    return ([dict(integrator=i, dt=dt) for i in ("euler", "heun") for dt in (0.005, 0.01)] +
+            [dict(integrator="heun", dt=0.5)] +
+            [dict(integrator="adaptive", dt="bound", tol=tol, norm="max") for tol in (1e-3, 3e-3)])
+
+
 def label(s):
     if s["integrator"] == "adaptive":
         # results stored before the rms norm existed used the max norm
@@ -192,8 +200,12 @@ def main():
             system, pos = prepared_state(scene, args.N, gd)
             setups = resolve(settings(args.quick), system)
             fourfold = system.shape.C < 1e-9
-            traj = trajectory_errors(system, pos, gd, 0.002 if args.quick else 0.005,
-                                     [s for s in setups if s["dt"] <= 0.5])
+            extra = [s for s in resolve(trajectory_only(), system)
+                     if label(s) not in {label(t) for t in setups}]
+            traj = sorted(trajectory_errors(system, pos, gd, 0.002 if args.quick else 0.005,
+                                            [s for s in setups if s["dt"] <= 0.5] + extra),
+                          key=lambda r: (r["integrator"], r.get("norm", ""), r["dt"],
+                                         -r.get("tol", 0.0)))
             key = f"{scene}_gd{gd:g}"
             kept = {label(r): dict(r, setting=label(r))
                     for r in stored.get(key, {}).get("steady", [])}
