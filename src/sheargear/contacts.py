@@ -62,6 +62,7 @@ def orient(body, n, theta, trig, col, world):
 # Below this |delta| [rad] `turned` uses Taylor series; their truncation errors (delta^11/11!,
 # delta^12/12!) are < 1e-19 there, far below the rounding of the addition formula.
 TURN_SERIES = 0.125
+_I6, _I12, _I20, _I30, _I42, _I56, _I72, _I90 = (1.0 / n for n in (6, 12, 20, 30, 42, 56, 72, 90))
 
 
 @njit(inline="always", **JIT)
@@ -72,9 +73,11 @@ def turned(c, sn, delta):
     formula with short series replaces two libm calls, which cost ~1/10 of a Heun step.
     """
     d2 = delta * delta
-    sd = delta * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
-    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (
-        1.0 - d2 / 90.0))))
+    # products with the reciprocals, not quotients: without fastmath a division by a constant
+    # stays a division, and nine of them in a chain cost as much as the libm calls
+    sd = delta * (1.0 - d2 * _I6 * (1.0 - d2 * _I20 * (1.0 - d2 * _I42 * (1.0 - d2 * _I72))))
+    cd = 1.0 - d2 * 0.5 * (1.0 - d2 * _I12 * (1.0 - d2 * _I30 * (1.0 - d2 * _I56 * (
+        1.0 - d2 * _I90))))
     return c * cd - sn * sd, sn * cd + c * sd
 
 
