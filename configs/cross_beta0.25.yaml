@@ -2,9 +2,9 @@
 # jamming point phi_J ~ 0.78, at the paper's smallest-but-one rate.
 # For the other rates use --gamma-dot 1e-4 (10x cheaper) or 1e-6 (10x dearer).
 # Cost (benchmarks/results/budget.md, 2 cores): the default scheme (adaptive, dt_max at the
-# stability bound) runs about 82 strain units per hour here, strain 110 in 1.3 h;
-# the paper's exact protocol (add `integrator: heun` and `dt: 0.02`) runs 6.17 per hour,
-# 18 h. Accuracy of the default: README, Performance.
+# stability bound) runs about 59.4 strain units per hour here, strain 110 in 1.9 h;
+# the paper's exact protocol (add `integrator: heun` and `dt: 0.02`) runs 4.16 per hour,
+# 26 h. Accuracy of the default: README, Performance.
 shape: {name: cross, alpha: 4.0, beta: 0.25}
 N: 512
 phi: 0.78

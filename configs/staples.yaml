@@ -2,9 +2,9 @@
 # their jamming point phi_J ~ 0.6, at gamma_dot = 1e-5 (the paper's staple rates: 1e-4, 1e-5,
 # 5e-6).
 # Cost (benchmarks/results/budget.md, 2 cores): the default scheme (adaptive, dt_max at the
-# stability bound) runs about 17.1 strain units per hour here, strain 110 in 6.4 h;
-# the paper's exact protocol (add `integrator: heun` and `dt: 0.02`) runs 2.17 per hour,
-# 51 h. Accuracy of the default: README, Performance.
+# stability bound) runs about 48 strain units per hour here, strain 110 in 2.3 h;
+# the paper's exact protocol (add `integrator: heun` and `dt: 0.02`) runs 2.12 per hour,
+# 52 h. Accuracy of the default: README, Performance.
 shape: {name: staple, alpha: 4.0}
 N: 1024
 phi: 0.60
