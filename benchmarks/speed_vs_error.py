@@ -330,7 +330,7 @@ def plot(report):
         axes[0, c].set_title(key)
         axes[0, c].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(RESULTS, "speed_vs_error.png"), dpi=80)
+    fig.savefig(os.path.join(RESULTS, "speed_vs_error.png"), dpi=60)
 
 
 if __name__ == "__main__":
