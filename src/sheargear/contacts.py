@@ -70,7 +70,8 @@ def turned(c, sn, delta):
     """cos and sin of theta + delta, |delta| < TURN_SERIES, from c = cos theta, sn = sin theta.
 
     A predictor turns by a small delta from a state whose cos and sin are known: the addition
-    formula with short series replaces two libm calls, which cost ~1/10 of a Heun step.
+    formula with short series replaces two libm calls per particle (measured at N = 512: the
+    predictor stage from 19.4 to 16.3 us, about 2 % of a Heun step).
     """
     d2 = delta * delta
     # products with the reciprocals, not quotients: without fastmath a division by a constant
