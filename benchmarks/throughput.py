@@ -89,9 +89,9 @@ def time_runs(sims, steps, reps, threads=(1, 2)):
 def kernel_rates(sim, calls, reps):
     """Force evaluations/s of contacts.pair_forces and of contacts.pair_extras on one state."""
     s = sim.system
-    nbr_start, nbr_j = sim._lists[0], sim._lists[1]
+    nbr_start, nbr_j, _, _, arm_start, arm_ab = sim._lists
     pslot, pext = np.zeros_like(sim._slots[0]), np.zeros_like(sim._slots[1])
-    args = (sim.pos, sim.world, s.body, s.pdata, s.n_arms, nbr_start, nbr_j, s.L, sim.offset,
+    args = (sim.pos, sim.world, s.pdata, nbr_start, nbr_j, arm_start, arm_ab, s.L, sim.offset,
             pslot)
     kernels = {"forces": lambda: contacts.pair_forces(*args, sim._kind),
                "extras": lambda: contacts.pair_extras(*args, pext)}

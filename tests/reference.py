@@ -127,3 +127,25 @@ def energy_forces_stress(system, pos, box_strain):
         # Eq. (24): -sum over both particles of s (x) F
         P -= np.outer(point, f) + np.outer(sj, -f)
     return U, F, P / system.L**2
+
+
+def arm_pairs_within(system, pos, box_strain, skin):
+    """Every arm pair (i, j, a, b), i < j, whose spines come closer than D_ij + skin over all
+    images: what the neighbour list must hold, O(N^2 x images)."""
+    L = system.L
+    out = set()
+    Rmax = system.R_max
+    shifts = images(L, box_strain, 4 * Rmax + skin)
+    arms = [world_arms(system, pos, i) for i in range(system.N)]
+    for i, j in itertools.combinations(range(system.N), 2):
+        cut = 0.5 * (system.D[i] + system.D[j]) + skin
+        for shift in shifts:
+            d = pos[j, :2] + shift - pos[i, :2]
+            if np.linalg.norm(d) > 2 * Rmax + skin + 1e-9:
+                continue
+            for a, b in itertools.product(range(len(arms[i])), range(len(arms[j]))):
+                p0, p1 = arms[i][a]
+                q0, q1 = arms[j][b] + d
+                if segment_distance(p0, p1, q0, q1) < cut:
+                    out.add((i, j, a, b))
+    return out

@@ -1,34 +1,47 @@
-"""the cell/Verlet list finds exactly what an O(N^2) all-images search finds."""
+"""the neighbour lists hold exactly what an O(N^2) all-images search finds."""
 
 import numpy as np
 import pytest
 from conftest import BIDISPERSE, MONO, make_sim
-from reference import all_contacts
+from reference import all_contacts, arm_pairs_within
 
-from sheargear import neighbours
+from sheargear import neighbours, shapes
+from sheargear.simulation import Simulation
+from sheargear.system import System
 
 
-def listed_pairs(sim):
-    nbr_start, nbr_j = sim._lists[0], sim._lists[1]
-    return {(i, int(j)) for i in range(sim.system.N) for j in nbr_j[nbr_start[i]:nbr_start[i + 1]]}
+def listed_arm_pairs(sim):
+    nbr_start, nbr_j, _, _, arm_start, arm_ab = sim._lists
+    out = set()
+    for i in range(sim.system.N):
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            for c in arm_ab[arm_start[k]:arm_start[k + 1]]:
+                out.add((i, int(nbr_j[k]), int(c) >> neighbours.ARM_BITS,
+                         int(c) & (neighbours.MAX_ARMS - 1)))
+    return out
 
 
 @pytest.mark.parametrize("shape,mixture,phi,N", [
     ("disk", BIDISPERSE, 0.8, 300), ("rod", BIDISPERSE, 0.8, 200), ("cross0.25", MONO, 0.7, 150),
     ("cross1", MONO, 0.6, 150), ("staple", MONO, 0.5, 120), ("cross0.5", MONO, 0.6, 30),
+    ("custom", MONO, 0.5, 60),
 ])
 @pytest.mark.parametrize("step", [0, 3, 17, 49, 51])  # strains 0, 0.3, 1.7, 4.9, 5.1 (flips)
 def test_list_equals_brute_force(warm, shape, mixture, phi, N, step):
     sim = make_sim(shape, N=N, phi=phi, mixture=mixture, gamma_dot=1.0, dt=0.1, step=step)
-    sim.measure()  # builds the list
-    ref = neighbours.brute_force_pairs(sim.pos, sim.system.pdata[:, 1].copy(), sim.skin,
-                                       sim.system.L, sim.offset)
-    assert listed_pairs(sim) == {tuple(p) for p in ref}
-    # rows sorted (canonical summation order) and the reverse index consistent
-    nbr_start, nbr_j, rev_start, rev_k = sim._lists
+    sim.measure()  # builds the lists
+    want = arm_pairs_within(sim.system, sim.pos, sim.box_strain, sim.skin)
+    got = listed_arm_pairs(sim)
+    assert got == want and len(got) > N // 2
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab = sim._lists
     for i in range(sim.system.N):
+        # rows sorted by j, arm pairs of a pair by (a, b) (canonical summation order), no
+        # listed pair without an arm pair, and the reverse index consistent
         row = nbr_j[nbr_start[i]:nbr_start[i + 1]]
         assert np.all(np.diff(row) > 0) and np.all(row > i)
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            codes = arm_ab[arm_start[k]:arm_start[k + 1]]
+            assert len(codes) > 0 and np.all(np.diff(codes) > 0)
         assert np.all(nbr_j[rev_k[rev_start[i]:rev_start[i + 1]]] == i)
 
 
@@ -43,6 +56,32 @@ def test_contacts_survive_a_sheared_run_without_rebuild_misses(warm):
         want = sorted((c["i"], c["j"], round(c["r"], 9)) for c in ref)
         assert got == want
     assert sim.strain > 0.5 and 1 < sim.rebuilds < 2400
+
+
+def test_rotation_counts_in_the_rebuild_criterion(warm):
+    # A couple spins rod A in place: B presses its right end down, C its left end up, so A's
+    # centre hardly moves while its tips sweep. Rod D lies 0.5 D beyond contact below A's right
+    # half, outside the skin (0.4 D), so the first list does not hold the pair (A, D); A's tip
+    # reaches D within the run. A criterion that counted only translation keeps the old list
+    # and misses that contact (it did, from the first step where D touched, with the rotation
+    # term removed).
+    # At every step the forces of the aged lists must equal those of lists built fresh.
+    system = System(shapes.rod(4.0), MONO, N=4, phi=0.05)
+    h = system.body[0, 0, 4]
+    c = 0.5 * system.L
+    pos = np.array([[c, c, 0.0],
+                    [c + h - 0.3, c + 0.4 + h, 0.5 * np.pi],
+                    [c - h + 0.3, c - 0.4 - h, 0.5 * np.pi],
+                    [c + 2 * h - 0.5, c - 1.5, 0.0]])
+    sim = Simulation(system, gamma_dot=0.0, pos=pos)
+    touched = 0
+    for _ in range(300):
+        sim.run(1)
+        fresh = Simulation(system, gamma_dot=0.0, pos=sim.pos, step=sim.step_count)
+        lazy, ref = sim.measure()["forces"], fresh.measure()["forces"]
+        np.testing.assert_array_equal(lazy, ref)
+        touched += np.any(ref[3] != 0.0)
+    assert touched > 50
 
 
 def test_rebuild_criterion_is_conservative():

@@ -54,12 +54,12 @@ def test_specialised_kernels_directly_match_general_on_one_state(warm):
         sim = make_sim(shape, N=150, phi=phi, mixture=mixture, gamma_dot=1e-2, seed=2, step=3)
         sim.measure()  # builds the list
         s = sim.system
-        nbr_start, nbr_j = sim._lists[0], sim._lists[1]
+        nbr_start, nbr_j, _, _, arm_start, arm_ab = sim._lists
         slots = []
         for kind in (sim._kind, contacts.KIND_GENERAL):
             pslot = np.zeros_like(sim._slots[0])
-            contacts.pair_forces(sim.pos, sim.world, s.body, s.pdata, s.n_arms, nbr_start, nbr_j,
-                                 s.L, sim.offset, pslot, kind)
+            contacts.pair_forces(sim.pos, sim.world, s.pdata, nbr_start, nbr_j, arm_start,
+                                 arm_ab, s.L, sim.offset, pslot, kind)
             slots.append(pslot[:nbr_start[-1]])
         assert np.count_nonzero(slots[1][:, 0]) > 0
         np.testing.assert_allclose(slots[0], slots[1], rtol=1e-12, atol=1e-15)
@@ -72,12 +72,12 @@ def test_force_kernel_matches_the_kernel_with_extras(warm, shape, phi):
     sim = make_sim(shape, N=120, phi=phi, gamma_dot=1e-2, seed=3, step=5)
     sim.measure()
     s = sim.system
-    nbr_start, nbr_j = sim._lists[0], sim._lists[1]
+    nbr_start, nbr_j, _, _, arm_start, arm_ab = sim._lists
     plain = np.zeros_like(sim._slots[0])
     with_extras = np.zeros_like(sim._slots[0])
-    contacts.pair_forces(sim.pos, sim.world, s.body, s.pdata, s.n_arms, nbr_start, nbr_j,
+    contacts.pair_forces(sim.pos, sim.world, s.pdata, nbr_start, nbr_j, arm_start, arm_ab,
                          s.L, sim.offset, plain, sim._kind)
-    contacts.pair_extras(sim.pos, sim.world, s.body, s.pdata, s.n_arms, nbr_start, nbr_j,
+    contacts.pair_extras(sim.pos, sim.world, s.pdata, nbr_start, nbr_j, arm_start, arm_ab,
                          s.L, sim.offset, with_extras, np.zeros_like(sim._slots[1]))
     assert np.count_nonzero(plain[:nbr_start[-1], 0]) > 0
     np.testing.assert_array_equal(plain, with_extras)

@@ -64,7 +64,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
     norm: a value of NORMS.
     Returns (status, ticks done).
     """
-    nbr_start, nbr_j, rev_start, rev_k = lists
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab = lists
     pslot = slots[0]
     vel, pred, world_pred, u, u2, trig = work
     spt = gamma_dot * tick
@@ -78,11 +78,11 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
             k = 1
         offset = box_strain(now, spt) * L
         if not have_v1:
-            if not ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, now, spt, k,
-                               k / max(k_last, 1)):
+            if not ensure_list(pos, world, body, pdata, n_arms, lists, u, u2, ints, L, offset,
+                               skin, now, spt, k, k / max(k_last, 1)):
                 return OVERFLOW, done
-            pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot,
-                        kind)
+            pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset,
+                        pslot, kind)
             actl[1] += 1
         dt = k * tick
         offset_new = box_strain(now + k, spt) * L
@@ -93,8 +93,8 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
             have_v1 = True
         else:
             _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
-        pair_forces(pred, world_pred, body, pdata, n_arms, nbr_start, nbr_j, L, offset_new,
-                    pslot, kind)
+        pair_forces(pred, world_pred, pdata, nbr_start, nbr_j, arm_start, arm_ab, L,
+                    offset_new, pslot, kind)
         actl[1] += 1
         _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
                      trig, err)

@@ -8,8 +8,9 @@ scaled by its width D_i, so that one kernel serves every shape and size mixture:
     n_arms: (N,)          arms in use per particle (A is the largest count)
     pdata: (N, 8)         D_i, R_i (bounding radius), 1/A_i, 1/(I_i A_i), c2, s2, A_i, I_i
 
-Pair results go to per-pair slots of the half neighbour list, so that each particle can gather
-its own forces in a fixed order (deterministic whatever the thread count):
+Pair results go to per-pair slots of the half neighbour list (neighbours: its pairs and, per
+pair, the arm pairs that can touch), so that each particle can gather its own forces in a fixed
+order (deterministic whatever the thread count):
 
     pslot: (capacity, 4)  F_x, F_y on i (the force on j is -F), torque on i, torque on j
     pext:  (capacity, 7)  only when extras: energy, P_xx, P_xy, P_yx, P_yy (times L^2),
@@ -21,7 +22,8 @@ from numba import njit, prange
 
 from ._jit import JIT, PJIT
 from .box import minimum_image, minimum_image_near
-from .geometry import segment_closest
+from .geometry import arm_pair
+from .neighbours import ARM_BITS, MAX_ARMS
 
 # Below this spine distance [D] the contact normal (p_i - p_j)/r is numerically undefined
 # (crossing spines); the force then acts along the centre-of-mass separation instead, finite
@@ -142,24 +144,6 @@ def side_to_side(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y, Dij):
 
 
 @njit(inline="always", **JIT)
-def arm_pair(ax, ay, hax, hay, bx, by, hbx, hby):
-    """Closest points of arm a (midpoint a, half spine ha) and arm b, all relative to r_i.
-
-    Returns (pix, piy, qjx, qjy, s, t, branch): the closest point on each spine.
-    """
-    p0x = ax - hax
-    p0y = ay - hay
-    q0x = bx - hbx
-    q0y = by - hby
-    d1x = 2.0 * hax
-    d1y = 2.0 * hay
-    d2x = 2.0 * hbx
-    d2y = 2.0 * hby
-    s, t, branch = segment_closest(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y)
-    return (p0x + s * d1x, p0y + s * d1y, q0x + t * d2x, q0y + t * d2y, s, t, branch)
-
-
-@njit(inline="always", **JIT)
 def contact_normal(ex, ey, r, dx, dy):
     """Unit normal into particle i: (p_i - p_j)/r, or -(r_j - r_i)/|.| for crossing spines."""
     if r > R_MIN:
@@ -170,123 +154,87 @@ def contact_normal(ex, ey, r, dx, dy):
     return 1.0, 0.0
 
 
-# Relative margin of the separating-axis culling below: a test rounds to ~1e-15 of the arm
-# lengths, so with this margin it never drops an arm pair that the exact segment distance
-# counts as touching; every contact takes the same arithmetic path as without the culling.
-SAT_MARGIN = 1e-10
-
-
 @njit(inline="always", **JIT)
-def arms_apart(mx, my, hax, hay, la, hbx, hby, lb, Dij):
-    """Separating-axis test: is the spine distance of arms a and b surely >= Dij?
+def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslot, pext, k,
+                     extras, centred):
+    """Eqs. (1)-(3) and (24) for the listed arm pairs of particles i and j (half-list slot k).
 
-    m = midpoint of b minus midpoint of a; ha, hb the half spines (lengths la, lb). Along the
-    normal of a, the spines' projections are |m x ha|/la apart minus |hb x ha|/la; if that
-    gap (or the one along b's normal) reaches Dij, so does the distance. No division and no
-    square root; point-like arms (la = 0) never pass the strict test.
-    """
-    cab = abs(hax * hby - hay * hbx)
-    lim = Dij * (1.0 + SAT_MARGIN)
-    if abs(mx * hay - my * hax) - cab > lim * la:
-        return True
-    return abs(mx * hby - my * hbx) - cab > lim * lb
-
-
-@njit(inline="always", **JIT)
-def pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset, pslot, pext, k, extras,
-                     centred):
-    """All arm-pair contacts of particles i and j (half-list slot k), Eqs. (1)-(3) and (24).
-
-    extras, centred: literal flags at every call site, so that the code they switch off
-    compiles away. centred: every arm's midpoint is the particle's centre (rods, crosses), so
-    arm offsets are not loaded or added; the same arithmetic on the non-zero terms.
+    The list (neighbours.build) holds only arm pairs that can touch, so there is no culling
+    here: each one goes straight to the segment geometry. extras, centred: literal flags at
+    every call site, so that the code they switch off compiles away. centred: every arm's
+    midpoint is the particle's centre (rods, crosses), so arm offsets are not loaded or added;
+    the same arithmetic on the non-zero terms.
     """
     dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
     fx = 0.0
     fy = 0.0
     ti = 0.0
     tj = 0.0
-    Rs = pdata[i, P_R] + pdata[j, P_R]
-    if dx * dx + dy * dy < Rs * Rs:
-        Dij = 0.5 * (pdata[i, P_D] + pdata[j, P_D])
-        inv_D = 1.0 / Dij
-        en = 0.0
-        sxx = 0.0
-        sxy = 0.0
-        syx = 0.0
-        syy = 0.0
-        nc = 0.0
-        ns = 0.0
-        for a in range(n_arms[i]):
-            if centred:
-                ax = 0.0
-                ay = 0.0
-            else:
-                ax = world[i, a, 0]
-                ay = world[i, a, 1]
-            hax = world[i, a, 2]
-            hay = world[i, a, 3]
-            ra = body[i, a, 4]
-            for b in range(n_arms[j]):
-                if centred:
-                    bx = dx
-                    by = dy
-                    mx = dx
-                    my = dy
-                else:
-                    bx = dx + world[j, b, 0]
-                    by = dy + world[j, b, 1]
-                    mx = bx - ax
-                    my = by - ay
-                reach = ra + body[j, b, 4] + Dij
-                if mx * mx + my * my >= reach * reach:
-                    continue
-                hbx = world[j, b, 2]
-                hby = world[j, b, 3]
-                if arms_apart(mx, my, hax, hay, ra, hbx, hby, body[j, b, 4], Dij):
-                    continue
-                pix, piy, qjx, qjy, s, t, br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
-                ex = pix - qjx
-                ey = piy - qjy
-                r2 = ex * ex + ey * ey
-                if r2 >= Dij * Dij:
-                    continue
-                r = np.sqrt(r2)
-                nx, ny = contact_normal(ex, ey, r, dx, dy)
-                overlap = 1.0 - r * inv_D
-                fmag = inv_D * overlap
-                Fx = fmag * nx
-                Fy = fmag * ny
-                # moment arms to the contact point midway between the spines; any point on the
-                # line of action gives the same torque
-                cx = 0.5 * (pix + qjx)
-                cy = 0.5 * (piy + qjy)
-                fx += Fx
-                fy += Fy
-                ti += cx * Fy - cy * Fx
-                tj -= (cx - dx) * Fy - (cy - dy) * Fx
-                if extras:
-                    en += 0.5 * overlap * overlap
-                    # -(s_i (x) F + s_j (x) (-F)) = -(r_j - r_i) (x) F
-                    sxx -= dx * Fx
-                    sxy -= dx * Fy
-                    syx -= dy * Fx
-                    syy -= dy * Fy
-                    nc += 1.0
-                    if side_to_side(ax - hax, ay - hay, 2.0 * hax, 2.0 * hay,
-                                    bx - hbx, by - hby, 2.0 * hbx, 2.0 * hby, Dij):
-                        ns += 1.0
+    Dij = 0.5 * (pdata[i, P_D] + pdata[j, P_D])
+    inv_D = 1.0 / Dij
+    en = 0.0
+    sxx = 0.0
+    sxy = 0.0
+    syx = 0.0
+    syy = 0.0
+    nc = 0.0
+    ns = 0.0
+    for c in range(arm_start[k], arm_start[k + 1]):
+        a = arm_ab[c] >> ARM_BITS
+        b = arm_ab[c] & (MAX_ARMS - 1)
+        if centred:
+            ax = 0.0
+            ay = 0.0
+            bx = dx
+            by = dy
+        else:
+            ax = world[i, a, 0]
+            ay = world[i, a, 1]
+            bx = dx + world[j, b, 0]
+            by = dy + world[j, b, 1]
+        hax = world[i, a, 2]
+        hay = world[i, a, 3]
+        hbx = world[j, b, 2]
+        hby = world[j, b, 3]
+        pix, piy, qjx, qjy, s, t, br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
+        ex = pix - qjx
+        ey = piy - qjy
+        r2 = ex * ex + ey * ey
+        if r2 >= Dij * Dij:
+            continue
+        r = np.sqrt(r2)
+        nx, ny = contact_normal(ex, ey, r, dx, dy)
+        overlap = 1.0 - r * inv_D
+        fmag = inv_D * overlap
+        Fx = fmag * nx
+        Fy = fmag * ny
+        # moment arms to the contact point midway between the spines; any point on the
+        # line of action gives the same torque
+        cx = 0.5 * (pix + qjx)
+        cy = 0.5 * (piy + qjy)
+        fx += Fx
+        fy += Fy
+        ti += cx * Fy - cy * Fx
+        tj -= (cx - dx) * Fy - (cy - dy) * Fx
         if extras:
-            pext[k, 0] = en
-            pext[k, 1] = sxx
-            pext[k, 2] = sxy
-            pext[k, 3] = syx
-            pext[k, 4] = syy
-            pext[k, 5] = nc
-            pext[k, 6] = ns
-    elif extras:
-        for c in range(N_EXT):
-            pext[k, c] = 0.0
+            en += 0.5 * overlap * overlap
+            # -(s_i (x) F + s_j (x) (-F)) = -(r_j - r_i) (x) F
+            sxx -= dx * Fx
+            sxy -= dx * Fy
+            syx -= dy * Fx
+            syy -= dy * Fy
+            nc += 1.0
+            if side_to_side(ax - hax, ay - hay, 2.0 * hax, 2.0 * hay,
+                            bx - hbx, by - hby, 2.0 * hbx, 2.0 * hby, Dij):
+                ns += 1.0
+    if extras:
+        pext[k, 0] = en
+        pext[k, 1] = sxx
+        pext[k, 2] = sxy
+        pext[k, 3] = syx
+        pext[k, 4] = syy
+        pext[k, 5] = nc
+        pext[k, 6] = ns
     pslot[k, 0] = fx
     pslot[k, 1] = fy
     pslot[k, 2] = ti
@@ -363,12 +311,13 @@ def _block(blk, nbr_start, n_pairs):
 
 
 @njit(**PJIT)
-def pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot,
+def pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset, pslot,
                 kind=KIND_GENERAL):
     """Forces and torques of every pair of the half neighbour list into its slot (the step loop).
 
+    pos (N, 3), world (N, A, 4) [D]: the state and its arms; the lists as in neighbours.
     kind: a KIND_* flag from pair_kind. Each branch calls its kernel with literal flags, so
-    no flag is tested inside the arm loops: measured 1.12x on the general kernel against
+    no flag is tested inside the arm loop: measured 1.12x on the general kernel against
     testing a run-time extras flag there; the per-pair test of kind is always predicted.
     """
     n_pairs = nbr_start[pos.shape[0]]
@@ -381,15 +330,15 @@ def pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, ps
             if kind == KIND_DISK:
                 disk_interaction(i, j, pos, pdata, L, offset, pslot, k)
             elif kind == KIND_CENTRED:
-                pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset,
+                pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab,
                                  pslot, pslot, k, False, True)
             else:
-                pair_interaction(i, j, pos, world, body, pdata, n_arms, L, offset,
+                pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab,
                                  pslot, pslot, k, False, False)
 
 
 @njit(**PJIT)
-def pair_extras(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext):
+def pair_extras(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset, pslot, pext):
     """pair_forces plus, per slot, energy, stress and contact counts into pext (sampled steps)."""
     n_pairs = nbr_start[pos.shape[0]]
     for blk in prange((n_pairs + PAIR_BLOCK - 1) // PAIR_BLOCK):
@@ -397,7 +346,7 @@ def pair_extras(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, ps
         for k in range(k0, k1):
             while k >= nbr_start[i + 1]:
                 i += 1
-            pair_interaction(i, nbr_j[k], pos, world, body, pdata, n_arms, L, offset,
+            pair_interaction(i, nbr_j[k], pos, world, pdata, L, offset, arm_start, arm_ab,
                              pslot, pext, k, True, False)
 
 

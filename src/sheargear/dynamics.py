@@ -18,7 +18,7 @@ from numba import njit, prange
 
 from ._jit import JIT, PJIT
 from .box import box_strain, wrap
-from .contacts import (P_C2, P_MOBR, P_MOBT, P_S2, gather, orient, orient_turned,
+from .contacts import (P_C2, P_D, P_MOBR, P_MOBT, P_R, P_S2, gather, orient, orient_turned,
                        pair_extras, pair_forces, sum_extras)
 from .neighbours import build, needs_rebuild
 
@@ -85,14 +85,22 @@ def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
             dx = dt * vel[i, 0]
             dy = dt * vel[i, 1]
             dth = dt * vel[i, 2]
-        # displacement relative to the host flow, for the neighbour-list criterion
-        ux = u[i, 0] + dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
+        # motion relative to the host flow, for the neighbour-list criterion (needs_rebuild):
+        # displacement and rotation since the build, and the same of this step alone
+        ddx = dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
+        ux = u[i, 0] + ddx
         uy = u[i, 1] + dy
+        phi = u[i, 2] + dth
         u[i, 0] = ux
         u[i, 1] = uy
-        u2[i, 0] = ux * ux + uy * uy
-        ddx = dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
-        u2[i, 1] = ddx * ddx + dy * dy
+        u[i, 2] = phi
+        rho = pdata[i, P_R] - 0.5 * pdata[i, P_D]  # spine extent: disks do not count rotation
+        w = np.sqrt(ux * ux + uy * uy) + rho * abs(phi)
+        u2[i, 0] = w * w
+        d2 = ddx * ddx + dy * dy
+        w = np.sqrt(d2) + rho * abs(dth)
+        u2[i, 1] = w * w
+        u2[i, 2] = d2
         x, y = wrap(pos[i, 0] + dx, pos[i, 1] + dy, L, offset_new)
         th = pos[i, 2] + dth
         # keep theta in [-pi, pi): cos/sin stay accurate over any number of turns
@@ -133,30 +141,31 @@ def _runaway(u2, pdata):
     """The first particle whose last step's non-affine displacement exceeds RUNAWAY D_min."""
     lim = (RUNAWAY * pdata[:, 0].min()) ** 2
     for i in range(u2.shape[0]):
-        if u2[i, 1] > lim:
+        if u2[i, 2] > lim:
             return i
     return -1
 
 
 @njit(**JIT)
-def ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, step, strain_per_step,
-                ahead=1, grow=1.0):
-    """Rebuild the neighbour list at this step if it may miss a pair; False on overflow.
+def ensure_list(pos, world, body, pdata, n_arms, lists, u, u2, ints, L, offset, skin, step,
+                strain_per_step, ahead=1, grow=1.0):
+    """Rebuild the neighbour lists at this step if they may miss an arm pair; False on overflow.
 
     Looks ahead over the coming step (ahead clock units; its predictor and the step itself must
-    stay within the skin too), whose displacement is bounded by grow^2 times the last one's.
+    stay within the skin too), whose motion is bounded by grow^2 times the last one's.
     """
-    nbr_start, nbr_j, rev_start, rev_k = lists
     if ints[0] >= 0 and not needs_rebuild(u2[:, 0].max(), grow * grow * u2[:, 1].max(),
                                           (step + ahead - ints[1]) * abs(strain_per_step),
-                                          pdata[:, 1].max(), skin):
+                                          pdata[:, P_R].max(), skin):
         return True
-    got = build(pos, pdata[:, 1].copy(), skin, L, offset, nbr_start, nbr_j, rev_start, rev_k)
-    if got < 0:
+    pairs, arm_pairs, fits = build(pos, world, body, n_arms, pdata[:, P_D].copy(),
+                                   pdata[:, P_R].copy(), skin, L, offset, lists)
+    if not fits:
         ints[0] = -1
-        ints[3] = -got
+        ints[3] = pairs
+        ints[4] = arm_pairs
         return False
-    ints[0] = got
+    ints[0] = pairs
     ints[1] = step
     ints[2] += 1
     u[:] = 0.0
@@ -170,21 +179,25 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     """Advance the state by up to n_steps steps (the step order is in the module docstring).
 
     pos (N, 3) [D, D, rad] x, y, theta, updated in place; world (N, A, 4) its arms.
-    lists: (nbr_start (N+1,), nbr_j (cap,), rev_start (N+1,), rev_k (cap,)) int64.
+    lists: (nbr_start (N+1,), nbr_j (cap,), rev_start (N+1,), rev_k (cap,), arm_start (cap+1,),
+    arm_ab (cap_arms,)) int64, as in neighbours.
     slots: (pslot (cap, 4), pext (cap, 7)) float64.
-    work: (vel (N, 3), pred (N, 3), world_pred (N, A, 4), u (N, 2), u2 (N, 2), trig (N, 4))
-    float64; u is the displacement relative to the host flow since the last build, u2 its
-    square and the square of the last step's; trig holds cos, sin of theta at the state (kept
-    in step with pos by the caller: `contacts.update_world`) and at the predictor.
-    ints (4,) int64 bookkeeping, updated in place: [n_pairs (-1: build at the next step),
-    build_step, rebuilds, pairs needed on OVERFLOW or the bad particle on UNSTABLE].
+    work: (vel (N, 3), pred (N, 3), world_pred (N, A, 4), u (N, 3), u2 (N, 3), trig (N, 4))
+    float64; u is the displacement (x, y) relative to the host flow and the rotation since the
+    last build; u2 the squared bound of neighbours.needs_rebuild on how far any spine point
+    moved since the build and in the last step, and the squared displacement of the last step
+    relative to the host flow (the runaway check); trig holds cos, sin of theta at the
+    state (kept in step with pos by the caller: `contacts.update_world`) and at the predictor.
+    ints (5,) int64 bookkeeping, updated in place: [n_pairs (-1: build at the next step),
+    build_step, rebuilds, pairs needed on OVERFLOW or the bad particle on UNSTABLE, arm pairs
+    needed on OVERFLOW].
     kind: the pair kernel, a contacts.KIND_* flag (contacts.pair_kind).
     Returns (status, steps done). Stops early on OVERFLOW (grow lists, call again) and on
     UNSTABLE (a non-finite coordinate, or a step moving a particle by more than RUNAWAY D_min
     relative to the host flow; ints[3] names the particle, and the caller falls back on its
     last good copy of the state).
     """
-    nbr_start, nbr_j, rev_start, rev_k = lists
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab = lists
     pslot = slots[0]
     vel, pred, world_pred, u, u2, trig = work
     strain_per_step = gamma_dot * dt
@@ -192,16 +205,17 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     for s in range(n_steps):
         n_now = step + s
         offset = box_strain(n_now, strain_per_step) * L
-        if not ensure_list(pos, pdata, lists, u, u2, ints, L, offset, skin, n_now,
-                           strain_per_step):
+        if not ensure_list(pos, world, body, pdata, n_arms, lists, u, u2, ints, L, offset, skin,
+                           n_now, strain_per_step):
             return OVERFLOW, s
         offset_new = box_strain(n_now + 1, strain_per_step) * L
-        pair_forces(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, kind)
+        pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset, pslot,
+                    kind)
         if heun:
             _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                            gamma_dot, L, dt, vel, pred, world_pred, trig)
-            pair_forces(pred, world_pred, body, pdata, n_arms, nbr_start, nbr_j, L, offset_new,
-                        pslot, kind)
+            pair_forces(pred, world_pred, pdata, nbr_start, nbr_j, arm_start, arm_ab, L,
+                        offset_new, pslot, kind)
         else:
             _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
@@ -225,9 +239,9 @@ def measure(pos, world, body, pdata, n_arms, lists, slots, L, gamma_dot, offset,
     at this state. Returns (7,): elastic energy [k_e], L^2 P_xx, P_xy, P_yx, P_yy of Eq. (24),
     contacting arm pairs, of which side-to-side.
     """
-    nbr_start, nbr_j, rev_start, rev_k = lists
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab = lists
     pslot, pext = slots
-    pair_extras(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset, pslot, pext)
+    pair_extras(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset, pslot, pext)
     for i in range(pos.shape[0]):
         fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
         forces[i, 0] = fx

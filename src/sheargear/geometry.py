@@ -96,3 +96,43 @@ def segment_distance(p0, p1, q0, q1):
     dx = p0[0] + s * (p1[0] - p0[0]) - q0[0] - t * (q1[0] - q0[0])
     dy = p0[1] + s * (p1[1] - p0[1]) - q0[1] - t * (q1[1] - q0[1])
     return np.sqrt(dx * dx + dy * dy)
+
+
+@njit(inline="always", **JIT)
+def arm_pair(ax, ay, hax, hay, bx, by, hbx, hby):
+    """Closest points of arm a (midpoint a, half spine ha) and arm b, all relative to r_i.
+
+    Returns (pix, piy, qjx, qjy, s, t, branch): the closest point on each spine.
+    """
+    p0x = ax - hax
+    p0y = ay - hay
+    q0x = bx - hbx
+    q0y = by - hby
+    d1x = 2.0 * hax
+    d1y = 2.0 * hay
+    d2x = 2.0 * hbx
+    d2y = 2.0 * hby
+    s, t, branch = segment_closest(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y)
+    return (p0x + s * d1x, p0y + s * d1y, q0x + t * d2x, q0y + t * d2y, s, t, branch)
+
+
+# Relative margin of the culling tests (the separating-axis test below, the list cut in
+# neighbours): a test rounds to ~1e-15 of the arm lengths, so with this margin it never drops an
+# arm pair that the exact segment distance puts inside the cut.
+SAT_MARGIN = 1e-10
+
+
+@njit(inline="always", **JIT)
+def arms_apart(mx, my, hax, hay, la, hbx, hby, lb, Dij):
+    """Separating-axis test: is the spine distance of arms a and b surely >= Dij?
+
+    m = midpoint of b minus midpoint of a; ha, hb the half spines (lengths la, lb). Along the
+    normal of a, the spines' projections are |m x ha|/la apart minus |hb x ha|/la; if that
+    gap (or the one along b's normal) reaches Dij, so does the distance. No division and no
+    square root; point-like arms (la = 0) never pass the strict test.
+    """
+    cab = abs(hax * hby - hay * hbx)
+    lim = Dij * (1.0 + SAT_MARGIN)
+    if abs(mx * hay - my * hax) - cab > lim * la:
+        return True
+    return abs(mx * hby - my * hbx) - cab > lim * lb

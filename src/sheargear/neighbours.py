@@ -1,15 +1,26 @@
-"""half Verlet lists of particle pairs, built from a Lees-Edwards cell list in O(N).
+"""half Verlet lists of particle pairs and of their arm pairs, built from a Lees-Edwards cell
+list in O(N).
 
-A pair (i < j) is listed when the bounding circles of the two particles (radius R_i, centred on
-the centre of mass, so unchanged by rotation) come within the skin of each other. Arm-level
-culling happens at force time on current positions, so the list stays valid as long as no pair
-has closed its gap by the skin: see `needs_rebuild`.
+Two stages. A cell list finds the pairs (i < j) whose bounding circles (radius R_i, centred on
+the centre of mass) come within the skin of each other; of those, a pair is listed when one of
+its arm pairs (a of i, b of j) has spines closer than D_ij + skin, and those arm pairs are listed
+with it. The force loop then visits only arm pairs that can touch before the next build, with no
+culling tests of its own: in a dense cross packing (beta = 0.5, phi = 0.75) 43 % of the
+bounding-circle pairs are listed, and 2005 arm pairs instead of the 8400 that the bounding
+circles let through (skin 0.2 D). The lists stay valid as long as no arm point has closed its
+gap by the skin, translation and rotation counted: see `needs_rebuild`.
 
-Rows are sorted by j and the reverse index by i. Force sums then run over touching pairs in a
-canonical order, and pairs that do not touch add exact zeros: results do not depend on when the
-list was rebuilt or on the skin, only on the state (which is what makes resume bit-exact).
+Rows are sorted by j, arm pairs of a pair by (a, b), and the reverse index by i. Force sums then
+run over touching arm pairs in a canonical order, and listed pairs that do not touch add exact
+zeros: results do not depend on when the lists were built or on the skin, only on the state
+(which is what makes resume bit-exact).
 
-Capacity is fixed by the caller; a build that does not fit returns the count it needs and
+    nbr_start (N+1,), nbr_j (cap,)     pairs i < j: the j of row i at nbr_start[i]:nbr_start[i+1]
+    rev_start (N+1,), rev_k (cap,)     for each j, the slots k with nbr_j[k] == j, in increasing i
+    arm_start (cap+1,), arm_ab (capa,)  arm pairs of slot k at arm_start[k]:arm_start[k+1], each
+                                       a << ARM_BITS | b
+
+Capacities are fixed by the caller; a build that does not fit returns the counts it needs and
 writes nothing, and the caller grows the buffers and retries.
 """
 
@@ -18,6 +29,11 @@ from numba import njit, prange
 
 from ._jit import JIT, PJIT
 from .box import minimum_image, sheared_row
+from .geometry import SAT_MARGIN, arm_pair, arms_apart
+
+# arm indices per particle fit in ARM_BITS bits of an arm_ab entry
+ARM_BITS = 8
+MAX_ARMS = 1 << ARM_BITS
 
 
 @njit(inline="always", **JIT)
@@ -90,12 +106,8 @@ def _scan(i, pos, R, skin, L, offset, nc, cell_start, members, out, base):
 
 
 @njit(**PJIT)
-def build(pos, R, skin, L, offset, nbr_start, nbr_j, rev_start, rev_k):
-    """Build the half list into nbr_start (N+1,), nbr_j (cap,) and its reverse index.
-
-    pos (N, >=2) [D] wrapped into the box; R (N,) [D] bounding radii. Returns the number of
-    pairs, or minus that number when it exceeds the capacity len(nbr_j) (nothing written).
-    """
+def _circle_pairs(pos, R, skin, L, offset):
+    """Pairs i < j whose bounding circles come within skin: (start (N+1,), j (M,)), rows sorted."""
     n = pos.shape[0]
     r_list = 2.0 * R.max() + skin
     nc = int(L / r_list)
@@ -108,25 +120,113 @@ def build(pos, R, skin, L, offset, nbr_start, nbr_j, rev_start, rev_k):
     empty = np.empty(0, np.int64)
     for i in prange(n):
         counts[i] = _scan(i, pos, R, skin, L, offset, nc, cell_start, members, empty, 0)
-    total = 0
+    start = np.empty(n + 1, np.int64)
+    start[0] = 0
     for i in range(n):
-        total += counts[i]
-    if total > nbr_j.shape[0]:
-        return -total
+        start[i + 1] = start[i] + counts[i]
+    nbr = np.empty(start[n], np.int64)
+    for i in prange(n):
+        b = start[i]
+        _scan(i, pos, R, skin, L, offset, nc, cell_start, members, nbr, b)
+        # insertion sort of the (short) row: canonical summation order
+        for u in range(b + 1, start[i + 1]):
+            v = nbr[u]
+            w = u - 1
+            while w >= b and nbr[w] > v:
+                nbr[w + 1] = nbr[w]
+                w -= 1
+            nbr[w + 1] = v
+    return start, nbr
+
+
+@njit(inline="always", **JIT)
+def _arm_pairs(i, j, pos, world, body, n_arms, D, skin, L, offset, out, base):
+    """Arm pairs (a, b) of i and j whose spines are closer than D_ij + skin, in (a, b) order.
+
+    Writes them at out[base:] unless out has size 0; returns their number. The cut is widened
+    by SAT_MARGIN, so that an arm pair at the cut is kept, never lost to round-off.
+    """
+    dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, offset)
+    cut = 0.5 * (D[i] + D[j]) + skin
+    lim = cut * (1.0 + SAT_MARGIN)
+    count = 0
+    for a in range(n_arms[i]):
+        ax = world[i, a, 0]
+        ay = world[i, a, 1]
+        hax = world[i, a, 2]
+        hay = world[i, a, 3]
+        ra = body[i, a, 4]
+        for b in range(n_arms[j]):
+            bx = dx + world[j, b, 0]
+            by = dy + world[j, b, 1]
+            hbx = world[j, b, 2]
+            hby = world[j, b, 3]
+            rb = body[j, b, 4]
+            mx = bx - ax
+            my = by - ay
+            reach = ra + rb + lim
+            if mx * mx + my * my >= reach * reach:
+                continue
+            if arms_apart(mx, my, hax, hay, ra, hbx, hby, rb, cut):
+                continue
+            pix, piy, qjx, qjy, s, t, br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
+            ex = pix - qjx
+            ey = piy - qjy
+            if ex * ex + ey * ey >= lim * lim:
+                continue
+            if out.shape[0] > 0:
+                out[base + count] = (a << ARM_BITS) | b
+            count += 1
+    return count
+
+
+@njit(**PJIT)
+def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
+    """Build the pair and arm-pair lists (module docstring) into lists, in place.
+
+    pos (N, >=2) [D] wrapped into the box; world (N, A, 4) [D] its arms (contacts.arm_world);
+    body (N, A, 5) [D]; n_arms (N,); D (N,) [D] widths; R (N,) [D] bounding radii;
+    lists = (nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab).
+    Returns (pairs, arm pairs, fits): when fits is False, the counts exceed the capacities
+    (len(nbr_j), len(arm_ab)) and nothing was written.
+    """
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab = lists
+    n = pos.shape[0]
+    c_start, c_j = _circle_pairs(pos, R, skin, L, offset)
+    m = c_start[n]
+    c_arms = np.empty(m, np.int64)
+    empty = np.empty(0, np.int64)
+    for i in prange(n):
+        for q in range(c_start[i], c_start[i + 1]):
+            c_arms[q] = _arm_pairs(i, c_j[q], pos, world, body, n_arms, D, skin, L, offset,
+                                   empty, 0)
+    total = 0
+    total_arms = 0
+    for q in range(m):
+        if c_arms[q] > 0:
+            total += 1
+            total_arms += c_arms[q]
+    if total > nbr_j.shape[0] or total + 1 > arm_start.shape[0] or \
+            total_arms > arm_ab.shape[0]:
+        return total, total_arms, False
+    # compaction in list order: slot k of each listed pair and where its arm pairs go
+    slot = np.empty(m, np.int64)
+    k = 0
+    arm_start[0] = 0
     nbr_start[0] = 0
     for i in range(n):
-        nbr_start[i + 1] = nbr_start[i] + counts[i]
+        for q in range(c_start[i], c_start[i + 1]):
+            if c_arms[q] > 0:
+                slot[q] = k
+                nbr_j[k] = c_j[q]
+                arm_start[k + 1] = arm_start[k] + c_arms[q]
+                k += 1
+        nbr_start[i + 1] = k
     for i in prange(n):
-        b = nbr_start[i]
-        _scan(i, pos, R, skin, L, offset, nc, cell_start, members, nbr_j, b)
-        # insertion sort of the (short) row: canonical summation order
-        for u in range(b + 1, nbr_start[i + 1]):
-            v = nbr_j[u]
-            w = u - 1
-            while w >= b and nbr_j[w] > v:
-                nbr_j[w + 1] = nbr_j[w]
-                w -= 1
-            nbr_j[w + 1] = v
+        for q in range(c_start[i], c_start[i + 1]):
+            if c_arms[q] > 0:
+                _arm_pairs(i, c_j[q], pos, world, body, n_arms, D, skin, L, offset, arm_ab,
+                           arm_start[slot[q]])
     # reverse index: for each j, the slots k with nbr_j[k] == j, in increasing i
     for i in range(n + 1):
         rev_start[i] = 0
@@ -140,35 +240,25 @@ def build(pos, R, skin, L, offset, nbr_start, nbr_j, rev_start, rev_k):
             j = nbr_j[k]
             rev_k[fill[j]] = k
             fill[j] += 1
-    return total
-
-
-@njit(**JIT)
-def brute_force_pairs(pos, R, skin, L, offset):
-    """All pairs i < j within the list cut, by O(N^2) search: the reference for tests."""
-    n = pos.shape[0]
-    out = []
-    for i in range(n):
-        for j in range(i + 1, n):
-            if _is_pair(i, j, pos, R, skin, L, offset):
-                out.append((i, j))
-    return out
+    return total, total_arms, True
 
 
 @njit(inline="always", **JIT)
 def needs_rebuild(max_u2, max_du2, strain_since, R_max, skin):
-    """Can any pair have closed its gap by the skin since the list was built?
+    """Can any arm pair have closed its gap by the skin since the lists were built?
 
-    u_i is particle i's displacement relative to the host flow (non-affine part) accumulated
-    since the build. A pair's separation changes by u_j - u_i plus the affine part
-    gamma_dot dt (y_j - y_i) per step; while the pair is within contact reach, |y_j - y_i|
-    stays below 2 R_max + 2 max|u|. So the gap can close by at most
-        2 max|u| + strain_since (2 R_max + 4 max|u|),
+    Particle i's motion since the build, relative to the host flow, is its non-affine
+    displacement u_i plus its rotation phi_i; no point of its spines has moved by more than
+    w_i = |u_i| + rho_i |phi_i| (a chord is shorter than its arc; rho_i = R_i - D_i/2, the
+    largest distance of a spine point from the centre). max_u2 is the largest w_i^2. A pair's separation changes by that on
+    both sides plus the affine part gamma_dot dt (y_j - y_i) per step; while the pair is within
+    contact reach, |y_j - y_i| stays below 2 R_max + 2 max w. So a gap between arm points can
+    close by at most
+        2 max w + strain_since (2 R_max + 4 max w),
     whatever the Lees-Edwards offset did (the image of a particle moves with the host flow too).
-    Rotation does not enter: bounding circles are centred on the centre of mass. The caller
-    looks one step ahead: max_du2 is the largest squared non-affine displacement of the last
-    step, added to max|u| as the bound on where the next step (and its predictor) can go, and
+    The caller looks one step ahead: max_du2 is the largest squared w of the last step alone,
+    added to max w as the bound on where the next step (and its predictor) can go, and
     strain_since already counts the coming step.
     """
-    umax = np.sqrt(max_u2) + 2.0 * np.sqrt(max_du2)
-    return 2.0 * umax + strain_since * (2.0 * R_max + 4.0 * umax) >= skin
+    wmax = np.sqrt(max_u2) + 2.0 * np.sqrt(max_du2)
+    return 2.0 * wmax + strain_since * (2.0 * R_max + 4.0 * wmax) >= skin

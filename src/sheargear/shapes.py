@@ -41,6 +41,8 @@ from shapely.geometry import LineString, MultiPoint, Point
 from shapely.geometry.polygon import orient
 from shapely.ops import unary_union
 
+from .neighbours import MAX_ARMS
+
 __all__ = [
     "Shape", "ShapeError", "SHAPE_NAMES", "MISSING", "disk", "rod", "cross", "staple", "custom",
     "build_shape", "f_theta", "isolated_rotation", "isolated_order", "cross_C_eq23",
@@ -439,6 +441,9 @@ def _validate_arms(arms) -> tuple:
         raise ShapeError("arms", arms, "must be a list of [x0, y0, x1, y1] lists")
     if len(arms) == 0:
         raise ShapeError("arms", arms, "must contain at least one arm")
+    if len(arms) > MAX_ARMS:
+        raise ShapeError("arms", f"<{len(arms)} arms>",
+                         f"must contain at most {MAX_ARMS} arms (the neighbour list's arm index)")
     rows = []
     for i, arm in enumerate(arms):
         key = f"arms[{i}]"

@@ -102,24 +102,25 @@ class Simulation:
         N, A = system.body.shape[:2]
         self.world = np.zeros((N, A, 4))
         self._work = (np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, A, 4)),
-                      np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 4)))
+                      np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, 4)))
         update_world(self.pos, system.body, system.n_arms, self.world, self._work[5])
-        self._ints = np.array([-1, 0, 0, 0], dtype=np.int64)
+        self._ints = np.array([-1, 0, 0, 0, 0], dtype=np.int64)
         self._err = np.zeros(N)
         # the pair kernel: disks and one-arm particles get specialised paths (same results)
         self._kind = pair_kind(system.body, system.n_arms)
-        self._allocate(max(16, 8 * N))
+        self._allocate(max(16, 4 * N), max(16, 8 * N))
 
     # -- buffers ---------------------------------------------------------------------------
-    def _allocate(self, capacity):
+    def _allocate(self, capacity, arm_capacity):
         N = self.system.N
         self._lists = (np.zeros(N + 1, np.int64), np.zeros(capacity, np.int64),
-                       np.zeros(N + 1, np.int64), np.zeros(capacity, np.int64))
+                       np.zeros(N + 1, np.int64), np.zeros(capacity, np.int64),
+                       np.zeros(capacity + 1, np.int64), np.zeros(arm_capacity, np.int64))
         self._slots = (np.zeros((capacity, N_SLOT)), np.zeros((capacity, N_EXT)))
         self._ints[0] = -1
 
     def _grow(self):
-        self._allocate(int(1.5 * self._ints[3]) + 16)
+        self._allocate(int(1.5 * self._ints[3]) + 16, int(1.5 * self._ints[4]) + 16)
 
     # -- state -----------------------------------------------------------------------------
     @property
@@ -191,9 +192,9 @@ class Simulation:
     def _ensure_list(self):
         s = self.system
         u, u2 = self._work[3], self._work[4]
-        while not dynamics.ensure_list(self.pos, s.pdata, self._lists, u, u2, self._ints, s.L,
-                                       self.offset, self.skin, self.step_count,
-                                       self.gamma_dot * self.dt):
+        while not dynamics.ensure_list(self.pos, self.world, s.body, s.pdata, s.n_arms,
+                                       self._lists, u, u2, self._ints, s.L, self.offset,
+                                       self.skin, self.step_count, self.gamma_dot * self.dt):
             self._grow()
 
     # -- measurements ----------------------------------------------------------------------
