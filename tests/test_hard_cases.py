@@ -538,3 +538,62 @@ def test_run_killed_before_its_second_checkpoint_resumes_identically(warm, one_t
     res = cli("run", cfg, "-q", "--resume")
     assert res.exit_code == 0, res.output
     _assert_identical(tmp_path / "run.h5", tmp_path / "ref.h5")
+
+
+def _committed_file(tmp_path):
+    """A run file with one checkpoint, as the driver leaves it between transactions."""
+    system = System(ROD, MONO, N=4, phi=0.1)
+    path = tmp_path / "run.h5"
+    output.create(path, {"N": 4}, system, 10)
+    pos = np.zeros((4, 3))
+    output.commit(path, [], [], pos, 0, 0)
+    return path, pos
+
+
+def _reader(path, how, hold):
+    """Another process that opens path (how: "sheargear" = output.open_run, "plain" =
+    h5py.File(path, "r"), which takes HDF5's file lock) and holds it for `hold` seconds."""
+    opener = {"sheargear": "from sheargear import output; f = output.open_run(p)",
+              "plain": "import h5py; f = h5py.File(p, 'r')"}[how]
+    code = f"import sys, time; p = sys.argv[1]; {opener}; print('open', flush=True); " \
+           f"time.sleep({hold}); f.close()"
+    proc = subprocess.Popen([sys.executable, "-c", code, str(path)], stdout=subprocess.PIPE,
+                            text=True)
+    assert proc.stdout.readline().strip() == "open"
+    return proc
+
+
+def test_sheargear_readers_never_block_a_commit(tmp_path):
+    # HDF5's file lock would make the writer's open fail at once while a reader holds the
+    # file (the cause of a rare failure of the kill-and-resume tests, whose poller reads the
+    # file while the run commits); sheargear's readers take no lock
+    path, pos = _committed_file(tmp_path)
+    proc = _reader(path, "sheargear", 30)
+    t = time.monotonic()
+    output.commit(path, [], [], pos + 1.0, 5, 0)
+    assert time.monotonic() - t < 10.0 and proc.poll() is None
+    proc.kill()
+    proc.wait()
+    assert output.read_checkpoint(path)["step"] == 5
+
+
+def test_a_commit_waits_for_a_foreign_reader_to_release_the_file(tmp_path):
+    import h5py
+    path, pos = _committed_file(tmp_path)
+    proc = _reader(path, "plain", 1.0)
+    with pytest.raises(BlockingIOError):
+        h5py.File(path, "a", libver="latest").close()  # what an immediate open runs into
+    output.commit(path, [], [], pos + 1.0, 7, 0)
+    assert proc.wait() == 0
+    assert output.read_checkpoint(path)["step"] == 7
+
+
+def test_a_commit_gives_up_on_a_file_locked_for_good(tmp_path, monkeypatch):
+    path, pos = _committed_file(tmp_path)
+    monkeypatch.setattr(output, "LOCK_WAIT", 0.3)
+    proc = _reader(path, "plain", 30)
+    with pytest.raises(BlockingIOError, match="locked by another program"):
+        output.commit(path, [], [], pos + 1.0, 9, 0)
+    proc.kill()
+    proc.wait()
+    assert output.read_checkpoint(path)["step"] == 0   # the committed state is untouched

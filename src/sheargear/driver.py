@@ -260,7 +260,11 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
 
     def commit():
         nonlocal samples, snaps, last_ckpt_wall, last_ckpt_step
-        output.commit(path, samples, snaps, sim.pos, sim.step_count, sim.rebuilds)
+        try:
+            output.commit(path, samples, snaps, sim.pos, sim.step_count, sim.rebuilds)
+        except BlockingIOError as e:
+            raise RunError(f"{e.strerror}; it keeps its last checkpoint (continue with "
+                           "--resume)") from None
         samples, snaps = [], []
         last_ckpt_wall = time.monotonic()
         last_ckpt_step = sim.step_count

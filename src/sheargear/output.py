@@ -27,9 +27,16 @@ transaction, the file is still valid but keeps HDF5's "open for writing" flag: o
 `h5py.File(path, "r", swmr=True)` (what sheargear's readers do); `--resume` repairs it by
 rewriting its committed content. Rows past the current checkpoint's counts were written after
 it and are dropped on resume.
+
+Readers and a running writer. A program holding the file open with HDF5's default file lock
+(a plain `h5py.File(path)`) makes opening it for writing fail at once; sheargear's readers open
+it without the lock (`locking=False`: SWMR's ordered writes keep what they read valid), and a
+transaction that finds a foreign lock waits for it (up to LOCK_WAIT) instead of failing the run.
 """
 
+import errno
 import os
+import time
 
 import h5py
 import numpy as np
@@ -47,6 +54,7 @@ UNITS = {
 }
 UNIT_SYSTEM = "lengths in D (small particle width), energies in k_e, times in t0 = D^2 k_d/k_e"
 CHUNK = 1024
+LOCK_WAIT = 60.0  # [s] how long a transaction waits for another program to release the file
 
 
 class CorruptCheckpoint(ValueError):
@@ -113,6 +121,23 @@ def create(path, config_dict, system, n_steps):
         f.create_group("summary")
 
 
+def open_for_writing(path):
+    """h5py.File(path, "a"), waiting while another program holds the file locked."""
+    t0 = time.monotonic()
+    delay = 0.005
+    while True:
+        try:
+            return h5py.File(path, "a", libver="latest")
+        except BlockingIOError:
+            if time.monotonic() - t0 > LOCK_WAIT:
+                raise BlockingIOError(
+                    errno.EAGAIN, f"{path} stayed locked by another program for {LOCK_WAIT:.0f} "
+                    "s; close it there, or open it with h5py.File(path, 'r', swmr=True, "
+                    "locking=False)") from None
+            time.sleep(delay)
+            delay = min(2.0 * delay, 0.5)
+
+
 def _append(ds, n0, values):
     values = np.asarray(values)
     ds.resize(n0 + len(values), axis=0)
@@ -123,7 +148,7 @@ def _append(ds, n0, values):
 def commit(path, samples, snapshots, pos, step, rebuilds):
     """One checkpoint transaction: append samples (list of dicts) and snapshots (list of
     (step, strain, pos)), then the state, then switch the checkpoint pointer."""
-    with h5py.File(path, "a", libver="latest") as f:
+    with open_for_writing(path) as f:
         f.swmr_mode = True
         ck = f["checkpoint"]
         cur = int(ck["current"][0])
@@ -153,7 +178,7 @@ def commit(path, samples, snapshots, pos, step, rebuilds):
 
 def set_status(path, status, summary=None):
     """Mark the run (and attach the summary's scalars) outside SWMR mode."""
-    with h5py.File(path, "a", libver="latest") as f:
+    with open_for_writing(path) as f:
         f.attrs["status"] = status
         if summary is not None:
             g = f["summary"]
@@ -163,7 +188,7 @@ def set_status(path, status, summary=None):
 
 def open_run(path):
     """Open a run file for reading, also one whose writer was killed mid-transaction."""
-    return h5py.File(path, "r", swmr=True)
+    return h5py.File(path, "r", swmr=True, locking=False)
 
 
 def read_checkpoint(path):
@@ -219,7 +244,7 @@ def read_snapshots(path):
 def is_writable(path):
     """Can the file be opened for appending (False after a kill mid-transaction)?"""
     try:
-        with h5py.File(path, "a", libver="latest"):
+        with open_for_writing(path):
             return True
     except OSError:
         return False

@@ -9,7 +9,6 @@ both in /summary and in the CSV beside the file, as columns prefixed "analysis_"
 import csv
 import os
 
-import h5py
 import numpy as np
 import yaml
 
@@ -48,7 +47,7 @@ def analyze_run(path, transient=None, **kw):
     res = analyze_frames(cfg.system(), frames, **kw)
     scalars = {f"analysis_{k}": float(v) for k, v in res.items() if np.ndim(v) == 0}
     scalars["analysis_n_frames"] = float(len(frames))
-    with h5py.File(path, "a", libver="latest") as f:
+    with output.open_for_writing(path) as f:
         if "analysis" in f:
             del f["analysis"]
         g = f.create_group("analysis")
