@@ -66,7 +66,8 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
     """
     nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab = lists
     pslot = slots[0]
-    vel, pred, world_pred, u, u2, trig = work
+    vel, pred, world_pred, u, motion, trig = work
+    R_max = pdata[:, P_R].max()
     spt = gamma_dot * tick
     done = 0
     k_last = actl[0]
@@ -78,8 +79,8 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
             k = 1
         offset = box_strain(now, spt) * L
         if not have_v1:
-            if not ensure_list(pos, world, body, pdata, n_arms, lists, u, u2, ints, L, offset,
-                               skin, now, spt, k, k / max(k_last, 1)):
+            if not ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L,
+                               offset, skin, now, spt, R_max, k, k / max(k_last, 1)):
                 return OVERFLOW, done
             pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset,
                         pslot, kind)
@@ -111,7 +112,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
             actl[0] = max(1, int(k * fac))
             continue
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                       gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, trig, True)
+                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, True)
         done += k
         have_v1 = False
         k_last = k

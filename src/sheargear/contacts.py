@@ -295,18 +295,26 @@ def disk_interaction(i, j, pos, pdata, L, offset, pslot, k):
     pslot[k, 3] = tj
 
 
-# Pair slots per parallel work item. Rows of the half list hold j > i, so their lengths fall
-# with i: a static prange over rows gave thread 0 ~3/4 of the pairs. Fixed-size blocks of
-# slots balance the load; the block partition depends only on the list, never on the thread
-# count, and each block writes only its own slots.
-PAIR_BLOCK = 32
+# Arm pairs per parallel work item. Rows of the half list hold j > i, so their lengths fall
+# with i: a static prange over rows gave thread 0 ~3/4 of the pairs. Work items of a fixed
+# number of arm pairs (the unit of work; pairs hold 1 to 4 of them in a cross packing) balance
+# the load; a pair belongs to the item in which its first arm pair falls. The partition depends
+# only on the lists, never on the thread count, and each item writes only its own slots.
+ARM_BLOCK = 64
 
 
 @njit(inline="always", **JIT)
-def _block(blk, nbr_start, n_pairs):
+def _n_blocks(nbr_start, arm_start, n):
+    return (arm_start[nbr_start[n]] + ARM_BLOCK - 1) // ARM_BLOCK
+
+
+@njit(inline="always", **JIT)
+def _block(blk, nbr_start, arm_start, n):
     """Slots k0:k1 of work item blk, and the row i of slot k0 (the last i with nbr_start[i] <= k0)."""
-    k0 = blk * PAIR_BLOCK
-    k1 = min(k0 + PAIR_BLOCK, n_pairs)
+    n_pairs = nbr_start[n]
+    starts = arm_start[:n_pairs]
+    k0 = np.searchsorted(starts, blk * ARM_BLOCK)
+    k1 = np.searchsorted(starts, (blk + 1) * ARM_BLOCK)
     return k0, k1, np.searchsorted(nbr_start, k0, side="right") - 1
 
 
@@ -320,9 +328,9 @@ def pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offse
     no flag is tested inside the arm loop: measured 1.12x on the general kernel against
     testing a run-time extras flag there; the per-pair test of kind is always predicted.
     """
-    n_pairs = nbr_start[pos.shape[0]]
-    for blk in prange((n_pairs + PAIR_BLOCK - 1) // PAIR_BLOCK):
-        k0, k1, i = _block(blk, nbr_start, n_pairs)
+    n = pos.shape[0]
+    for blk in prange(_n_blocks(nbr_start, arm_start, n)):
+        k0, k1, i = _block(blk, nbr_start, arm_start, n)
         for k in range(k0, k1):
             while k >= nbr_start[i + 1]:
                 i += 1
@@ -340,9 +348,9 @@ def pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offse
 @njit(**PJIT)
 def pair_extras(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset, pslot, pext):
     """pair_forces plus, per slot, energy, stress and contact counts into pext (sampled steps)."""
-    n_pairs = nbr_start[pos.shape[0]]
-    for blk in prange((n_pairs + PAIR_BLOCK - 1) // PAIR_BLOCK):
-        k0, k1, i = _block(blk, nbr_start, n_pairs)
+    n = pos.shape[0]
+    for blk in prange(_n_blocks(nbr_start, arm_start, n)):
+        k0, k1, i = _block(blk, nbr_start, arm_start, n)
         for k in range(k0, k1):
             while k >= nbr_start[i + 1]:
                 i += 1

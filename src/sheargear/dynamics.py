@@ -71,44 +71,79 @@ def _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
         orient_turned(body[i], n_arms[i], pos[i, 2], dt * w, trig[i], 2, world_pred[i])
 
 
+# Particles per block of the corrector's motion maxima. The rebuild test and the runaway and
+# finiteness checks need maxima over all particles at every step; as a serial pass after the
+# corrector they cost ~2.5 us of a 70 us step on 2 threads. Each block of the corrector's
+# parallel loop keeps its own maxima instead (exact whatever the partition, so determinism
+# holds), and the serial part reads one row per block.
+MOTION_BLOCK = 64
+# motion (n_blocks, 5) columns: the largest w^2 since the build and of the last step alone
+# (neighbours.needs_rebuild), the largest squared displacement of the last step relative to the
+# host flow and its particle (the runaway check), and 1 if a coordinate went non-finite
+M_SINCE, M_STEP, M_DISP, M_WHO, M_BAD = range(5)
+N_MOTION = 5
+
+
+def motion_blocks(n):
+    """The motion array for n particles."""
+    return np.zeros(((n + MOTION_BLOCK - 1) // MOTION_BLOCK, N_MOTION))
+
+
 @njit(**PJIT)
 def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                   gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, trig, heun):
-    for i in prange(pos.shape[0]):
-        if heun:
-            fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
-            vx, vy, w = velocity(i, pred, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2], trig[i, 3])
-            dx = 0.5 * dt * (vel[i, 0] + vx)
-            dy = 0.5 * dt * (vel[i, 1] + vy)
-            dth = 0.5 * dt * (vel[i, 2] + w)
-        else:
-            dx = dt * vel[i, 0]
-            dy = dt * vel[i, 1]
-            dth = dt * vel[i, 2]
-        # motion relative to the host flow, for the neighbour-list criterion (needs_rebuild):
-        # displacement and rotation since the build, and the same of this step alone
-        ddx = dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
-        ux = u[i, 0] + ddx
-        uy = u[i, 1] + dy
-        phi = u[i, 2] + dth
-        u[i, 0] = ux
-        u[i, 1] = uy
-        u[i, 2] = phi
-        rho = pdata[i, P_R] - 0.5 * pdata[i, P_D]  # spine extent: disks do not count rotation
-        w = np.sqrt(ux * ux + uy * uy) + rho * abs(phi)
-        u2[i, 0] = w * w
-        d2 = ddx * ddx + dy * dy
-        w = np.sqrt(d2) + rho * abs(dth)
-        u2[i, 1] = w * w
-        u2[i, 2] = d2
-        x, y = wrap(pos[i, 0] + dx, pos[i, 1] + dy, L, offset_new)
-        th = pos[i, 2] + dth
-        # keep theta in [-pi, pi): cos/sin stay accurate over any number of turns
-        th -= 2.0 * np.pi * np.floor(th / (2.0 * np.pi) + 0.5)
-        pos[i, 0] = x
-        pos[i, 1] = y
-        pos[i, 2] = th
-        orient(body[i], n_arms[i], th, trig[i], 0, world[i])
+                   gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, heun):
+    n = pos.shape[0]
+    for blk in prange(motion.shape[0]):
+        m_since = 0.0
+        m_step = 0.0
+        m_disp = 0.0
+        who = blk * MOTION_BLOCK
+        bad = 0.0
+        for i in range(blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)):
+            if heun:
+                fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+                vx, vy, w = velocity(i, pred, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2],
+                                     trig[i, 3])
+                dx = 0.5 * dt * (vel[i, 0] + vx)
+                dy = 0.5 * dt * (vel[i, 1] + vy)
+                dth = 0.5 * dt * (vel[i, 2] + w)
+            else:
+                dx = dt * vel[i, 0]
+                dy = dt * vel[i, 1]
+                dth = dt * vel[i, 2]
+            # motion relative to the host flow, for the neighbour-list criterion (needs_rebuild):
+            # displacement and rotation since the build, and the same of this step alone
+            ddx = dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
+            ux = u[i, 0] + ddx
+            uy = u[i, 1] + dy
+            phi = u[i, 2] + dth
+            u[i, 0] = ux
+            u[i, 1] = uy
+            u[i, 2] = phi
+            rho = pdata[i, P_R] - 0.5 * pdata[i, P_D]  # spine extent: disks ignore rotation
+            w = np.sqrt(ux * ux + uy * uy) + rho * abs(phi)
+            m_since = max(m_since, w * w)
+            d2 = ddx * ddx + dy * dy
+            w = np.sqrt(d2) + rho * abs(dth)
+            m_step = max(m_step, w * w)
+            if d2 > m_disp:
+                m_disp = d2
+                who = i
+            x, y = wrap(pos[i, 0] + dx, pos[i, 1] + dy, L, offset_new)
+            th = pos[i, 2] + dth
+            # keep theta in [-pi, pi): cos/sin stay accurate over any number of turns
+            th -= 2.0 * np.pi * np.floor(th / (2.0 * np.pi) + 0.5)
+            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(th)):
+                bad = 1.0
+            pos[i, 0] = x
+            pos[i, 1] = y
+            pos[i, 2] = th
+            orient(body[i], n_arms[i], th, trig[i], 0, world[i])
+        motion[blk, M_SINCE] = m_since
+        motion[blk, M_STEP] = m_step
+        motion[blk, M_DISP] = m_disp
+        motion[blk, M_WHO] = who
+        motion[blk, M_BAD] = bad
 
 
 @njit(**PJIT)
@@ -137,26 +172,42 @@ RUNAWAY = 0.5
 
 
 @njit(**JIT)
-def _runaway(u2, pdata):
-    """The first particle whose last step's non-affine displacement exceeds RUNAWAY D_min."""
-    lim = (RUNAWAY * pdata[:, 0].min()) ** 2
-    for i in range(u2.shape[0]):
-        if u2[i, 2] > lim:
-            return i
-    return -1
+def _check(pos, motion, lim2):
+    """A particle that went non-finite or moved by more than sqrt(lim2) relative to the host
+    flow in the last step (the largest such), or -1."""
+    for b in range(motion.shape[0]):
+        if motion[b, M_BAD] != 0.0:
+            return _first_non_finite(pos)
+    worst = -1
+    top = lim2
+    for b in range(motion.shape[0]):
+        if motion[b, M_DISP] > top:
+            top = motion[b, M_DISP]
+            worst = int(motion[b, M_WHO])
+    return worst
+
+
+@njit(inline="always", **JIT)
+def _column_max(a, c):
+    m = a[0, c]
+    for r in range(1, a.shape[0]):
+        m = max(m, a[r, c])
+    return m
 
 
 @njit(**JIT)
-def ensure_list(pos, world, body, pdata, n_arms, lists, u, u2, ints, L, offset, skin, step,
-                strain_per_step, ahead=1, grow=1.0):
+def ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L, offset, skin, step,
+                strain_per_step, R_max, ahead=1, grow=1.0):
     """Rebuild the neighbour lists at this step if they may miss an arm pair; False on overflow.
 
     Looks ahead over the coming step (ahead clock units; its predictor and the step itself must
     stay within the skin too), whose motion is bounded by grow^2 times the last one's.
+    R_max [D]: the largest bounding radius.
     """
-    if ints[0] >= 0 and not needs_rebuild(u2[:, 0].max(), grow * grow * u2[:, 1].max(),
+    if ints[0] >= 0 and not needs_rebuild(_column_max(motion, M_SINCE),
+                                          grow * grow * _column_max(motion, M_STEP),
                                           (step + ahead - ints[1]) * abs(strain_per_step),
-                                          pdata[:, P_R].max(), skin):
+                                          R_max, skin):
         return True
     pairs, arm_pairs, fits = build(pos, world, body, n_arms, pdata[:, P_D].copy(),
                                    pdata[:, P_R].copy(), skin, L, offset, lists)
@@ -169,7 +220,7 @@ def ensure_list(pos, world, body, pdata, n_arms, lists, u, u2, ints, L, offset, 
     ints[1] = step
     ints[2] += 1
     u[:] = 0.0
-    u2[:, 0] = 0.0
+    motion[:, M_SINCE] = 0.0
     return True
 
 
@@ -182,12 +233,11 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     lists: (nbr_start (N+1,), nbr_j (cap,), rev_start (N+1,), rev_k (cap,), arm_start (cap+1,),
     arm_ab (cap_arms,)) int64, as in neighbours.
     slots: (pslot (cap, 4), pext (cap, 7)) float64.
-    work: (vel (N, 3), pred (N, 3), world_pred (N, A, 4), u (N, 3), u2 (N, 3), trig (N, 4))
-    float64; u is the displacement (x, y) relative to the host flow and the rotation since the
-    last build; u2 the squared bound of neighbours.needs_rebuild on how far any spine point
-    moved since the build and in the last step, and the squared displacement of the last step
-    relative to the host flow (the runaway check); trig holds cos, sin of theta at the
-    state (kept in step with pos by the caller: `contacts.update_world`) and at the predictor.
+    work: (vel (N, 3), pred (N, 3), world_pred (N, A, 4), u (N, 3), motion (n_blocks, 5),
+    trig (N, 4)) float64; u is the displacement (x, y) relative to the host flow and the
+    rotation since the last build; motion the corrector's per-block maxima (MOTION_BLOCK,
+    motion_blocks); trig holds cos, sin of theta at the state (kept in step with pos by the
+    caller: `contacts.update_world`) and at the predictor.
     ints (5,) int64 bookkeeping, updated in place: [n_pairs (-1: build at the next step),
     build_step, rebuilds, pairs needed on OVERFLOW or the bad particle on UNSTABLE, arm pairs
     needed on OVERFLOW].
@@ -199,14 +249,16 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     """
     nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab = lists
     pslot = slots[0]
-    vel, pred, world_pred, u, u2, trig = work
+    vel, pred, world_pred, u, motion, trig = work
     strain_per_step = gamma_dot * dt
     heun = integrator == HEUN
+    R_max = pdata[:, P_R].max()
+    lim2 = (RUNAWAY * pdata[:, P_D].min()) ** 2
     for s in range(n_steps):
         n_now = step + s
         offset = box_strain(n_now, strain_per_step) * L
-        if not ensure_list(pos, world, body, pdata, n_arms, lists, u, u2, ints, L, offset, skin,
-                           n_now, strain_per_step):
+        if not ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L, offset,
+                           skin, n_now, strain_per_step, R_max):
             return OVERFLOW, s
         offset_new = box_strain(n_now + 1, strain_per_step) * L
         pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset, pslot,
@@ -219,11 +271,9 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
         else:
             _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                       gamma_dot, L, dt, offset_new, vel, pred, world, u, u2, trig, heun)
+                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, heun)
         if check_every > 0 and (s + 1) % check_every == 0:
-            bad = _first_non_finite(pos)
-            if bad < 0:
-                bad = _runaway(u2, pdata)
+            bad = _check(pos, motion, lim2)
             if bad >= 0:
                 ints[3] = bad
                 return UNSTABLE, s + 1

@@ -244,21 +244,21 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
 
 
 @njit(inline="always", **JIT)
-def needs_rebuild(max_u2, max_du2, strain_since, R_max, skin):
+def needs_rebuild(max_w2, max_dw2, strain_since, R_max, skin):
     """Can any arm pair have closed its gap by the skin since the lists were built?
 
     Particle i's motion since the build, relative to the host flow, is its non-affine
     displacement u_i plus its rotation phi_i; no point of its spines has moved by more than
     w_i = |u_i| + rho_i |phi_i| (a chord is shorter than its arc; rho_i = R_i - D_i/2, the
-    largest distance of a spine point from the centre). max_u2 is the largest w_i^2. A pair's separation changes by that on
-    both sides plus the affine part gamma_dot dt (y_j - y_i) per step; while the pair is within
-    contact reach, |y_j - y_i| stays below 2 R_max + 2 max w. So a gap between arm points can
-    close by at most
+    largest distance of a spine point from the centre). max_w2 is the largest w_i^2. A pair's
+    separation changes by that on both sides plus the affine part gamma_dot dt (y_j - y_i) per
+    step; while the pair is within contact reach, |y_j - y_i| stays below 2 R_max + 2 max w.
+    So a gap between arm points can close by at most
         2 max w + strain_since (2 R_max + 4 max w),
     whatever the Lees-Edwards offset did (the image of a particle moves with the host flow too).
-    The caller looks one step ahead: max_du2 is the largest squared w of the last step alone,
+    The caller looks one step ahead: max_dw2 is the largest squared w of the last step alone,
     added to max w as the bound on where the next step (and its predictor) can go, and
     strain_since already counts the coming step.
     """
-    wmax = np.sqrt(max_u2) + 2.0 * np.sqrt(max_du2)
+    wmax = np.sqrt(max_w2) + 2.0 * np.sqrt(max_dw2)
     return 2.0 * wmax + strain_since * (2.0 * R_max + 4.0 * wmax) >= skin

@@ -102,7 +102,7 @@ class Simulation:
         N, A = system.body.shape[:2]
         self.world = np.zeros((N, A, 4))
         self._work = (np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, A, 4)),
-                      np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, 4)))
+                      np.zeros((N, 3)), dynamics.motion_blocks(N), np.zeros((N, 4)))
         update_world(self.pos, system.body, system.n_arms, self.world, self._work[5])
         self._ints = np.array([-1, 0, 0, 0, 0], dtype=np.int64)
         self._err = np.zeros(N)
@@ -191,10 +191,11 @@ class Simulation:
 
     def _ensure_list(self):
         s = self.system
-        u, u2 = self._work[3], self._work[4]
+        u, motion = self._work[3], self._work[4]
         while not dynamics.ensure_list(self.pos, self.world, s.body, s.pdata, s.n_arms,
-                                       self._lists, u, u2, self._ints, s.L, self.offset,
-                                       self.skin, self.step_count, self.gamma_dot * self.dt):
+                                       self._lists, u, motion, self._ints, s.L, self.offset,
+                                       self.skin, self.step_count, self.gamma_dot * self.dt,
+                                       s.R_max):
             self._grow()
 
     # -- measurements ----------------------------------------------------------------------
