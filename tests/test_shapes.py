@@ -451,6 +451,8 @@ def test_isolated_from_the_dynamics(beta):
     (lambda: build_shape("custom", arms=[[0, 0, 0, 0], [0, 0, 0, 0]]), "arms[1]"),  # duplicate
     (lambda: build_shape("custom", arms=[[0.2, 0, 0.7, 0], [0, 0, 1, 0]]), "arms[0]"),  # inside
     (lambda: build_shape("custom", arms=[[0, 0, 2, 0], [1, 0, 1, 0]]), "arms[1]"),  # on spine
+    # more arms than an arm index of the neighbour list holds (neighbours.MAX_ARMS = 256)
+    (lambda: build_shape("custom", arms=[[i, 0, i, 1] for i in range(257)]), "arms"),
     (lambda: custom([[0, 0, 1, 0]], name="rod"), "name"),
     (lambda: rod(-0.5), "alpha"),
     (lambda: cross(beta=-0.1), "beta"),

@@ -73,7 +73,10 @@ def _is_pair(i, j, pos, R, skin, L, offset):
     return dx * dx + dy * dy < cut * cut
 
 
-@njit(inline="always", **JIT)
+# _scan and _arm_pairs are called twice each per build (count, then fill) and are not inlined:
+# a build is rare (well under 1 % of steps), and one compiled copy of each instead of two
+# keeps the cold compile within its budget.
+@njit(**JIT)
 def _scan(i, pos, R, skin, L, offset, nc, cell_start, members, out, base):
     """Visit the partners j > i of i; write them at out[base:] when out is not None-like (size 0)."""
     count = 0
@@ -139,7 +142,7 @@ def _circle_pairs(pos, R, skin, L, offset):
     return start, nbr
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _arm_pairs(i, j, pos, world, body, n_arms, D, skin, L, offset, out, base):
     """Arm pairs (a, b) of i and j whose spines are closer than D_ij + skin, in (a, b) order.
 
