@@ -3,8 +3,8 @@
 For each scene: shear a random state at gamma_dot = 1e-2 for 5000 steps (strain 1), then time
 Heun steps at gamma_dot = 1e-4 (compile excluded; 1 and 2 threads interleaved, best of the
 repetitions, since the machine is shared). Also: the disk specialisation against the general
-kernel and the centred-arm kernel on crosses and rods, the force kernel of the step loop against the one with the sampled
-observables, and the skin trade-off on beta = 0.5 crosses at phi = 0.75.
+kernel, the force kernel of the step loop against the one with the sampled observables, and
+the skin trade-off on beta = 0.5 crosses at phi = 0.75.
 Writes benchmarks/results/throughput.json and throughput.md.
 
     python benchmarks/throughput.py [--quick] [--reps 5] [--steps 1000]
@@ -129,7 +129,7 @@ def main():
         sim = sheared(system, prep_steps)
         best, reb = time_runs([("x", sim)], steps, reps)
         r1, r2 = best["x", 1], best["x", 2]
-        rows.append({"scene": name, "phi": phi, "N": N, "kernel": ["general", "centred", "disk"][sim._kind],
+        rows.append({"scene": name, "phi": phi, "N": N, "kernel": ["general", "disk"][sim._kind],
                      "particle_steps_per_s_1": r1, "particle_steps_per_s_2": r2,
                      "force_evals_per_s_1": 2 * r1 / N, "force_evals_per_s_2": 2 * r2 / N,
                      "speedup_2": r2 / r1, "rebuild_fraction": reb["x"]})
@@ -147,18 +147,6 @@ def main():
                 "gain_1": best["disk", 1] / best["general", 1],
                 "gain_2": best["disk", 2] / best["general", 2],
                 "specialised_1": best["disk", 1], "general_1": best["general", 1]}]
-    # the centred-arm kernel (rods, crosses) against the general one
-    for name, shape, mixture, phi in (SCENES[2], SCENES[4]):
-        system = System(shape(), mixture, N=N, phi=phi)
-        spec = sheared(system, prep_steps)
-        gen = Simulation(system, gamma_dot=1e-4, pos=spec.pos, step=spec.step_count)
-        gen._kind = contacts.KIND_GENERAL
-        gen.run(50)
-        best, _ = time_runs([("centred", spec), ("general", gen)], steps, reps)
-        special.append({"scene": name, "phi": phi, "specialised": "centred",
-                        "gain_1": best["centred", 1] / best["general", 1],
-                        "gain_2": best["centred", 2] / best["general", 2],
-                        "specialised_1": best["centred", 1], "general_1": best["general", 1]})
     for r in special:
         print(f"{r['specialised']} kernel gain on {r['scene']}: x{r['gain_1']:.2f} (1 thread), "
               f"x{r['gain_2']:.2f} (2 threads)", flush=True)

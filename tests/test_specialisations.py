@@ -1,4 +1,4 @@
-"""the specialised pair kernels (disks, centred arms) agree with the general kernel."""
+"""the specialised pair kernel (disks) agrees with the general kernel."""
 
 import numpy as np
 import pytest
@@ -8,9 +8,9 @@ from sheargear import contacts
 
 
 @pytest.mark.parametrize("shape,kind", [
-    ("disk", contacts.KIND_DISK), ("rod", contacts.KIND_CENTRED),
-    ("cross0.5", contacts.KIND_CENTRED), ("cross1", contacts.KIND_CENTRED),
-    ("staple", contacts.KIND_GENERAL), ("custom", contacts.KIND_GENERAL),
+    ("disk", contacts.KIND_DISK), ("rod", contacts.KIND_GENERAL),
+    ("cross0.5", contacts.KIND_GENERAL), ("staple", contacts.KIND_GENERAL),
+    ("custom", contacts.KIND_GENERAL),
 ])
 def test_kind_is_chosen_from_the_arm_tables(shape, kind):
     sim = make_sim(shape, N=8, phi=0.1)
@@ -30,8 +30,7 @@ def run_both(shape, mixture, phi, N=120, steps=400, integrator="heun"):
 
 
 @pytest.mark.parametrize("shape,mixture,phi", [
-    ("disk", BIDISPERSE, 0.84), ("disk", MONO, 0.9), ("rod", BIDISPERSE, 0.85),
-    ("cross0.5", MONO, 0.8),
+    ("disk", BIDISPERSE, 0.84), ("disk", MONO, 0.9),
 ])
 @pytest.mark.parametrize("integrator", ["heun", "euler"])
 def test_specialised_run_matches_general(warm, shape, mixture, phi, integrator):
@@ -49,8 +48,7 @@ def test_specialised_run_matches_general(warm, shape, mixture, phi, integrator):
 
 def test_specialised_kernels_directly_match_general_on_one_state(warm):
     # one dense state, every listed pair: the slots themselves agree
-    for shape, mixture, phi in [("disk", BIDISPERSE, 0.84), ("disk", MONO, 0.9),
-                                ("rod", BIDISPERSE, 0.85), ("cross1", MONO, 0.75)]:
+    for shape, mixture, phi in [("disk", BIDISPERSE, 0.84), ("disk", MONO, 0.9)]:
         sim = make_sim(shape, N=150, phi=phi, mixture=mixture, gamma_dot=1e-2, seed=2, step=3)
         sim.measure()  # builds the list
         s = sim.system

@@ -156,14 +156,12 @@ def contact_normal(ex, ey, r, dx, dy):
 
 @njit(inline="always", **JIT)
 def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslot, pext, k,
-                     extras, centred):
+                     extras):
     """Eqs. (1)-(3) and (24) for the listed arm pairs of particles i and j (half-list slot k).
 
     The list (neighbours.build) holds only arm pairs that can touch, so there is no culling
-    here: each one goes straight to the segment geometry. extras, centred: literal flags at
-    every call site, so that the code they switch off compiles away. centred: every arm's
-    midpoint is the particle's centre (rods, crosses), so arm offsets are not loaded or added;
-    the same arithmetic on the non-zero terms.
+    here: each one goes straight to the segment geometry. extras: a literal flag at every call
+    site, so that the code it switches off compiles away.
     """
     dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
     fx = 0.0
@@ -182,16 +180,10 @@ def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslo
     for c in range(arm_start[k], arm_start[k + 1]):
         a = arm_ab[c] >> ARM_BITS
         b = arm_ab[c] & (MAX_ARMS - 1)
-        if centred:
-            ax = 0.0
-            ay = 0.0
-            bx = dx
-            by = dy
-        else:
-            ax = world[i, a, 0]
-            ay = world[i, a, 1]
-            bx = dx + world[j, b, 0]
-            by = dy + world[j, b, 1]
+        ax = world[i, a, 0]
+        ay = world[i, a, 1]
+        bx = dx + world[j, b, 0]
+        by = dy + world[j, b, 1]
         hax = world[i, a, 2]
         hay = world[i, a, 3]
         hbx = world[j, b, 2]
@@ -242,25 +234,22 @@ def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslo
 
 
 # Pair kernels, chosen once per system by `pair_kind` and passed down as an integer (a flag,
-# not a closure over a dispatcher: one compiled kernel, a stable cache key). The specialised
-# paths do the general path's arithmetic on the terms that are not identically zero, in the
-# same order, so they give the same bits; tests/test_specialisations.py checks it.
-# A one-arm (rod) path without the arm loops was tried and dropped: 0.99x of the general
-# path on bidisperse rods at phi = 0.9 (the loops over one arm cost nothing measurable).
+# not a closure over a dispatcher: one compiled kernel, a stable cache key). The disk path does
+# the general path's arithmetic on the terms that are not identically zero, in the same order,
+# so it gives the same bits; tests/test_specialisations.py checks it.
+# Tried and dropped, measured (benchmarks/throughput.py): a one-arm (rod) path without the arm
+# loops (0.99x of the general path on bidisperse rods at phi = 0.9), and, once the arm-pair
+# lists had removed the culling from the force loop, a path for arms centred on the particle
+# (rods, crosses: no arm offsets loaded or added), 1.01-1.03x on 1 thread and 0.99-1.01x on 2,
+# not worth a third compiled copy of the kernel.
 KIND_GENERAL = 0
-KIND_CENTRED = 1   # every arm's midpoint at the particle's centre (rods, crosses): no offsets
-KIND_DISK = 2      # every particle one point-like arm at its centre: no segment geometry
+KIND_DISK = 1      # every particle one point-like arm at its centre: no segment geometry
 
 
 def pair_kind(body, n_arms):
     """The cheapest pair kernel that is exact for these arm tables (body (N, A, 5), n_arms (N,))."""
-    if body.shape[0] == 0:
-        return KIND_GENERAL
-    if np.all(n_arms == 1) and np.all(body[:, 0, :5] == 0.0):
+    if body.shape[0] > 0 and np.all(n_arms == 1) and np.all(body[:, 0, :5] == 0.0):
         return KIND_DISK
-    used = np.arange(body.shape[1])[None, :] < n_arms[:, None]
-    if np.all(body[:, :, :2][used] == 0.0):
-        return KIND_CENTRED
     return KIND_GENERAL
 
 
@@ -337,12 +326,9 @@ def pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offse
             j = nbr_j[k]
             if kind == KIND_DISK:
                 disk_interaction(i, j, pos, pdata, L, offset, pslot, k)
-            elif kind == KIND_CENTRED:
-                pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab,
-                                 pslot, pslot, k, False, True)
             else:
                 pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab,
-                                 pslot, pslot, k, False, False)
+                                 pslot, pslot, k, False)
 
 
 @njit(**PJIT)
@@ -355,7 +341,7 @@ def pair_extras(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offse
             while k >= nbr_start[i + 1]:
                 i += 1
             pair_interaction(i, nbr_j[k], pos, world, pdata, L, offset, arm_start, arm_ab,
-                             pslot, pext, k, True, False)
+                             pslot, pext, k, True)
 
 
 @njit(inline="always", **JIT)
