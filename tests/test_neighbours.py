@@ -92,3 +92,20 @@ def test_rebuild_criterion_is_conservative():
     # affine part: strain 0.08 across contact reach 2R = 5 closes 0.4
     assert neighbours.needs_rebuild(0.0, 0.0, 0.08, R, skin)
     assert not neighbours.needs_rebuild(0.0, 0.0, 0.079, R, skin)
+
+
+@pytest.mark.parametrize("pairs,arm_pairs", [(16, 100000), (100000, 16), (16, 16)])
+def test_lists_that_overflow_grow_and_give_the_same_run(warm, pairs, arm_pairs):
+    # A build that does not fit writes nothing and reports the counts it needs; the engine
+    # grows the buffers and retries. Starting from buffers far too small for either list
+    # (staples: up to 9 arm pairs per pair), the run must match one that never overflowed.
+    ref = make_sim("staple", N=60, phi=0.6, gamma_dot=1e-2, seed=4)
+    sim = make_sim("staple", N=60, phi=0.6, gamma_dot=1e-2, seed=4)
+    sim._allocate(pairs, arm_pairs)
+    ref.run(200)
+    sim.run(200)
+    np.testing.assert_array_equal(sim.pos, ref.pos)
+    # both lists hold more than 16 entries, so a 16-entry buffer must have grown to hold them
+    n = sim._lists[0][-1]
+    assert n > 16 and sim._lists[4][n] > 16
+    assert len(sim._lists[1]) >= n and len(sim._lists[5]) >= sim._lists[4][n]
