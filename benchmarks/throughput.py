@@ -89,10 +89,9 @@ def time_runs(sims, steps, reps, threads=(1, 2)):
 def kernel_rates(sim, calls, reps):
     """Force evaluations/s of contacts.pair_forces and of contacts.pair_extras on one state."""
     s = sim.system
-    nbr_start, nbr_j, _, _, arm_start, arm_ab = sim._lists
+    nbr_start = sim._lists[0]
     pslot, pext = np.zeros_like(sim._slots[0]), np.zeros_like(sim._slots[1])
-    args = (sim.pos, sim.world, s.pdata, nbr_start, nbr_j, arm_start, arm_ab, s.L, sim.offset,
-            pslot)
+    args = (sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset, pslot)
     kernels = {"forces": lambda: contacts.pair_forces(*args, sim._kind),
                "extras": lambda: contacts.pair_extras(*args, pext)}
     best = {(k, t): 0.0 for k in kernels for t in (1, 2)}

@@ -11,7 +11,7 @@ from sheargear.system import System
 
 
 def listed_arm_pairs(sim):
-    nbr_start, nbr_j, _, _, arm_start, arm_ab = sim._lists
+    nbr_start, nbr_j, _, _, arm_start, arm_ab = sim._lists[:6]
     out = set()
     for i in range(sim.system.N):
         for k in range(nbr_start[i], nbr_start[i + 1]):
@@ -33,7 +33,7 @@ def test_list_equals_brute_force(warm, shape, mixture, phi, N, step):
     want = arm_pairs_within(sim.system, sim.pos, sim.box_strain, sim.skin)
     got = listed_arm_pairs(sim)
     assert got == want and len(got) > N // 2
-    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab = sim._lists
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i = sim._lists
     for i in range(sim.system.N):
         # rows sorted by j, arm pairs of a pair by (a, b) (canonical summation order), no
         # listed pair without an arm pair, and the reverse index consistent
@@ -43,6 +43,15 @@ def test_list_equals_brute_force(warm, shape, mixture, phi, N, step):
             codes = arm_ab[arm_start[k]:arm_start[k + 1]]
             assert len(codes) > 0 and np.all(np.diff(codes) > 0)
         assert np.all(nbr_j[rev_k[rev_start[i]:rev_start[i + 1]]] == i)
+    # work items: every slot in exactly one, by where its first arm pair falls
+    n = nbr_start[-1]
+    n_blk = neighbours.n_blocks(arm_start[n])
+    assert blk_k[0] == 0 and blk_k[n_blk] == n and np.all(np.diff(blk_k[:n_blk + 1]) >= 0)
+    item = arm_start[:n] // neighbours.ARM_BLOCK
+    for b in range(n_blk):
+        k0, k1 = blk_k[b], blk_k[b + 1]
+        assert np.all(item[k0:k1] == b)
+        assert nbr_start[blk_i[b]] <= k0 and (k0 == n or k0 < nbr_start[blk_i[b] + 1])
 
 
 def test_contacts_survive_a_sheared_run_without_rebuild_misses(warm):

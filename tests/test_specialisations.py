@@ -52,12 +52,12 @@ def test_specialised_kernels_directly_match_general_on_one_state(warm):
         sim = make_sim(shape, N=150, phi=phi, mixture=mixture, gamma_dot=1e-2, seed=2, step=3)
         sim.measure()  # builds the list
         s = sim.system
-        nbr_start, nbr_j, _, _, arm_start, arm_ab = sim._lists
+        nbr_start = sim._lists[0]
         slots = []
         for kind in (sim._kind, contacts.KIND_GENERAL):
             pslot = np.zeros_like(sim._slots[0])
-            contacts.pair_forces(sim.pos, sim.world, s.pdata, nbr_start, nbr_j, arm_start,
-                                 arm_ab, s.L, sim.offset, pslot, kind)
+            contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
+                                 pslot, kind)
             slots.append(pslot[:nbr_start[-1]])
         assert np.count_nonzero(slots[1][:, 0]) > 0
         np.testing.assert_allclose(slots[0], slots[1], rtol=1e-12, atol=1e-15)
@@ -70,13 +70,13 @@ def test_force_kernel_matches_the_kernel_with_extras(warm, shape, phi):
     sim = make_sim(shape, N=120, phi=phi, gamma_dot=1e-2, seed=3, step=5)
     sim.measure()
     s = sim.system
-    nbr_start, nbr_j, _, _, arm_start, arm_ab = sim._lists
+    nbr_start = sim._lists[0]
     plain = np.zeros_like(sim._slots[0])
     with_extras = np.zeros_like(sim._slots[0])
-    contacts.pair_forces(sim.pos, sim.world, s.pdata, nbr_start, nbr_j, arm_start, arm_ab,
-                         s.L, sim.offset, plain, sim._kind)
-    contacts.pair_extras(sim.pos, sim.world, s.pdata, nbr_start, nbr_j, arm_start, arm_ab,
-                         s.L, sim.offset, with_extras, np.zeros_like(sim._slots[1]))
+    contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset, plain,
+                         sim._kind)
+    contacts.pair_extras(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
+                         with_extras, np.zeros_like(sim._slots[1]))
     assert np.count_nonzero(plain[:nbr_start[-1], 0]) > 0
     np.testing.assert_array_equal(plain, with_extras)
 

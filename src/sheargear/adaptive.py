@@ -64,7 +64,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
     norm: a value of NORMS.
     Returns (status, ticks done).
     """
-    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab = lists
+    nbr_start, rev_start, rev_k = lists[0], lists[2], lists[3]
     pslot = slots[0]
     vel, pred, world_pred, u, motion, trig = work
     R_max = pdata[:, P_R].max()
@@ -82,8 +82,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
             if not ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L,
                                offset, skin, now, spt, R_max, k, k / max(k_last, 1)):
                 return OVERFLOW, done
-            pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset,
-                        pslot, kind)
+            pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
             actl[1] += 1
         dt = k * tick
         offset_new = box_strain(now + k, spt) * L
@@ -94,8 +93,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
             have_v1 = True
         else:
             _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
-        pair_forces(pred, world_pred, pdata, nbr_start, nbr_j, arm_start, arm_ab, L,
-                    offset_new, pslot, kind)
+        pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
         actl[1] += 1
         _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
                      trig, err)

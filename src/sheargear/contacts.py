@@ -23,7 +23,7 @@ from numba import njit, prange
 from ._jit import JIT, PJIT
 from .box import minimum_image, minimum_image_near
 from .geometry import arm_pair
-from .neighbours import ARM_BITS, MAX_ARMS
+from .neighbours import ARM_BITS, MAX_ARMS, n_blocks
 
 # Below this spine distance [D] the contact normal (p_i - p_j)/r is numerically undefined
 # (crossing spines); the force then acts along the centre-of-mass separation instead, finite
@@ -284,43 +284,19 @@ def disk_interaction(i, j, pos, pdata, L, offset, pslot, k):
     pslot[k, 3] = tj
 
 
-# Arm pairs per parallel work item. Rows of the half list hold j > i, so their lengths fall
-# with i: a static prange over rows gave thread 0 ~3/4 of the pairs. Work items of a fixed
-# number of arm pairs (the unit of work; pairs hold 1 to 4 of them in a cross packing) balance
-# the load; a pair belongs to the item in which its first arm pair falls. The partition depends
-# only on the lists, never on the thread count, and each item writes only its own slots.
-ARM_BLOCK = 64
-
-
-@njit(inline="always", **JIT)
-def _n_blocks(nbr_start, arm_start, n):
-    return (arm_start[nbr_start[n]] + ARM_BLOCK - 1) // ARM_BLOCK
-
-
-@njit(inline="always", **JIT)
-def _block(blk, nbr_start, arm_start, n):
-    """Slots k0:k1 of work item blk, and the row i of slot k0 (the last i with nbr_start[i] <= k0)."""
-    n_pairs = nbr_start[n]
-    starts = arm_start[:n_pairs]
-    k0 = np.searchsorted(starts, blk * ARM_BLOCK)
-    k1 = np.searchsorted(starts, (blk + 1) * ARM_BLOCK)
-    return k0, k1, np.searchsorted(nbr_start, k0, side="right") - 1
-
-
 @njit(**PJIT)
-def pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset, pslot,
-                kind=KIND_GENERAL):
+def pair_forces(pos, world, pdata, lists, L, offset, pslot, kind=KIND_GENERAL):
     """Forces and torques of every pair of the half neighbour list into its slot (the step loop).
 
-    pos (N, 3), world (N, A, 4) [D]: the state and its arms; the lists as in neighbours.
+    pos (N, 3), world (N, A, 4) [D]: the state and its arms; lists as in neighbours.
     kind: a KIND_* flag from pair_kind. Each branch calls its kernel with literal flags, so
     no flag is tested inside the arm loop: measured 1.12x on the general kernel against
     testing a run-time extras flag there; the per-pair test of kind is always predicted.
     """
-    n = pos.shape[0]
-    for blk in prange(_n_blocks(nbr_start, arm_start, n)):
-        k0, k1, i = _block(blk, nbr_start, arm_start, n)
-        for k in range(k0, k1):
+    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists
+    for blk in prange(n_blocks(arm_start[nbr_start[pos.shape[0]]])):
+        i = blk_i[blk]
+        for k in range(blk_k[blk], blk_k[blk + 1]):
             while k >= nbr_start[i + 1]:
                 i += 1
             j = nbr_j[k]
@@ -332,12 +308,12 @@ def pair_forces(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offse
 
 
 @njit(**PJIT)
-def pair_extras(pos, world, pdata, nbr_start, nbr_j, arm_start, arm_ab, L, offset, pslot, pext):
+def pair_extras(pos, world, pdata, lists, L, offset, pslot, pext):
     """pair_forces plus, per slot, energy, stress and contact counts into pext (sampled steps)."""
-    n = pos.shape[0]
-    for blk in prange(_n_blocks(nbr_start, arm_start, n)):
-        k0, k1, i = _block(blk, nbr_start, arm_start, n)
-        for k in range(k0, k1):
+    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists
+    for blk in prange(n_blocks(arm_start[nbr_start[pos.shape[0]]])):
+        i = blk_i[blk]
+        for k in range(blk_k[blk], blk_k[blk + 1]):
             while k >= nbr_start[i + 1]:
                 i += 1
             pair_interaction(i, nbr_j[k], pos, world, pdata, L, offset, arm_start, arm_ab,

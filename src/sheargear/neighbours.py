@@ -19,6 +19,8 @@ zeros: results do not depend on when the lists were built or on the skin, only o
     rev_start (N+1,), rev_k (cap,)     for each j, the slots k with nbr_j[k] == j, in increasing i
     arm_start (cap+1,), arm_ab (capa,)  arm pairs of slot k at arm_start[k]:arm_start[k+1], each
                                        a << ARM_BITS | b
+    blk_k (capb,), blk_i (capb-1,)     work item b of the pair kernels (ARM_BLOCK): slots
+                                       blk_k[b]:blk_k[b+1], the first of them in row blk_i[b]
 
 Capacities are fixed by the caller; a build that does not fit returns the counts it needs and
 writes nothing, and the caller grows the buffers and retries.
@@ -34,6 +36,19 @@ from .geometry import SAT_MARGIN, arm_pair, arms_apart
 # arm indices per particle fit in ARM_BITS bits of an arm_ab entry
 ARM_BITS = 8
 MAX_ARMS = 1 << ARM_BITS
+# Arm pairs per parallel work item of the pair kernels. Rows of the half list hold j > i, so
+# their lengths fall with i: a static prange over rows gave thread 0 ~3/4 of the pairs. Work
+# items of a fixed number of arm pairs (the unit of work; pairs hold 1 to 4 of them in a cross
+# packing) balance the load; a pair belongs to the item in which its first arm pair falls. The
+# items are tabulated with the lists (blk_k, blk_i), so that a kernel finds its slots without
+# a binary search over the whole list (~10 % of a force evaluation at N = 65536), and the
+# partition depends only on the lists, never on the thread count.
+ARM_BLOCK = 64
+
+
+def block_capacity(arm_capacity):
+    """Length of blk_k for an arm_ab of arm_capacity entries (blk_i: one less)."""
+    return arm_capacity // ARM_BLOCK + 2
 
 
 @njit(inline="always", **JIT)
@@ -183,17 +198,23 @@ def _arm_pairs(i, j, pos, world, body, n_arms, D, skin, L, offset, out, base):
     return count
 
 
+@njit(inline="always", **JIT)
+def n_blocks(n_arm_pairs):
+    """Work items of the pair kernels for n_arm_pairs listed arm pairs."""
+    return (n_arm_pairs + ARM_BLOCK - 1) // ARM_BLOCK
+
+
 @njit(**PJIT)
 def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
     """Build the pair and arm-pair lists (module docstring) into lists, in place.
 
     pos (N, >=2) [D] wrapped into the box; world (N, A, 4) [D] its arms (contacts.arm_world);
     body (N, A, 5) [D]; n_arms (N,); D (N,) [D] widths; R (N,) [D] bounding radii;
-    lists = (nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab).
+    lists = (nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i).
     Returns (pairs, arm pairs, fits): when fits is False, the counts exceed the capacities
-    (len(nbr_j), len(arm_ab)) and nothing was written.
+    (len(nbr_j), len(arm_ab); blk_k, blk_i sized by block_capacity) and nothing was written.
     """
-    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab = lists
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i = lists
     n = pos.shape[0]
     c_start, c_j = _circle_pairs(pos, R, skin, L, offset)
     m = c_start[n]
@@ -209,8 +230,9 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
         if c_arms[q] > 0:
             total += 1
             total_arms += c_arms[q]
+    n_blk = n_blocks(total_arms)
     if total > nbr_j.shape[0] or total + 1 > arm_start.shape[0] or \
-            total_arms > arm_ab.shape[0]:
+            total_arms > arm_ab.shape[0] or n_blk + 1 > blk_k.shape[0]:
         return total, total_arms, False
     # compaction in list order: slot k of each listed pair and where its arm pairs go
     slot = np.empty(m, np.int64)
@@ -230,6 +252,17 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
             if c_arms[q] > 0:
                 _arm_pairs(i, c_j[q], pos, world, body, n_arms, D, skin, L, offset, arm_ab,
                            arm_start[slot[q]])
+    # work items: the first slot whose first arm pair is at or beyond b ARM_BLOCK, and its row
+    k = 0
+    i = 0
+    for b in range(n_blk):
+        while k < total and arm_start[k] < b * ARM_BLOCK:
+            k += 1
+        while i < n and k >= nbr_start[i + 1]:
+            i += 1
+        blk_k[b] = k
+        blk_i[b] = i
+    blk_k[n_blk] = total
     # reverse index: for each j, the slots k with nbr_j[k] == j, in increasing i
     for i in range(n + 1):
         rev_start[i] = 0

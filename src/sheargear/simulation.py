@@ -20,6 +20,7 @@ from . import adaptive, dynamics
 from .box import box_strain
 from .contacts import N_EXT, N_SLOT, contact_list, pair_kind, update_world
 from .initial import random_state
+from .neighbours import block_capacity
 
 DEFAULT_SKIN = 0.4  # [D]; see benchmarks/throughput.py for the trade-off
 
@@ -113,9 +114,11 @@ class Simulation:
     # -- buffers ---------------------------------------------------------------------------
     def _allocate(self, capacity, arm_capacity):
         N = self.system.N
+        n_blk = block_capacity(arm_capacity)
         self._lists = (np.zeros(N + 1, np.int64), np.zeros(capacity, np.int64),
                        np.zeros(N + 1, np.int64), np.zeros(capacity, np.int64),
-                       np.zeros(capacity + 1, np.int64), np.zeros(arm_capacity, np.int64))
+                       np.zeros(capacity + 1, np.int64), np.zeros(arm_capacity, np.int64),
+                       np.zeros(n_blk, np.int64), np.zeros(n_blk - 1, np.int64))
         self._slots = (np.zeros((capacity, N_SLOT)), np.zeros((capacity, N_EXT)))
         self._ints[0] = -1
 
