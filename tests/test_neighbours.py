@@ -21,20 +21,6 @@ def listed_arm_pairs(sim):
     return out
 
 
-def touching_arm_pairs(sim):
-    """For each listed arm pair c, in list order: do its spines touch (all-images reference)?"""
-    touch = arm_pairs_within(sim.system, sim.pos, sim.box_strain, 0.0)
-    nbr_start, nbr_j, _, _, arm_start, arm_ab = sim._lists[:6]
-    out = np.zeros(arm_start[nbr_start[-1]], bool)
-    for i in range(sim.system.N):
-        for k in range(nbr_start[i], nbr_start[i + 1]):
-            for c in range(arm_start[k], arm_start[k + 1]):
-                code = int(arm_ab[c])
-                out[c] = (i, int(nbr_j[k]), code >> neighbours.ARM_BITS,
-                          code & (neighbours.MAX_ARMS - 1)) in touch
-    return out
-
-
 @pytest.mark.parametrize("shape,mixture,phi,N", [
     ("disk", BIDISPERSE, 0.8, 300), ("rod", BIDISPERSE, 0.8, 200), ("cross0.25", MONO, 0.7, 150),
     ("cross1", MONO, 0.6, 150), ("staple", MONO, 0.5, 120), ("cross0.5", MONO, 0.6, 30),
@@ -47,8 +33,7 @@ def test_list_equals_brute_force(warm, shape, mixture, phi, N, step):
     want = arm_pairs_within(sim.system, sim.pos, sim.box_strain, sim.skin)
     got = listed_arm_pairs(sim)
     assert got == want and len(got) > N // 2
-    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i, arm_k, arm_q, pair_i = \
-        sim._lists
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i = sim._lists
     for i in range(sim.system.N):
         # rows sorted by j, arm pairs of a pair by (a, b) (canonical summation order), no
         # listed pair without an arm pair, and the reverse index consistent
@@ -67,18 +52,6 @@ def test_list_equals_brute_force(warm, shape, mixture, phi, N, step):
         k0, k1 = blk_k[b], blk_k[b + 1]
         assert np.all(item[k0:k1] == b)
         assert nbr_start[blk_i[b]] <= k0 and (k0 == n or k0 < nbr_start[blk_i[b] + 1])
-    # the slot of each arm pair and the row of each slot
-    rows = np.repeat(np.arange(sim.system.N), np.diff(nbr_start))
-    assert np.array_equal(pair_i[:n], rows)
-    assert np.array_equal(arm_k[:arm_start[n]], np.repeat(np.arange(n), np.diff(arm_start[:n + 1])))
-    # visiting order: each item's own arm pairs, once each, the touching ones first
-    touching = touching_arm_pairs(sim)
-    for b in range(n_blk):
-        c0, c1 = arm_start[blk_k[b]], arm_start[blk_k[b + 1]]
-        visit = arm_q[c0:c1]
-        assert np.array_equal(np.sort(visit), np.arange(c0, c1))
-        t = touching[visit]
-        assert np.all(t[:-1] >= t[1:])
 
 
 def test_contacts_survive_a_sheared_run_without_rebuild_misses(warm):

@@ -57,7 +57,7 @@ def test_specialised_kernels_directly_match_general_on_one_state(warm):
         for kind in (sim._kind, contacts.KIND_GENERAL):
             pslot = np.zeros_like(sim._slots[0])
             contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
-                                 pslot, np.zeros_like(sim._slots[2]), kind)
+                                 pslot, kind)
             slots.append(pslot[:nbr_start[-1]])
         assert np.count_nonzero(slots[1][:, 0]) > 0
         np.testing.assert_allclose(slots[0], slots[1], rtol=1e-12, atol=1e-15)
@@ -65,10 +65,8 @@ def test_specialised_kernels_directly_match_general_on_one_state(warm):
 
 @pytest.mark.parametrize("shape,phi", [("cross0.5", 0.8), ("staple", 0.7), ("rod", 0.85)])
 def test_force_kernel_matches_the_kernel_with_extras(warm, shape, phi):
-    # The step loop's pair_forces computes each arm pair on its own, in the lists' regime
-    # order, and sums them per pair afterwards; measure's pair_extras sums pair by pair as it
-    # goes. Both take the same per-arm-pair terms (arm_contact) and add them in the canonical
-    # (a, b) order, so the force slots are the same bits.
+    # The step loop's pair_forces and measure's pair_extras share pair_interaction; the
+    # extras only add their own accumulators, so the force slots are the same bits.
     sim = make_sim(shape, N=120, phi=phi, gamma_dot=1e-2, seed=3, step=5)
     sim.measure()
     s = sim.system
@@ -76,7 +74,7 @@ def test_force_kernel_matches_the_kernel_with_extras(warm, shape, phi):
     plain = np.zeros_like(sim._slots[0])
     with_extras = np.zeros_like(sim._slots[0])
     contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset, plain,
-                         np.zeros_like(sim._slots[2]), sim._kind)
+                         sim._kind)
     contacts.pair_extras(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
                          with_extras, np.zeros_like(sim._slots[1]))
     assert np.count_nonzero(plain[:nbr_start[-1], 0]) > 0

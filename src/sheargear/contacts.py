@@ -15,7 +15,6 @@ order (deterministic whatever the thread count):
     pslot: (capacity, 4)  F_x, F_y on i (the force on j is -F), torque on i, torque on j
     pext:  (capacity, 7)  only when extras: energy, P_xx, P_xy, P_yx, P_yy (times L^2),
                           contacting arm pairs, of which side-to-side
-    aslot: (arm capacity, 4)  pair_forces' scratch: the pslot terms of each listed arm pair
 """
 
 import numpy as np
@@ -156,34 +155,13 @@ def contact_normal(ex, ey, r, dx, dy):
 
 
 @njit(inline="always", **JIT)
-def arm_contact(ax, ay, hax, hay, bx, by, hbx, hby, dx, dy, Dij, inv_D):
-    """Eq. (1) for arm a of i (midpoint a, half spine ha) and arm b of j, relative to r_i.
-
-    (dx, dy) = r_j - r_i. Returns (touching, F_x, F_y on i, contact point x, y, overlap
-    1 - r/D_ij); the force is zero and the rest undefined when not touching.
-    """
-    pix, piy, qjx, qjy, s, t, br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
-    ex = pix - qjx
-    ey = piy - qjy
-    r2 = ex * ex + ey * ey
-    if r2 >= Dij * Dij:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0
-    r = np.sqrt(r2)
-    nx, ny = contact_normal(ex, ey, r, dx, dy)
-    overlap = 1.0 - r * inv_D
-    fmag = inv_D * overlap
-    # moment arms to the contact point midway between the spines; any point on the line of
-    # action gives the same torque
-    return True, fmag * nx, fmag * ny, 0.5 * (pix + qjx), 0.5 * (piy + qjy), overlap
-
-
-@njit(inline="always", **JIT)
-def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslot, pext, k):
-    """Eqs. (1)-(3) and (24) for the listed arm pairs of particles i and j (half-list slot k),
-    with energy, stress and contact counts into pext[k] (sampled steps: pair_extras).
+def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslot, pext, k,
+                     extras):
+    """Eqs. (1)-(3) and (24) for the listed arm pairs of particles i and j (half-list slot k).
 
     The list (neighbours.build) holds only arm pairs that can touch, so there is no culling
-    here: each one goes straight to the segment geometry.
+    here: each one goes straight to the segment geometry. extras: a literal flag at every call
+    site, so that the code it switches off compiles away.
     """
     dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
     fx = 0.0
@@ -210,31 +188,45 @@ def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslo
         hay = world[i, a, 3]
         hbx = world[j, b, 2]
         hby = world[j, b, 3]
-        hit, Fx, Fy, cx, cy, overlap = arm_contact(ax, ay, hax, hay, bx, by, hbx, hby, dx, dy,
-                                                   Dij, inv_D)
-        if not hit:
+        pix, piy, qjx, qjy, s, t, br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
+        ex = pix - qjx
+        ey = piy - qjy
+        r2 = ex * ex + ey * ey
+        if r2 >= Dij * Dij:
             continue
+        r = np.sqrt(r2)
+        nx, ny = contact_normal(ex, ey, r, dx, dy)
+        overlap = 1.0 - r * inv_D
+        fmag = inv_D * overlap
+        Fx = fmag * nx
+        Fy = fmag * ny
+        # moment arms to the contact point midway between the spines; any point on the
+        # line of action gives the same torque
+        cx = 0.5 * (pix + qjx)
+        cy = 0.5 * (piy + qjy)
         fx += Fx
         fy += Fy
         ti += cx * Fy - cy * Fx
         tj -= (cx - dx) * Fy - (cy - dy) * Fx
-        en += 0.5 * overlap * overlap
-        # -(s_i (x) F + s_j (x) (-F)) = -(r_j - r_i) (x) F
-        sxx -= dx * Fx
-        sxy -= dx * Fy
-        syx -= dy * Fx
-        syy -= dy * Fy
-        nc += 1.0
-        if side_to_side(ax - hax, ay - hay, 2.0 * hax, 2.0 * hay,
-                        bx - hbx, by - hby, 2.0 * hbx, 2.0 * hby, Dij):
-            ns += 1.0
-    pext[k, 0] = en
-    pext[k, 1] = sxx
-    pext[k, 2] = sxy
-    pext[k, 3] = syx
-    pext[k, 4] = syy
-    pext[k, 5] = nc
-    pext[k, 6] = ns
+        if extras:
+            en += 0.5 * overlap * overlap
+            # -(s_i (x) F + s_j (x) (-F)) = -(r_j - r_i) (x) F
+            sxx -= dx * Fx
+            sxy -= dx * Fy
+            syx -= dy * Fx
+            syy -= dy * Fy
+            nc += 1.0
+            if side_to_side(ax - hax, ay - hay, 2.0 * hax, 2.0 * hay,
+                            bx - hbx, by - hby, 2.0 * hbx, 2.0 * hby, Dij):
+                ns += 1.0
+    if extras:
+        pext[k, 0] = en
+        pext[k, 1] = sxx
+        pext[k, 2] = sxy
+        pext[k, 3] = syx
+        pext[k, 4] = syy
+        pext[k, 5] = nc
+        pext[k, 6] = ns
     pslot[k, 0] = fx
     pslot[k, 1] = fy
     pslot[k, 2] = ti
@@ -292,83 +284,40 @@ def disk_interaction(i, j, pos, pdata, L, offset, pslot, k):
     pslot[k, 3] = tj
 
 
-@njit(inline="always", **JIT)
-def arm_slot(c, pos, world, pdata, L, offset, arm_ab, arm_k, pair_i, nbr_j, aslot):
-    """Force and torques of listed arm pair c alone into aslot[c] (zeros when not touching)."""
-    k = arm_k[c]
-    i = pair_i[k]
-    j = nbr_j[k]
-    a = arm_ab[c] >> ARM_BITS
-    b = arm_ab[c] & (MAX_ARMS - 1)
-    dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
-    Dij = 0.5 * (pdata[i, P_D] + pdata[j, P_D])
-    hit, Fx, Fy, cx, cy, _ = arm_contact(world[i, a, 0], world[i, a, 1], world[i, a, 2],
-                                         world[i, a, 3], dx + world[j, b, 0],
-                                         dy + world[j, b, 1], world[j, b, 2], world[j, b, 3],
-                                         dx, dy, Dij, 1.0 / Dij)
-    if hit:
-        aslot[c, 0] = Fx
-        aslot[c, 1] = Fy
-        aslot[c, 2] = cx * Fy - cy * Fx
-        aslot[c, 3] = (cx - dx) * Fy - (cy - dy) * Fx
-    else:
-        # exact zeros: the pair sums below then equal sums over the touching arm pairs only
-        aslot[c, 0] = 0.0
-        aslot[c, 1] = 0.0
-        aslot[c, 2] = 0.0
-        aslot[c, 3] = 0.0
-
-
 @njit(**PJIT)
-def pair_forces(pos, world, pdata, lists, L, offset, pslot, aslot, kind=KIND_GENERAL):
+def pair_forces(pos, world, pdata, lists, L, offset, pslot, kind=KIND_GENERAL):
     """Forces and torques of every pair of the half neighbour list into its slot (the step loop).
 
-    pos (N, 3), world (N, A, 4) [D]: the state and its arms; lists as in neighbours;
-    aslot (arm capacity, 4): per arm pair scratch. kind: a KIND_* flag from pair_kind.
-    A work item first computes each of its arm pairs in the list's regime order (arm_q: the
-    branches then come in runs, see neighbours.ARM_REGIMES), then sums them per pair in the
-    canonical (a, b) order, in the same operations as pair_interaction: the same bits.
+    pos (N, 3), world (N, A, 4) [D]: the state and its arms; lists as in neighbours.
+    kind: a KIND_* flag from pair_kind. Each branch calls its kernel with literal flags, so
+    no flag is tested inside the arm loop: measured 1.12x on the general kernel against
+    testing a run-time extras flag there; the per-pair test of kind is always predicted.
     """
-    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i, arm_k, arm_q, pair_i = lists
+    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists
     for blk in prange(n_blocks(arm_start[nbr_start[pos.shape[0]]])):
-        k0 = blk_k[blk]
-        k1 = blk_k[blk + 1]
-        if kind == KIND_DISK:
-            i = blk_i[blk]
-            for k in range(k0, k1):
-                while k >= nbr_start[i + 1]:
-                    i += 1
-                disk_interaction(i, nbr_j[k], pos, pdata, L, offset, pslot, k)
-            continue
-        for q in range(arm_start[k0], arm_start[k1]):
-            arm_slot(arm_q[q], pos, world, pdata, L, offset, arm_ab, arm_k, pair_i, nbr_j, aslot)
-        for k in range(k0, k1):
-            fx = 0.0
-            fy = 0.0
-            ti = 0.0
-            tj = 0.0
-            for c in range(arm_start[k], arm_start[k + 1]):
-                fx += aslot[c, 0]
-                fy += aslot[c, 1]
-                ti += aslot[c, 2]
-                tj -= aslot[c, 3]
-            pslot[k, 0] = fx
-            pslot[k, 1] = fy
-            pslot[k, 2] = ti
-            pslot[k, 3] = tj
+        i = blk_i[blk]
+        for k in range(blk_k[blk], blk_k[blk + 1]):
+            while k >= nbr_start[i + 1]:
+                i += 1
+            j = nbr_j[k]
+            if kind == KIND_DISK:
+                disk_interaction(i, j, pos, pdata, L, offset, pslot, k)
+            else:
+                pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab,
+                                 pslot, pslot, k, False)
 
 
 @njit(**PJIT)
 def pair_extras(pos, world, pdata, lists, L, offset, pslot, pext):
     """pair_forces plus, per slot, energy, stress and contact counts into pext (sampled steps)."""
-    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists[:8]
+    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists
     for blk in prange(n_blocks(arm_start[nbr_start[pos.shape[0]]])):
         i = blk_i[blk]
         for k in range(blk_k[blk], blk_k[blk + 1]):
             while k >= nbr_start[i + 1]:
                 i += 1
             pair_interaction(i, nbr_j[k], pos, world, pdata, L, offset, arm_start, arm_ab,
-                             pslot, pext, k)
+                             pslot, pext, k, True)
 
 
 @njit(inline="always", **JIT)

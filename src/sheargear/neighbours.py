@@ -21,9 +21,6 @@ zeros: results do not depend on when the lists were built or on the skin, only o
                                        a << ARM_BITS | b
     blk_k (capb,), blk_i (capb-1,)     work item b of the pair kernels (ARM_BLOCK): slots
                                        blk_k[b]:blk_k[b+1], the first of them in row blk_i[b]
-    arm_k (capa,), pair_i (cap,)       the slot k of arm pair c, the row i of slot k
-    arm_q (capa,)                      the arm pairs of each work item in the order the force
-                                       kernel visits them: grouped by geometric regime (ARM_REGIMES)
 
 Capacities are fixed by the caller; a build that does not fit returns the counts it needs and
 writes nothing, and the caller grows the buffers and retries.
@@ -47,29 +44,6 @@ MAX_ARMS = 1 << ARM_BITS
 # a binary search over the whole list (~10 % of a force evaluation at N = 65536), and the
 # partition depends only on the lists, never on the thread count.
 ARM_BLOCK = 64
-
-
-# Geometric regimes of an arm pair at the build: touching or not, and whether each closest
-# point is an end of its spine (s, t = 0 or 1) or inside it. The force kernel's branches (the
-# contact test, the end clamps of segment_closest) follow the regime, which changes rarely
-# between builds. Visited in list order, the outcomes look random to the branch predictor: it
-# learns them by heart for a few thousand particles, and past ~1 MB of branch history it
-# mispredicts ~2 branches per pair (measured: a force evaluation at N = 65536 cost 90-100 ns
-# per pair against 35 ns for the same arrays cut to 2000 particles, and 35 ns too for 16 copies
-# of those 2000 particles at other addresses, so the cost is the history, not the memory).
-# Visiting each work item's arm pairs grouped by regime makes the outcomes runs: 35-37 ns per
-# pair at N = 8192 and 32768. Results do not change: each arm pair writes its own slot, and the
-# pair sums run in the canonical (a, b) order afterwards.
-ARM_REGIMES = 18
-
-
-@njit(inline="always", **JIT)
-def _end_code(s):
-    if s == 0.0:
-        return 1
-    if s == 1.0:
-        return 2
-    return 0
 
 
 def block_capacity(arm_capacity):
@@ -184,16 +158,14 @@ def _circle_pairs(pos, R, skin, L, offset):
 
 
 @njit(**JIT)
-def _arm_pairs(i, j, pos, world, body, n_arms, D, skin, L, offset, out, regime, base):
+def _arm_pairs(i, j, pos, world, body, n_arms, D, skin, L, offset, out, base):
     """Arm pairs (a, b) of i and j whose spines are closer than D_ij + skin, in (a, b) order.
 
-    Writes them at out[base:], and their regimes (ARM_REGIMES) at regime[base:], unless out
-    has size 0; returns their number. The cut is widened by SAT_MARGIN, so that an arm pair at
-    the cut is kept, never lost to round-off.
+    Writes them at out[base:] unless out has size 0; returns their number. The cut is widened
+    by SAT_MARGIN, so that an arm pair at the cut is kept, never lost to round-off.
     """
     dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, offset)
-    Dij = 0.5 * (D[i] + D[j])
-    cut = Dij + skin
+    cut = 0.5 * (D[i] + D[j]) + skin
     lim = cut * (1.0 + SAT_MARGIN)
     count = 0
     for a in range(n_arms[i]):
@@ -222,8 +194,6 @@ def _arm_pairs(i, j, pos, world, body, n_arms, D, skin, L, offset, out, regime, 
                 continue
             if out.shape[0] > 0:
                 out[base + count] = (a << ARM_BITS) | b
-                apart = 0 if ex * ex + ey * ey < Dij * Dij else 9
-                regime[base + count] = apart + 3 * _end_code(s) + _end_code(t)
             count += 1
     return count
 
@@ -240,13 +210,11 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
 
     pos (N, >=2) [D] wrapped into the box; world (N, A, 4) [D] its arms (contacts.arm_world);
     body (N, A, 5) [D]; n_arms (N,); D (N,) [D] widths; R (N,) [D] bounding radii;
-    lists = (nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i, arm_k, arm_q,
-    pair_i). Returns (pairs, arm pairs, fits): when fits is False, the counts exceed the
-    capacities (len(nbr_j), len(arm_ab); blk_k, blk_i sized by block_capacity) and nothing was
-    written.
+    lists = (nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i).
+    Returns (pairs, arm pairs, fits): when fits is False, the counts exceed the capacities
+    (len(nbr_j), len(arm_ab); blk_k, blk_i sized by block_capacity) and nothing was written.
     """
-    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i, arm_k, arm_q, pair_i = \
-        lists
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i = lists
     n = pos.shape[0]
     c_start, c_j = _circle_pairs(pos, R, skin, L, offset)
     m = c_start[n]
@@ -255,7 +223,7 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
     for i in prange(n):
         for q in range(c_start[i], c_start[i + 1]):
             c_arms[q] = _arm_pairs(i, c_j[q], pos, world, body, n_arms, D, skin, L, offset,
-                                   empty, empty, 0)
+                                   empty, 0)
     total = 0
     total_arms = 0
     for q in range(m):
@@ -279,16 +247,11 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
                 arm_start[k + 1] = arm_start[k] + c_arms[q]
                 k += 1
         nbr_start[i + 1] = k
-    regime = np.empty(total_arms, np.int64)
     for i in prange(n):
         for q in range(c_start[i], c_start[i + 1]):
             if c_arms[q] > 0:
                 _arm_pairs(i, c_j[q], pos, world, body, n_arms, D, skin, L, offset, arm_ab,
-                           regime, arm_start[slot[q]])
-        for k in range(nbr_start[i], nbr_start[i + 1]):
-            pair_i[k] = i
-            for c in range(arm_start[k], arm_start[k + 1]):
-                arm_k[c] = k
+                           arm_start[slot[q]])
     # work items: the first slot whose first arm pair is at or beyond b ARM_BLOCK, and its row
     k = 0
     i = 0
@@ -300,20 +263,6 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
         blk_k[b] = k
         blk_i[b] = i
     blk_k[n_blk] = total
-    # each work item's arm pairs grouped by regime (ARM_REGIMES), list order within a regime
-    count = np.empty(ARM_REGIMES + 1, np.int64)
-    for b in range(n_blk):
-        c0 = arm_start[blk_k[b]]
-        c1 = arm_start[blk_k[b + 1]]
-        count[:] = 0
-        for c in range(c0, c1):
-            count[regime[c] + 1] += 1
-        count[0] = c0
-        for r in range(ARM_REGIMES):
-            count[r + 1] += count[r]
-        for c in range(c0, c1):
-            arm_q[count[regime[c]]] = c
-            count[regime[c]] += 1
     # reverse index: for each j, the slots k with nbr_j[k] == j, in increasing i
     for i in range(n + 1):
         rev_start[i] = 0

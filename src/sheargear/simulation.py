@@ -118,11 +118,8 @@ class Simulation:
         self._lists = (np.zeros(N + 1, np.int64), np.zeros(capacity, np.int64),
                        np.zeros(N + 1, np.int64), np.zeros(capacity, np.int64),
                        np.zeros(capacity + 1, np.int64), np.zeros(arm_capacity, np.int64),
-                       np.zeros(n_blk, np.int64), np.zeros(n_blk - 1, np.int64),
-                       np.zeros(arm_capacity, np.int64), np.zeros(arm_capacity, np.int64),
-                       np.zeros(capacity, np.int64))
-        self._slots = (np.zeros((capacity, N_SLOT)), np.zeros((capacity, N_EXT)),
-                       np.zeros((arm_capacity, N_SLOT)))
+                       np.zeros(n_blk, np.int64), np.zeros(n_blk - 1, np.int64))
+        self._slots = (np.zeros((capacity, N_SLOT)), np.zeros((capacity, N_EXT)))
         self._ints[0] = -1
 
     def _grow(self):
