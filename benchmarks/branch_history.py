@@ -13,7 +13,9 @@ scaling.py), the force kernel of the step loop is timed per pair over parts of i
 If the cost per pair grows with C but not with K, the step is the branch predictor, which
 learns the outcome sequence of the segment geometry (contact or not, end clamps) by heart for a
 few thousand particles; in a run the state changes little between steps, so small systems
-profit from that in production too. Writes results/branch_history.json.
+profit from that in production too. Both experiments also time the unbranched kernel that
+large systems get (contacts.KIND_LARGE): it should not care about C. Writes
+results/branch_history.json.
 
     python benchmarks/branch_history.py [--N 65536]
 """
@@ -28,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from sheargear import shapes
-from sheargear.contacts import pair_interaction
+from sheargear.contacts import arm_terms, pair_interaction, pair_sum
 from sheargear.neighbours import ARM_BLOCK
 from sheargear.simulation import Simulation
 from sheargear.system import Species, System
@@ -38,10 +40,17 @@ ITEMS = 16  # work items of ARM_BLOCK arm pairs per chunk
 
 
 @njit(error_model="numpy")
-def forces_over_items(pos, world, pdata, lists, L, offset, pslot, b0, b1):
-    """contacts.pair_forces' loop body over work items b0:b1 only (serial)."""
-    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists
+def forces_over_items(pos, world, pdata, lists, L, offset, pslot, aslot, b0, b1, large):
+    """contacts.pair_forces' loop body over work items b0:b1 only (serial): the general
+    kernel, or with large the unbranched one (contacts.KIND_LARGE)."""
+    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i, arm_k, pair_i = lists
     for blk in range(b0, b1):
+        if large:
+            for c in range(arm_start[blk_k[blk]], arm_start[blk_k[blk + 1]]):
+                arm_terms(c, pos, world, pdata, L, offset, arm_ab, arm_k, pair_i, nbr_j, aslot)
+            for k in range(blk_k[blk], blk_k[blk + 1]):
+                pair_sum(arm_start[k], arm_start[k + 1], aslot, pslot, k)
+            continue
         i = blk_i[blk]
         for k in range(blk_k[blk], blk_k[blk + 1]):
             while k >= nbr_start[i + 1]:
@@ -51,15 +60,17 @@ def forces_over_items(pos, world, pdata, lists, L, offset, pslot, b0, b1):
 
 
 def ns_per_pair(runs, blk_k, reps):
-    """Best over 5 repetitions of visiting every (arrays, b0, b1) of runs reps times."""
-    best = np.inf
+    """Best over 5 repetitions of visiting every (arrays, b0, b1) of runs reps times, for the
+    general and the unbranched kernel (interleaved)."""
+    best = [np.inf, np.inf]
     pairs = sum(int(blk_k[b1] - blk_k[b0]) for _, b0, b1 in runs) * reps
     for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(reps):
-            for arrays, b0, b1 in runs:
-                forces_over_items(*arrays, b0, b1)
-        best = min(best, (time.perf_counter() - t0) / pairs * 1e9)
+        for large in (False, True):
+            t0 = time.perf_counter()
+            for _ in range(reps):
+                for arrays, b0, b1 in runs:
+                    forces_over_items(*arrays, b0, b1, large)
+            best[large] = min(best[large], (time.perf_counter() - t0) / pairs * 1e9)
     return best
 
 
@@ -77,22 +88,26 @@ def main():
     lists, pslot = sim._lists, sim._slots[0].copy()
     blk_k, arm_start = lists[6], lists[4]
     n_items = -(-int(arm_start[lists[0][-1]]) // ARM_BLOCK)
-    arrays = (sim.pos, sim.world, system.pdata, lists, system.L, sim.offset, pslot)
+    aslot = sim._slots[2].copy()
+    arrays = (sim.pos, sim.world, system.pdata, lists, system.L, sim.offset, pslot, aslot)
     # bytes per particle that a force evaluation touches: state, arms, per-particle table, and
     # per pair its j, arm range, reverse entry and slot, per arm pair its code
     n_pairs = int(lists[0][-1])
     per_particle = (sum(a.nbytes for a in (sim.pos, sim.world, system.pdata))
                     + n_pairs * (8 + 8 + 8 + 8 * pslot.shape[1])
                     + 8 * int(arm_start[n_pairs])) / args.N
-    forces_over_items(*arrays, 0, 1)
+    forces_over_items(*arrays, 0, 1, False)
+    forces_over_items(*arrays, 0, 1, True)
     rows = {"N": args.N, "arm_pairs_per_item": ARM_BLOCK * ITEMS, "chunks": [], "copies": []}
     counts = [c for c in (1, 2, 4, 8, 16, 32, 64, 256) if c * ITEMS <= n_items]
     for c in counts + [n_items // ITEMS]:
         runs = [(arrays, q * ITEMS, (q + 1) * ITEMS) for q in range(c)]
-        t = ns_per_pair(runs, blk_k, max(1, 2000 // c))
+        t, t_large = ns_per_pair(runs, blk_k, max(1, 2000 // c))
         particles = int(np.searchsorted(lists[0], blk_k[c * ITEMS]))
-        rows["chunks"].append({"chunks": c, "particles": particles, "ns_per_pair": t})
-        print(f"{c:5d} chunks (~{particles:6d} particles): {t:6.1f} ns per pair", flush=True)
+        rows["chunks"].append({"chunks": c, "particles": particles, "ns_per_pair": t,
+                               "ns_per_pair_large": t_large})
+        print(f"{c:5d} chunks (~{particles:6d} particles): {t:6.1f} ns per pair, unbranched "
+              f"kernel {t_large:6.1f}", flush=True)
     base = 8 * ITEMS
     particles = int(np.searchsorted(lists[0], blk_k[base]))
     for K in (1, 4, 16):
@@ -101,13 +116,13 @@ def main():
             p = sim.pos.copy()
             copies.append(((p, sim.world.copy(), system.pdata.copy(),
                             tuple(a.copy() for a in lists), system.L, sim.offset,
-                            pslot.copy()), 0, base))
-        t = ns_per_pair(copies, blk_k, max(1, 250 // K))
+                            pslot.copy(), aslot.copy()), 0, base))
+        t, t_large = ns_per_pair(copies, blk_k, max(1, 250 // K))
         mb = K * particles * per_particle / 2**20
         rows["copies"].append({"copies": K, "particles": K * particles, "ns_per_pair": t,
-                               "approx_MB": mb})
+                               "ns_per_pair_large": t_large, "approx_MB": mb})
         print(f"{K:5d} copies of 8 chunks (~{K * particles:6d} particles, ~{mb:.1f} MB): "
-              f"{t:6.1f} ns per pair", flush=True)
+              f"{t:6.1f} ns per pair, unbranched kernel {t_large:6.1f}", flush=True)
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "branch_history.json"), "w") as f:
         json.dump(rows, f, indent=1)

@@ -1,8 +1,9 @@
 """Time per particle-step and memory per particle against N, beta = 0.5 crosses at phi = 0.72.
 
 Each N runs in a fresh subprocess: the state is sheared to strain 1 (gamma_dot = 5e-2, 1000
-steps), then Heun steps at gamma_dot = 1e-4 are timed on 1 and 2 threads (interleaved, best
-of the repetitions; the machine is shared).
+steps), then Heun steps at gamma_dot = 1e-4 are timed on 1 and 2 threads with the pair kernel
+that N gets (contacts.pair_kind), and on 1 thread with the other of the general and the
+large-system kernel (interleaved, best of the repetitions; the machine is shared).
 
 Memory: ru_maxrss of the subprocess minus that of the same script at N = 512, divided by the
 extra particles. Peak RSS is what the machine must provide, and it counts every buffer
@@ -25,7 +26,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 CHILD = r"""
 import json, resource, sys, time
 import numba
-from sheargear import shapes
+from sheargear import contacts, shapes
 from sheargear.simulation import Simulation
 from sheargear.system import Species, System
 N, reps, time_it = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == "1"
@@ -37,16 +38,23 @@ sim.run(20)
 out = {"N": N, "pairs": int(sim._lists[0][-1])}
 if time_it:
     steps = max(50, int(1e7 / N))
-    best = {1: 0.0, 2: 0.0}
-    b0 = sim.rebuilds
+    # the default kernel on 1 and 2 threads, and the other of general / large on 1 thread
+    default = sim._kind
+    other = contacts.KIND_GENERAL if default == contacts.KIND_LARGE else contacts.KIND_LARGE
+    best = {1: 0.0, 2: 0.0, "other": 0.0}
+    b0, done = sim.rebuilds, 0
     for _ in range(reps):
-        for t in (1, 2):
-            numba.set_num_threads(t)
+        for t in (1, 2, "other"):
+            numba.set_num_threads(1 if t == "other" else t)
+            sim._kind = other if t == "other" else default
             t0 = time.perf_counter()
             sim.run(steps)
             best[t] = max(best[t], steps * N / (time.perf_counter() - t0))
+            done += steps
+    names = {contacts.KIND_GENERAL: "general", contacts.KIND_LARGE: "large"}
     out.update(steps=steps, s_per_particle_step_1=1 / best[1], s_per_particle_step_2=1 / best[2],
-               rebuild_fraction=(sim.rebuilds - b0) / (2 * reps * steps))
+               rebuild_fraction=(sim.rebuilds - b0) / done, kernel=names[default],
+               other_kernel=names[other], s_per_particle_step_1_other=1 / best["other"])
 out["maxrss_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 print(json.dumps(out))
 """
@@ -64,7 +72,7 @@ def main():
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
     args = ap.parse_args()
-    Ns = [n for n in (512, 2048, 8192, 32768, 65536, 131072) if n <= args.max_n]
+    Ns = [n for n in (512, 2048, 4096, 8192, 32768, 65536, 131072) if n <= args.max_n]
     # the memory baseline: the same script at N = 512, without the timed run. Twice, keeping
     # the second: a first process may compile (LLVM alone adds ~100 MB of peak RSS), later
     # ones load the kernels from the cache like every measured N.
@@ -77,9 +85,10 @@ def main():
         r["speedup_2"] = r["s_per_particle_step_1"] / r["s_per_particle_step_2"]
         rows.append(r)
         bpp = r["bytes_per_particle"]
-        print(f"N={N:6d}  {1e9 * r['s_per_particle_step_1']:7.1f} ns (1 thr)  "
+        print(f"N={N:6d}  {r['kernel']:7s} {1e9 * r['s_per_particle_step_1']:7.1f} ns (1 thr)  "
               f"{1e9 * r['s_per_particle_step_2']:7.1f} ns (2 thr)  x{r['speedup_2']:.2f}  "
-              f"{'-' if bpp is None else f'{bpp:.0f} B'}/particle", flush=True)
+              f"{'-' if bpp is None else f'{bpp:.0f} B'}/particle  {r['other_kernel']} kernel "
+              f"{1e9 * r['s_per_particle_step_1_other']:7.1f} ns (1 thr)", flush=True)
     sys.path.insert(0, HERE)
     from throughput import machine
     result = {"machine": machine(), "phi": 0.72, "shape": "cross beta=0.5 alpha=4",
@@ -92,13 +101,16 @@ def main():
              f"Machine: {m['cpu']}, {m['cores']} cores, numba {m['numba']}. Best of {args.reps} "
              "repetitions per thread count, in a fresh process per N. Memory: peak RSS minus "
              f"the N = 512 process ({base} kB), per extra particle.", "",
-             "| N | listed pairs | ns / particle-step, 1 thread | 2 threads | 2/1 | "
-             "steps rebuilding the list | bytes / particle |", "|---|---|---|---|---|---|---|"]
+             "| N | listed pairs | kernel | ns / particle-step, 1 thread | 2 threads | 2/1 | "
+             "steps rebuilding the list | bytes / particle | the other kernel, 1 thread |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         bpp = r["bytes_per_particle"]
-        lines.append(f"| {r['N']} | {r['pairs']} | {1e9 * r['s_per_particle_step_1']:.1f} | "
+        lines.append(f"| {r['N']} | {r['pairs']} | {r['kernel']} | "
+                     f"{1e9 * r['s_per_particle_step_1']:.1f} | "
                      f"{1e9 * r['s_per_particle_step_2']:.1f} | {r['speedup_2']:.2f} | "
-                     f"{100 * r['rebuild_fraction']:.2f} % | {'-' if bpp is None else f'{bpp:.0f}'} |")
+                     f"{100 * r['rebuild_fraction']:.2f} % | {'-' if bpp is None else f'{bpp:.0f}'} | "
+                     f"{r['other_kernel']}: {1e9 * r['s_per_particle_step_1_other']:.1f} |")
     by_n = {r["N"]: r for r in rows}
     if 2048 in by_n and max(by_n) > 2048:
         big = by_n[max(by_n)]

@@ -121,7 +121,9 @@ SCRIPT = textwrap.dedent("""
     import hashlib, sys
     sys.path.insert(0, {tests!r})
     from conftest import make_sim
+    from sheargear import contacts
     sim = make_sim("cross0.5", N=150, phi=0.72, gamma_dot=1e-2, seed=11, **{kw})
+    sim._kind = {kind}
     sim.run(300)
     m = sim.measure()
     h = hashlib.sha256(sim.pos.tobytes() + m["forces"].tobytes() + m["stress"].tobytes())
@@ -129,10 +131,13 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("kw", ["{}", "dict(integrator='adaptive', dt=0.3, tol=1e-3)"])
-def test_same_result_on_one_and_two_threads(warm, kw):
+@pytest.mark.parametrize("kw,kind", [
+    ("{}", "sim._kind"), ("dict(integrator='adaptive', dt=0.3, tol=1e-3)", "sim._kind"),
+    ("{}", "contacts.KIND_LARGE"),   # the large-system kernel, forced on a small system
+])
+def test_same_result_on_one_and_two_threads(warm, kw, kind):
     out = []
-    script = SCRIPT.format(tests=os.path.dirname(__file__), kw=kw)
+    script = SCRIPT.format(tests=os.path.dirname(__file__), kw=kw, kind=kind)
     for threads in ("1", "2"):
         env = dict(os.environ, NUMBA_NUM_THREADS=threads)
         res = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,

@@ -33,7 +33,8 @@ def test_list_equals_brute_force(warm, shape, mixture, phi, N, step):
     want = arm_pairs_within(sim.system, sim.pos, sim.box_strain, sim.skin)
     got = listed_arm_pairs(sim)
     assert got == want and len(got) > N // 2
-    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i = sim._lists
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i, arm_k, pair_i = \
+        sim._lists
     for i in range(sim.system.N):
         # rows sorted by j, arm pairs of a pair by (a, b) (canonical summation order), no
         # listed pair without an arm pair, and the reverse index consistent
@@ -52,6 +53,9 @@ def test_list_equals_brute_force(warm, shape, mixture, phi, N, step):
         k0, k1 = blk_k[b], blk_k[b + 1]
         assert np.all(item[k0:k1] == b)
         assert nbr_start[blk_i[b]] <= k0 and (k0 == n or k0 < nbr_start[blk_i[b] + 1])
+    # the slot of each arm pair and the row of each slot (KIND_LARGE's flat loop)
+    assert np.array_equal(pair_i[:n], np.repeat(np.arange(sim.system.N), np.diff(nbr_start)))
+    assert np.array_equal(arm_k[:arm_start[n]], np.repeat(np.arange(n), np.diff(arm_start[:n + 1])))
 
 
 def test_contacts_survive_a_sheared_run_without_rebuild_misses(warm):

@@ -17,6 +17,57 @@ def test_kind_is_chosen_from_the_arm_tables(shape, kind):
     assert sim._kind == kind
 
 
+def test_large_systems_take_the_unbranched_kernel():
+    body, n_arms = make_sim("cross0.5", N=8, phi=0.1).system.body, np.full(8, 2)
+    big = np.repeat(body[:1], contacts.LARGE_N, axis=0)
+    assert contacts.pair_kind(big, np.full(contacts.LARGE_N, 2)) == contacts.KIND_LARGE
+    assert contacts.pair_kind(big[:-1], np.full(contacts.LARGE_N - 1, 2)) == \
+        contacts.KIND_GENERAL
+    assert contacts.pair_kind(body, n_arms) == contacts.KIND_GENERAL
+
+
+@pytest.mark.parametrize("shape,mixture,phi", [
+    ("cross0.5", MONO, 0.85), ("cross1", MONO, 0.8), ("staple", MONO, 0.7),
+    ("rod", BIDISPERSE, 0.9), ("custom", MONO, 0.6), ("disk", BIDISPERSE, 0.85),
+])
+def test_large_system_kernel_matches_general(warm, shape, mixture, phi):
+    # The unbranched kernel (KIND_LARGE) computes the same closest points and forces with
+    # other arithmetic (an extra projection, one division for both force components, arm
+    # pairs summed per pair afterwards): slots agree with the general kernel to round-off.
+    # Dense states mix every regime: touching or not, clamped ends, parallel rods (their
+    # explicit branch), point-like disks, staple pairs with more than PAIR_SUM_FIXED arm pairs.
+    sim = make_sim(shape, N=120, phi=phi, mixture=mixture, gamma_dot=1e-2, seed=4, step=2)
+    sim.run(200)
+    sim.measure()  # lists at this state
+    s = sim.system
+    n = sim._lists[0][-1]
+    slots = []
+    for kind in (contacts.KIND_GENERAL, contacts.KIND_LARGE):
+        pslot = np.zeros_like(sim._slots[0])
+        aslot = np.full_like(sim._slots[2], np.nan)  # padding rows must not leak in
+        contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
+                             pslot, aslot, kind)
+        slots.append(pslot[:n])
+    scale = np.abs(slots[0]).max()
+    assert np.count_nonzero(slots[0][:, 0]) > n // 4 and scale > 0
+    np.testing.assert_allclose(slots[1], slots[0], rtol=0, atol=1e-12 * scale)
+    if shape == "staple":
+        assert np.diff(sim._lists[4][:n + 1]).max() > contacts.PAIR_SUM_FIXED
+
+
+def test_large_system_kernel_run_matches_general(warm):
+    # a sheared run with lazy rebuilds: the two kernels stay together to round-off
+    out = []
+    for kind in (contacts.KIND_GENERAL, contacts.KIND_LARGE):
+        sim = make_sim("cross0.5", N=150, phi=0.75, gamma_dot=1e-2, seed=9)
+        sim._kind = kind
+        sim.run(400)
+        out.append((sim.pos.copy(), sim.measure()))
+    assert out[0][1]["n_contacts"] > 100
+    np.testing.assert_allclose(out[1][0], out[0][0], rtol=0, atol=1e-9)
+    assert out[1][1]["pressure"] == pytest.approx(out[0][1]["pressure"], rel=1e-8)
+
+
 def run_both(shape, mixture, phi, N=120, steps=400, integrator="heun"):
     out = []
     for general in (False, True):
@@ -57,7 +108,7 @@ def test_specialised_kernels_directly_match_general_on_one_state(warm):
         for kind in (sim._kind, contacts.KIND_GENERAL):
             pslot = np.zeros_like(sim._slots[0])
             contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
-                                 pslot, kind)
+                                 pslot, np.zeros_like(sim._slots[2]), kind)
             slots.append(pslot[:nbr_start[-1]])
         assert np.count_nonzero(slots[1][:, 0]) > 0
         np.testing.assert_allclose(slots[0], slots[1], rtol=1e-12, atol=1e-15)
@@ -74,7 +125,7 @@ def test_force_kernel_matches_the_kernel_with_extras(warm, shape, phi):
     plain = np.zeros_like(sim._slots[0])
     with_extras = np.zeros_like(sim._slots[0])
     contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset, plain,
-                         sim._kind)
+                         np.zeros_like(sim._slots[2]), sim._kind)
     contacts.pair_extras(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
                          with_extras, np.zeros_like(sim._slots[1]))
     assert np.count_nonzero(plain[:nbr_start[-1], 0]) > 0

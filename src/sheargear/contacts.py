@@ -15,6 +15,7 @@ order (deterministic whatever the thread count):
     pslot: (capacity, 4)  F_x, F_y on i (the force on j is -F), torque on i, torque on j
     pext:  (capacity, 7)  only when extras: energy, P_xx, P_xy, P_yx, P_yy (times L^2),
                           contacting arm pairs, of which side-to-side
+    aslot: (arm capacity + 3, 4)  KIND_LARGE's scratch: the pslot terms of each arm pair
 """
 
 import numpy as np
@@ -22,7 +23,7 @@ from numba import njit, prange
 
 from ._jit import JIT, PJIT
 from .box import minimum_image, minimum_image_near
-from .geometry import arm_pair
+from .geometry import arm_pair, segment_closest_unbranched
 from .neighbours import ARM_BITS, MAX_ARMS, n_blocks
 
 # Below this spine distance [D] the contact normal (p_i - p_j)/r is numerically undefined
@@ -244,13 +245,116 @@ def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslo
 # not worth a third compiled copy of the kernel.
 KIND_GENERAL = 0
 KIND_DISK = 1      # every particle one point-like arm at its centre: no segment geometry
+# Large systems: one arm pair per iteration, no data-dependent branch (benchmarks/
+# branch_history.py). The general kernel branches on whether an arm pair touches and on the
+# spine-end clamps; in a run the state hardly changes from step to step, and the branch
+# predictor learns those outcomes by heart for up to ~2000 particles (33-35 ns per pair on
+# this machine), not beyond (85-89 ns). This kernel does the work of every branch and selects
+# (45-50 ns per pair at every N), so it pays only where the predictor cannot keep up.
+# Its forces equal the general kernel's to round-off, not to the bit (another summation
+# order and closest-point arithmetic): the choice depends on N alone, never on the thread
+# count, so runs stay bit-identical for any number of threads.
+KIND_LARGE = 2
+LARGE_N = 4096
 
 
 def pair_kind(body, n_arms):
-    """The cheapest pair kernel that is exact for these arm tables (body (N, A, 5), n_arms (N,))."""
+    """The cheapest pair kernel for these arm tables (body (N, A, 5), n_arms (N,))."""
     if body.shape[0] > 0 and np.all(n_arms == 1) and np.all(body[:, 0, :5] == 0.0):
         return KIND_DISK
+    if body.shape[0] >= LARGE_N:
+        return KIND_LARGE
     return KIND_GENERAL
+
+
+@njit(inline="always", **JIT)
+def arm_terms(c, pos, world, pdata, L, offset, arm_ab, arm_k, pair_i, nbr_j, aslot):
+    """KIND_LARGE: arm pair c's force on i and torques on i and j into aslot[c], unbranched.
+
+    Not touching gives exact zeros times the would-be force (a 0/1 factor, not a branch).
+    """
+    k = arm_k[c]
+    i = pair_i[k]
+    j = nbr_j[k]
+    a = arm_ab[c] >> ARM_BITS
+    b = arm_ab[c] & (MAX_ARMS - 1)
+    dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
+    Dij = 0.5 * (pdata[i, P_D] + pdata[j, P_D])
+    inv_D = 1.0 / Dij
+    hax = world[i, a, 2]
+    hay = world[i, a, 3]
+    hbx = world[j, b, 2]
+    hby = world[j, b, 3]
+    p0x = world[i, a, 0] - hax
+    p0y = world[i, a, 1] - hay
+    q0x = dx + world[j, b, 0] - hbx
+    q0y = dy + world[j, b, 1] - hby
+    s, t = segment_closest_unbranched(p0x, p0y, 2.0 * hax, 2.0 * hay, q0x, q0y, 2.0 * hbx,
+                                      2.0 * hby)
+    pix = p0x + 2.0 * s * hax
+    piy = p0y + 2.0 * s * hay
+    qjx = q0x + 2.0 * t * hbx
+    qjy = q0y + 2.0 * t * hby
+    ex = pix - qjx
+    ey = piy - qjy
+    r2 = ex * ex + ey * ey
+    r = np.sqrt(r2)
+    touching = np.float64(r2 < Dij * Dij)
+    if r > R_MIN:
+        # |F| = (1 - r/D)/D along (p_i - p_j)/r: one division for both components
+        g = touching * inv_D * (1.0 - r * inv_D) / r
+        Fx = g * ex
+        Fy = g * ey
+    else:
+        nx, ny = contact_normal(ex, ey, r, dx, dy)
+        fmag = touching * inv_D * (1.0 - r * inv_D)
+        Fx = fmag * nx
+        Fy = fmag * ny
+    cx = 0.5 * (pix + qjx)
+    cy = 0.5 * (piy + qjy)
+    aslot[c, 0] = Fx
+    aslot[c, 1] = Fy
+    aslot[c, 2] = cx * Fy - cy * Fx
+    aslot[c, 3] = (cx - dx) * Fy - (cy - dy) * Fx
+
+
+# pair sums of KIND_LARGE: up to this many arm pairs per pair (every rod or cross pair) take a
+# fixed-length sum with selects, no loop whose trip count the predictor would have to guess
+PAIR_SUM_FIXED = 4
+
+
+@njit(inline="always", **JIT)
+def pair_sum(c0, c1, aslot, pslot, k):
+    """pslot[k]: the sums of aslot[c0:c1] in order, the torque on j with its sign.
+
+    aslot needs PAIR_SUM_FIXED - 1 rows past the last arm pair: they are read (whatever they
+    hold, even non-finite) and replaced by +0.0, which leaves a sum that starts at +0.0 as it is.
+    """
+    fx = 0.0
+    fy = 0.0
+    ti = 0.0
+    tj = 0.0
+    if c1 - c0 <= PAIR_SUM_FIXED:
+        for c in range(c0, c0 + PAIR_SUM_FIXED):
+            inside = c < c1
+            x = aslot[c, 0]
+            y = aslot[c, 1]
+            u = aslot[c, 2]
+            v = aslot[c, 3]
+            fx += x if inside else 0.0
+            fy += y if inside else 0.0
+            ti += u if inside else 0.0
+            tj -= v if inside else 0.0
+    else:
+        for c in range(c0, c1):
+            fx += aslot[c, 0]
+            fy += aslot[c, 1]
+            ti += aslot[c, 2]
+            tj -= aslot[c, 3]
+    pslot[k, 0] = fx
+    pslot[k, 1] = fy
+    pslot[k, 2] = ti
+    pslot[k, 3] = tj
 
 
 @njit(inline="always", **JIT)
@@ -285,15 +389,8 @@ def disk_interaction(i, j, pos, pdata, L, offset, pslot, k):
 
 
 @njit(**PJIT)
-def pair_forces(pos, world, pdata, lists, L, offset, pslot, kind=KIND_GENERAL):
-    """Forces and torques of every pair of the half neighbour list into its slot (the step loop).
-
-    pos (N, 3), world (N, A, 4) [D]: the state and its arms; lists as in neighbours.
-    kind: a KIND_* flag from pair_kind. Each branch calls its kernel with literal flags, so
-    no flag is tested inside the arm loop: measured 1.12x on the general kernel against
-    testing a run-time extras flag there; the per-pair test of kind is always predicted.
-    """
-    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists
+def _pair_forces_branched(pos, world, pdata, lists, L, offset, pslot, kind):
+    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists[:8]
     for blk in prange(n_blocks(arm_start[nbr_start[pos.shape[0]]])):
         i = blk_i[blk]
         for k in range(blk_k[blk], blk_k[blk + 1]):
@@ -308,9 +405,38 @@ def pair_forces(pos, world, pdata, lists, L, offset, pslot, kind=KIND_GENERAL):
 
 
 @njit(**PJIT)
+def _pair_forces_unbranched(pos, world, pdata, lists, L, offset, pslot, aslot):
+    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, _, arm_k, pair_i = lists
+    for blk in prange(n_blocks(arm_start[nbr_start[pos.shape[0]]])):
+        k0 = blk_k[blk]
+        k1 = blk_k[blk + 1]
+        for c in range(arm_start[k0], arm_start[k1]):
+            arm_terms(c, pos, world, pdata, L, offset, arm_ab, arm_k, pair_i, nbr_j, aslot)
+        for k in range(k0, k1):
+            pair_sum(arm_start[k], arm_start[k + 1], aslot, pslot, k)
+
+
+@njit(**JIT)
+def pair_forces(pos, world, pdata, lists, L, offset, pslot, aslot, kind=KIND_GENERAL):
+    """Forces and torques of every pair of the half neighbour list into its slot (the step loop).
+
+    pos (N, 3), world (N, A, 4) [D]: the state and its arms; lists as in neighbours; aslot
+    (arm capacity + 3, 4): KIND_LARGE's scratch. kind: a KIND_* flag from pair_kind; the
+    branched kernels (general, disk) call theirs with literal flags, so no flag is tested
+    inside the arm loop (measured 1.12x on the general kernel against testing a run-time
+    extras flag there); the unbranched kernel has a parallel loop of its own, so that it
+    leaves the general kernel's code as it was (one loop with both: 8 % slower at N = 2048).
+    """
+    if kind == KIND_LARGE:
+        _pair_forces_unbranched(pos, world, pdata, lists, L, offset, pslot, aslot)
+    else:
+        _pair_forces_branched(pos, world, pdata, lists, L, offset, pslot, kind)
+
+
+@njit(**PJIT)
 def pair_extras(pos, world, pdata, lists, L, offset, pslot, pext):
     """pair_forces plus, per slot, energy, stress and contact counts into pext (sampled steps)."""
-    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists
+    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists[:8]
     for blk in prange(n_blocks(arm_start[nbr_start[pos.shape[0]]])):
         i = blk_i[blk]
         for k in range(blk_k[blk], blk_k[blk + 1]):

@@ -231,8 +231,9 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
 
     pos (N, 3) [D, D, rad] x, y, theta, updated in place; world (N, A, 4) its arms.
     lists: (nbr_start (N+1,), nbr_j (cap,), rev_start (N+1,), rev_k (cap,), arm_start (cap+1,),
-    arm_ab (cap_arms,), blk_k, blk_i (neighbours.block_capacity)) int64, as in neighbours.
-    slots: (pslot (cap, 4), pext (cap, 7)) float64.
+    arm_ab (cap_arms,), blk_k, blk_i (neighbours.block_capacity), arm_k (cap_arms,),
+    pair_i (cap,)) int64, as in neighbours.
+    slots: (pslot (cap, 4), pext (cap, 7), aslot (cap_arms + 3, 4)) float64.
     work: (vel (N, 3), pred (N, 3), world_pred (N, A, 4), u (N, 3), motion (n_blocks, 5),
     trig (N, 4)) float64; u is the displacement (x, y) relative to the host flow and the
     rotation since the last build; motion the corrector's per-block maxima (MOTION_BLOCK,
@@ -248,7 +249,7 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     last good copy of the state).
     """
     nbr_start, rev_start, rev_k = lists[0], lists[2], lists[3]
-    pslot = slots[0]
+    pslot, aslot = slots[0], slots[2]
     vel, pred, world_pred, u, motion, trig = work
     strain_per_step = gamma_dot * dt
     heun = integrator == HEUN
@@ -261,11 +262,11 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
                            skin, n_now, strain_per_step, R_max):
             return OVERFLOW, s
         offset_new = box_strain(n_now + 1, strain_per_step) * L
-        pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
+        pair_forces(pos, world, pdata, lists, L, offset, pslot, aslot, kind)
         if heun:
             _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                            gamma_dot, L, dt, vel, pred, world_pred, trig)
-            pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
+            pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, aslot, kind)
         else:
             _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
@@ -288,7 +289,7 @@ def measure(pos, world, body, pdata, n_arms, lists, slots, L, gamma_dot, offset,
     contacting arm pairs, of which side-to-side.
     """
     nbr_start, rev_start, rev_k = lists[0], lists[2], lists[3]
-    pslot, pext = slots
+    pslot, pext = slots[0], slots[1]
     pair_extras(pos, world, pdata, lists, L, offset, pslot, pext)
     for i in range(pos.shape[0]):
         fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)

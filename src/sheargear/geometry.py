@@ -88,6 +88,38 @@ def segment_closest(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y):
     return s, t, BRANCH_GENERIC
 
 
+@njit(inline="always", **JIT)
+def segment_closest_unbranched(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y):
+    """segment_closest without data-dependent branches in the generic case: returns (s, t).
+
+    The same closest points up to round-off: s from the unclamped solution, t = the clamped
+    foot of P(s) on Q, then s = the clamped foot of Q(t) on P, every time (when t needs no
+    clamp, that last foot is s again, to round-off). Selects (min, max) instead of the clamp
+    branches, whose outcomes the branch predictor cannot learn in a large system (see
+    contacts.KIND_LARGE); the degenerate cases keep segment_closest's explicit branches, which
+    a given scene takes always or never.
+    """
+    rx = p0x - q0x
+    ry = p0y - q0y
+    a = d1x * d1x + d1y * d1y
+    e = d2x * d2x + d2y * d2y
+    cross = d1x * d2y - d1y * d2x
+    denom = cross * cross
+    if a == 0.0 or e == 0.0 or denom <= PARALLEL_SIN2 * a * e:
+        s, t, _ = segment_closest(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y)
+        return s, t
+    # the reciprocals do not wait for the first division: only one division is on the chain
+    inv_a = 1.0 / a
+    inv_e = 1.0 / e
+    f = d2x * rx + d2y * ry
+    c = d1x * rx + d1y * ry
+    b = d1x * d2x + d1y * d2y
+    s = min(max((b * f - c * e) / denom, 0.0), 1.0)
+    t = min(max((b * s + f) * inv_e, 0.0), 1.0)
+    s = min(max((b * t - c) * inv_a, 0.0), 1.0)
+    return s, t
+
+
 @njit(**JIT)
 def segment_distance(p0, p1, q0, q1):
     """Shortest distance between segments p0-p1 and q0-q1 (each (2,) [D]); a test/analysis helper."""

@@ -21,6 +21,7 @@ zeros: results do not depend on when the lists were built or on the skin, only o
                                        a << ARM_BITS | b
     blk_k (capb,), blk_i (capb-1,)     work item b of the pair kernels (ARM_BLOCK): slots
                                        blk_k[b]:blk_k[b+1], the first of them in row blk_i[b]
+    arm_k (capa,), pair_i (cap,)       the slot k of arm pair c, the row i of slot k
 
 Capacities are fixed by the caller; a build that does not fit returns the counts it needs and
 writes nothing, and the caller grows the buffers and retries.
@@ -210,11 +211,12 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
 
     pos (N, >=2) [D] wrapped into the box; world (N, A, 4) [D] its arms (contacts.arm_world);
     body (N, A, 5) [D]; n_arms (N,); D (N,) [D] widths; R (N,) [D] bounding radii;
-    lists = (nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i).
-    Returns (pairs, arm pairs, fits): when fits is False, the counts exceed the capacities
-    (len(nbr_j), len(arm_ab); blk_k, blk_i sized by block_capacity) and nothing was written.
+    lists = (nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i, arm_k,
+    pair_i). Returns (pairs, arm pairs, fits): when fits is False, the counts exceed the
+    capacities (len(nbr_j), len(arm_ab); blk_k, blk_i sized by block_capacity; arm_k and pair_i
+    as arm_ab and nbr_j) and nothing was written.
     """
-    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i = lists
+    nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i, arm_k, pair_i = lists
     n = pos.shape[0]
     c_start, c_j = _circle_pairs(pos, R, skin, L, offset)
     m = c_start[n]
@@ -252,6 +254,10 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
             if c_arms[q] > 0:
                 _arm_pairs(i, c_j[q], pos, world, body, n_arms, D, skin, L, offset, arm_ab,
                            arm_start[slot[q]])
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            pair_i[k] = i
+            for c in range(arm_start[k], arm_start[k + 1]):
+                arm_k[c] = k
     # work items: the first slot whose first arm pair is at or beyond b ARM_BLOCK, and its row
     k = 0
     i = 0
