@@ -2,8 +2,8 @@
 
 Each N runs in a fresh subprocess: the state is sheared to strain 1 (gamma_dot = 5e-2, 1000
 steps), then Heun steps at gamma_dot = 1e-4 are timed on 1 and 2 threads with the pair kernel
-that N gets (contacts.pair_kind), and on 1 thread with the other of the general and the
-large-system kernel (interleaved, best of the repetitions; the machine is shared).
+that N gets (contacts.pair_kind), and with the other of the general and the large-system
+kernel (interleaved, best of the repetitions; the machine is shared).
 
 Memory: ru_maxrss of the subprocess minus that of the same script at N = 512, divided by the
 extra particles. Peak RSS is what the machine must provide, and it counts every buffer
@@ -41,12 +41,12 @@ if time_it:
     # the default kernel on 1 and 2 threads, and the other of general / large on 1 thread
     default = sim._kind
     other = contacts.KIND_GENERAL if default == contacts.KIND_LARGE else contacts.KIND_LARGE
-    best = {1: 0.0, 2: 0.0, "other": 0.0}
+    best = {1: 0.0, 2: 0.0, "other1": 0.0, "other2": 0.0}
     b0, done = sim.rebuilds, 0
     for _ in range(reps):
-        for t in (1, 2, "other"):
-            numba.set_num_threads(1 if t == "other" else t)
-            sim._kind = other if t == "other" else default
+        for t in best:
+            numba.set_num_threads(int(str(t)[-1]))
+            sim._kind = other if str(t).startswith("other") else default
             t0 = time.perf_counter()
             sim.run(steps)
             best[t] = max(best[t], steps * N / (time.perf_counter() - t0))
@@ -54,7 +54,8 @@ if time_it:
     names = {contacts.KIND_GENERAL: "general", contacts.KIND_LARGE: "large"}
     out.update(steps=steps, s_per_particle_step_1=1 / best[1], s_per_particle_step_2=1 / best[2],
                rebuild_fraction=(sim.rebuilds - b0) / done, kernel=names[default],
-               other_kernel=names[other], s_per_particle_step_1_other=1 / best["other"])
+               other_kernel=names[other], s_per_particle_step_1_other=1 / best["other1"],
+               s_per_particle_step_2_other=1 / best["other2"])
 out["maxrss_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 print(json.dumps(out))
 """
@@ -88,7 +89,8 @@ def main():
         print(f"N={N:6d}  {r['kernel']:7s} {1e9 * r['s_per_particle_step_1']:7.1f} ns (1 thr)  "
               f"{1e9 * r['s_per_particle_step_2']:7.1f} ns (2 thr)  x{r['speedup_2']:.2f}  "
               f"{'-' if bpp is None else f'{bpp:.0f} B'}/particle  {r['other_kernel']} kernel "
-              f"{1e9 * r['s_per_particle_step_1_other']:7.1f} ns (1 thr)", flush=True)
+              f"{1e9 * r['s_per_particle_step_1_other']:7.1f} / "
+              f"{1e9 * r['s_per_particle_step_2_other']:7.1f} ns (1 / 2 thr)", flush=True)
     sys.path.insert(0, HERE)
     from throughput import machine
     result = {"machine": machine(), "phi": 0.72, "shape": "cross beta=0.5 alpha=4",
@@ -102,7 +104,7 @@ def main():
              "repetitions per thread count, in a fresh process per N. Memory: peak RSS minus "
              f"the N = 512 process ({base} kB), per extra particle.", "",
              "| N | listed pairs | kernel | ns / particle-step, 1 thread | 2 threads | 2/1 | "
-             "steps rebuilding the list | bytes / particle | the other kernel, 1 thread |",
+             "steps rebuilding the list | bytes / particle | the other kernel, 1 / 2 threads |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         bpp = r["bytes_per_particle"]
@@ -110,7 +112,8 @@ def main():
                      f"{1e9 * r['s_per_particle_step_1']:.1f} | "
                      f"{1e9 * r['s_per_particle_step_2']:.1f} | {r['speedup_2']:.2f} | "
                      f"{100 * r['rebuild_fraction']:.2f} % | {'-' if bpp is None else f'{bpp:.0f}'} | "
-                     f"{r['other_kernel']}: {1e9 * r['s_per_particle_step_1_other']:.1f} |")
+                     f"{r['other_kernel']}: {1e9 * r['s_per_particle_step_1_other']:.1f} / "
+                     f"{1e9 * r['s_per_particle_step_2_other']:.1f} |")
     by_n = {r["N"]: r for r in rows}
     if 2048 in by_n and max(by_n) > 2048:
         big = by_n[max(by_n)]

@@ -213,6 +213,18 @@ def test_exponent_floats_read_as_numbers(tmp_path):
     assert cfg.gamma_dot == 1e-4 and cfg.strain == 100.0
 
 
+def test_pair_kernel_default_is_stored_as_null():
+    # auto is the default: stored as null and left out of to_dict, so that configs and sweep
+    # point keys written before the key existed compare equal; a choice is part of the result
+    base = load_config(BASE)
+    auto = load_config(BASE, [("pair_kernel", "auto")])
+    assert auto == base and auto.pair_kernel is None and "pair_kernel" not in base.to_dict()
+    chosen = load_config(BASE, [("pair_kernel", "unbranched")])
+    assert chosen.to_dict()["pair_kernel"] == "unbranched"
+    assert load_config(chosen.to_dict()) == chosen
+    assert chosen.result_key() != base.result_key()
+
+
 def test_result_key():
     cfg = load_config(BASE)
     key = cfg.result_key()
@@ -317,6 +329,8 @@ BAD = [
     ("error-norm-unknown", with_(integrator="adaptive", dt=0.1, error_norm="l2"), "error_norm",
      "'l2'"),
     ("error-norm-on-heun", with_(error_norm="max"), "error_norm", "'max'"),
+    ("pair-kernel-unknown", with_(pair_kernel="fast"), "pair_kernel", "'fast'"),
+    ("pair-kernel-not-a-string", with_(pair_kernel=1), "pair_kernel", "1"),
     ("box-too-small", with_(N=5), "N", "5"),
     ("transient-at-strain", with_(transient=100.0), "transient", "100.0"),
     ("transient-negative", with_(transient=-1.0), "transient", "-1.0"),

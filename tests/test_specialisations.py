@@ -17,6 +17,18 @@ def test_kind_is_chosen_from_the_arm_tables(shape, kind):
     assert sim._kind == kind
 
 
+def test_pair_kernel_choice_overrides_n():
+    from sheargear.simulation import Simulation
+    system = make_sim("disk", N=40, phi=0.5).system
+    assert Simulation(system, gamma_dot=0.0, pair_kernel="unbranched")._kind == \
+        contacts.KIND_LARGE
+    assert Simulation(system, gamma_dot=0.0, pair_kernel="branched")._kind == contacts.KIND_DISK
+    assert Simulation(system, gamma_dot=0.0)._kind == contacts.KIND_DISK
+    big = np.repeat(system.body[:1], contacts.LARGE_N, axis=0)
+    assert contacts.pair_kind(big, np.ones(contacts.LARGE_N, np.int64), "branched") == \
+        contacts.KIND_DISK
+
+
 def test_large_systems_take_the_unbranched_kernel():
     body, n_arms = make_sim("cross0.5", N=8, phi=0.1).system.body, np.full(8, 2)
     big = np.repeat(body[:1], contacts.LARGE_N, axis=0)
@@ -163,3 +175,24 @@ def test_turned_orientation_matches_libm():
                                               c * hx - s * hy, s * hx + c * hy], atol=2e-15)
     _, world = both(body, 0.1, np.nan)
     assert np.all(np.isnan(world))
+
+
+def test_config_pair_kernel_reaches_the_simulation(tmp_path, monkeypatch, warm):
+    from sheargear import driver
+    from sheargear.config import load_config
+    kinds = []
+
+    class Recording(driver.Simulation):
+        def __init__(self, *args, **kw):
+            super().__init__(*args, **kw)
+            kinds.append(self._kind)
+
+    monkeypatch.setattr(driver, "Simulation", Recording)
+    base = {"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16, "phi": 0.5,
+            "gamma_dot": 0.01, "dt": 0.02, "strain": 0.02, "integrator": "heun"}
+    for name, choice in (("a.h5", None), ("u.h5", "unbranched")):
+        cfg = dict(base, output=str(tmp_path / name))
+        if choice:
+            cfg["pair_kernel"] = choice
+        driver.run(load_config(cfg), quiet=True)
+    assert kinds == [contacts.KIND_GENERAL, contacts.KIND_LARGE]

@@ -31,6 +31,8 @@ below is measured in it.
     tol: null               # adaptive only: local error per step [D] > 0; null = 0.03
     error_norm: max         # adaptive only: the norm over particles held at tol, max or rms;
                             # default max
+    pair_kernel: auto       # force kernel: auto (unbranched from N = 4096 on), branched or
+                            # unbranched; results agree to round-off; default auto
     checkpoint: {strain: 1.0, minutes: 10.0}   # every this much [clock] and wall minutes;
                                                # both > 0, .inf disables that trigger
 
@@ -89,6 +91,7 @@ import yaml
 
 from . import dynamics, shapes
 from .adaptive import NORMS, TICKS
+from .contacts import PAIR_KERNELS
 from .box import box_length
 from .shapes import MISSING, Shape, ShapeError
 from .system import Species, System, species_counts
@@ -100,7 +103,7 @@ __all__ = [
 
 TOP_KEYS = ("shape", "mixture", "N", "phi", "gamma_dot", "strain", "time", "dt", "integrator",
             "transient", "sample_interval", "snapshot_interval", "seed", "output", "threads",
-            "skin", "tol", "error_norm", "checkpoint")
+            "skin", "tol", "error_norm", "pair_kernel", "checkpoint")
 _REQUIRED = ("shape", "N", "phi", "gamma_dot")  # plus strain or time, decided by gamma_dot
 _MIXTURE_KEYS = ("D", "fraction")
 _CHECKPOINT_KEYS = ("strain", "minutes")
@@ -650,6 +653,14 @@ def _validate(raw) -> "RunConfig":
         if integrator != "adaptive":
             raise ConfigError("error_norm", error_norm, "only applies to integrator: adaptive")
 
+    pair_kernel = raw.get("pair_kernel")
+    if pair_kernel is not None and (not isinstance(pair_kernel, str)
+                                    or pair_kernel not in PAIR_KERNELS):
+        raise ConfigError("pair_kernel", pair_kernel,
+                          "must be one of " + ", ".join(map(repr, PAIR_KERNELS)) + ", or null")
+    if pair_kernel == "auto":
+        pair_kernel = None   # the default, stored as null: files and sweep keys stay as before
+
     checkpoint = raw.get("checkpoint")
     if checkpoint is None:
         checkpoint = {}
@@ -677,7 +688,8 @@ def _validate(raw) -> "RunConfig":
         strain=total if shearing else None, time=None if shearing else total,
         dt=dt, integrator=integrator, transient=transient, sample_interval=sample_interval,
         snapshot_interval=snapshot_interval, seed=seed, output=output, threads=threads,
-        skin=skin, tol=tol, error_norm=error_norm, checkpoint_strain=checkpoint_strain,
+        skin=skin, tol=tol, error_norm=error_norm, pair_kernel=pair_kernel,
+        checkpoint_strain=checkpoint_strain,
         checkpoint_minutes=checkpoint_minutes,
     )
 
@@ -732,6 +744,7 @@ class RunConfig:
     skin: float | None = None
     tol: float | None = None
     error_norm: str | None = None
+    pair_kernel: str | None = None
     checkpoint_strain: float = 1.0
     checkpoint_minutes: float = DEFAULT_CHECKPOINT_MINUTES
 
@@ -828,6 +841,10 @@ class RunConfig:
             "error_norm": self.error_norm,
             "checkpoint": {"strain": self.checkpoint_strain, "minutes": self.checkpoint_minutes},
         })
+        if self.pair_kernel is not None:
+            # only when set: configs (and sweep point keys) written before the key existed
+            # read back equal
+            d["pair_kernel"] = self.pair_kernel
         return d
 
     def to_yaml(self) -> str:

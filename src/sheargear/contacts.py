@@ -250,20 +250,31 @@ KIND_DISK = 1      # every particle one point-like arm at its centre: no segment
 # spine-end clamps; in a run the state hardly changes from step to step, and the branch
 # predictor learns those outcomes by heart for up to ~2000 particles (33-35 ns per pair on
 # this machine), not beyond (85-89 ns). This kernel does the work of every branch and selects
-# (45-50 ns per pair at every N), so it pays only where the predictor cannot keep up.
+# (61-71 ns per pair at every N), so it pays only where the predictor cannot keep up.
 # Its forces equal the general kernel's to round-off, not to the bit (another summation
-# order and closest-point arithmetic): the choice depends on N alone, never on the thread
-# count, so runs stay bit-identical for any number of threads.
+# order and closest-point arithmetic): the choice depends on N (or the config's
+# pair_kernel), never on the thread count, so runs stay bit-identical for any number of
+# threads. The crossover does depend on threads, since each thread's share of the list is
+# what the predictor must learn: on this 2-core machine N = 4096 ran 1.28x faster unbranched
+# on 1 thread (the sweep runner's setting) but 1.33x slower on 2; from N = 8192 on,
+# unbranched won on both. Machines with many threads per run may prefer pair_kernel:
+# branched up to larger N (measure: benchmarks/scaling.py).
 KIND_LARGE = 2
 LARGE_N = 4096
 
 
-def pair_kind(body, n_arms):
-    """The cheapest pair kernel for these arm tables (body (N, A, 5), n_arms (N,))."""
+# config key pair_kernel: auto = by N (LARGE_N), or the branched (general or disk) or the
+# unbranched kernel whatever N
+PAIR_KERNELS = ("auto", "branched", "unbranched")
+
+
+def pair_kind(body, n_arms, choice="auto"):
+    """The pair kernel for these arm tables (body (N, A, 5), n_arms (N,)) and a PAIR_KERNELS
+    choice: the cheapest by default."""
+    if choice == "unbranched" or (choice == "auto" and body.shape[0] >= LARGE_N):
+        return KIND_LARGE
     if body.shape[0] > 0 and np.all(n_arms == 1) and np.all(body[:, 0, :5] == 0.0):
         return KIND_DISK
-    if body.shape[0] >= LARGE_N:
-        return KIND_LARGE
     return KIND_GENERAL
 
 

@@ -209,7 +209,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     every_snap, every_ckpt = config.snapshot_steps, config.checkpoint_steps or total
     kw = dict(gamma_dot=config.gamma_dot, dt=config.dt, integrator=config.integrator,
               skin=config.skin, tol=config.tol,
-              error_norm=config.error_norm)
+              error_norm=config.error_norm, pair_kernel=config.pair_kernel)
     # read and checked before the file is touched (a repair below rewrites it)
     ck = _checkpoint_to_resume(config, system, path) if mode == "resume" else None
     try:

@@ -73,11 +73,12 @@ class Simulation:
     """A System stepped by Eqs. (13)-(14) under steady shear gamma_dot [1/t0]."""
 
     def __init__(self, system, gamma_dot, dt=0.02, integrator="heun", seed=None, pos=None,
-                 step=0, skin=None, tol=None, error_norm=None):
+                 step=0, skin=None, tol=None, error_norm=None, pair_kernel=None):
         """dt [t0] is the step, or for integrator="adaptive" the largest step, with time then
         counted in ticks of dt / adaptive.TICKS (step counts and .dt are in ticks); tol [D] is
         the adaptive scheme's local error tolerance (default adaptive.DEFAULT_TOL) and
-        error_norm the norm it applies to (a key of adaptive.NORMS, default "max")."""
+        error_norm the norm it applies to (a key of adaptive.NORMS, default "max");
+        pair_kernel one of contacts.PAIR_KERNELS (default "auto": by N)."""
         if system.L <= min_box_length(system):
             raise BoxTooSmall(f"box length L = {system.L:.4g} is not larger than twice the "
                               f"particle extent (4 R_max = {min_box_length(system):.4g})")
@@ -107,8 +108,9 @@ class Simulation:
         update_world(self.pos, system.body, system.n_arms, self.world, self._work[5])
         self._ints = np.array([-1, 0, 0, 0, 0], dtype=np.int64)
         self._err = np.zeros(N)
-        # the pair kernel: disks and one-arm particles get specialised paths (same results)
-        self._kind = pair_kind(system.body, system.n_arms)
+        # the pair kernel: disks get a specialised path (same results), large systems the
+        # unbranched one (same to round-off; contacts.KIND_LARGE)
+        self._kind = pair_kind(system.body, system.n_arms, pair_kernel or "auto")
         self._allocate(max(16, 4 * N), max(16, 8 * N))
 
     # -- buffers ---------------------------------------------------------------------------

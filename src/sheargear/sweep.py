@@ -1457,7 +1457,8 @@ def calibrate(cfg, steps=300, threads=1):
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     try:
         sim = Simulation(cfg.system(), gamma_dot=cfg.gamma_dot, dt=cfg.dt,
-                         integrator=cfg.integrator, seed=cfg.seed, skin=cfg.skin)
+                         integrator=cfg.integrator, seed=cfg.seed, skin=cfg.skin,
+                         pair_kernel=cfg.pair_kernel)
         sim.run(5)
         tic = time.perf_counter()
         sim.run(steps)
