@@ -248,15 +248,15 @@ KIND_DISK = 1      # every particle one point-like arm at its centre: no segment
 # Large systems: one arm pair per iteration, no data-dependent branch (benchmarks/
 # branch_history.py). The general kernel branches on whether an arm pair touches and on the
 # spine-end clamps; in a run the state hardly changes from step to step, and the branch
-# predictor learns those outcomes by heart for up to ~2000 particles (33-35 ns per pair on
-# this machine), not beyond (85-89 ns). This kernel does the work of every branch and selects
+# predictor learns those outcomes by heart for up to ~2000 particles (35-36 ns per pair on
+# this machine), not beyond (86-90 ns). This kernel does the work of every branch and selects
 # (61-71 ns per pair at every N), so it pays only where the predictor cannot keep up.
 # Its forces equal the general kernel's to round-off, not to the bit (another summation
 # order and closest-point arithmetic): the choice depends on N (or the config's
 # pair_kernel), never on the thread count, so runs stay bit-identical for any number of
 # threads. The crossover does depend on threads, since each thread's share of the list is
 # what the predictor must learn: on this 2-core machine N = 4096 ran 1.28x faster unbranched
-# on 1 thread (the sweep runner's setting) but 1.33x slower on 2; from N = 8192 on,
+# on 1 thread (the sweep runner's setting) but 1.47x slower on 2; from N = 8192 on,
 # unbranched won on both. Machines with many threads per run may prefer pair_kernel:
 # branched up to larger N (measure: benchmarks/scaling.py).
 KIND_LARGE = 2
@@ -435,8 +435,8 @@ def pair_forces(pos, world, pdata, lists, L, offset, pslot, aslot, kind=KIND_GEN
     (arm capacity + 3, 4): KIND_LARGE's scratch. kind: a KIND_* flag from pair_kind; the
     branched kernels (general, disk) call theirs with literal flags, so no flag is tested
     inside the arm loop (measured 1.12x on the general kernel against testing a run-time
-    extras flag there); the unbranched kernel has a parallel loop of its own, so that it
-    leaves the general kernel's code as it was (one loop with both: 8 % slower at N = 2048).
+    extras flag there); the unbranched kernel has a parallel loop of its own, so that the
+    general kernel's code stays as it was.
     """
     if kind == KIND_LARGE:
         _pair_forces_unbranched(pos, world, pdata, lists, L, offset, pslot, aslot)
