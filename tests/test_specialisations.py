@@ -27,6 +27,8 @@ def test_pair_kernel_choice_overrides_n():
     big = np.repeat(system.body[:1], contacts.LARGE_N, axis=0)
     assert contacts.pair_kind(big, np.ones(contacts.LARGE_N, np.int64), "branched") == \
         contacts.KIND_DISK
+    with pytest.raises(ValueError, match="pair_kernel = 'fast'"):
+        Simulation(system, gamma_dot=0.0, pair_kernel="fast")
 
 
 def test_large_systems_take_the_unbranched_kernel():

@@ -271,6 +271,9 @@ PAIR_KERNELS = ("auto", "branched", "unbranched")
 def pair_kind(body, n_arms, choice="auto"):
     """The pair kernel for these arm tables (body (N, A, 5), n_arms (N,)) and a PAIR_KERNELS
     choice: the cheapest by default."""
+    if choice not in PAIR_KERNELS:
+        raise ValueError(f"pair_kernel = {choice!r}: must be one of "
+                         + ", ".join(map(repr, PAIR_KERNELS)))
     if choice == "unbranched" or (choice == "auto" and body.shape[0] >= LARGE_N):
         return KIND_LARGE
     if body.shape[0] > 0 and np.all(n_arms == 1) and np.all(body[:, 0, :5] == 0.0):
