@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from sheargear import shapes
-from sheargear.contacts import arm_terms, pair_interaction, pair_sum
+from sheargear.contacts import KIND_GENERAL, branched_item, unbranched_item
 from sheargear.neighbours import ARM_BLOCK
 from sheargear.simulation import Simulation
 from sheargear.system import Species, System
@@ -41,22 +41,13 @@ ITEMS = 16  # work items of ARM_BLOCK arm pairs per chunk
 
 @njit(error_model="numpy")
 def forces_over_items(pos, world, pdata, lists, L, offset, pslot, aslot, b0, b1, large):
-    """contacts.pair_forces' loop body over work items b0:b1 only (serial): the general
-    kernel, or with large the unbranched one (contacts.KIND_LARGE)."""
-    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i, arm_k, pair_i = lists
+    """contacts.pair_forces over work items b0:b1 only (serial): the general kernel's items,
+    or with large the unbranched ones (contacts.KIND_LARGE)."""
     for blk in range(b0, b1):
         if large:
-            for c in range(arm_start[blk_k[blk]], arm_start[blk_k[blk + 1]]):
-                arm_terms(c, pos, world, pdata, L, offset, arm_ab, arm_k, pair_i, nbr_j, aslot)
-            for k in range(blk_k[blk], blk_k[blk + 1]):
-                pair_sum(arm_start[k], arm_start[k + 1], aslot, pslot, k)
-            continue
-        i = blk_i[blk]
-        for k in range(blk_k[blk], blk_k[blk + 1]):
-            while k >= nbr_start[i + 1]:
-                i += 1
-            pair_interaction(i, nbr_j[k], pos, world, pdata, L, offset, arm_start, arm_ab,
-                             pslot, pslot, k, False)
+            unbranched_item(blk, pos, world, pdata, lists, L, offset, pslot, aslot)
+        else:
+            branched_item(blk, pos, world, pdata, lists, L, offset, pslot, KIND_GENERAL)
 
 
 def ns_per_pair(runs, blk_k, reps):

@@ -38,18 +38,19 @@ sim.run(20)
 out = {"N": N, "pairs": int(sim._lists[0][-1])}
 if time_it:
     steps = max(50, int(1e7 / N))
-    # the default kernel on 1 and 2 threads, and the other of general / large on 1 thread
+    # the default kernel and the other of general / large, each on 1 and 2 threads
     default = sim._kind
     other = contacts.KIND_GENERAL if default == contacts.KIND_LARGE else contacts.KIND_LARGE
-    best = {1: 0.0, 2: 0.0, "other1": 0.0, "other2": 0.0}
+    runs = {1: (1, default), 2: (2, default), "other1": (1, other), "other2": (2, other)}
+    best = dict.fromkeys(runs, 0.0)
     b0, done = sim.rebuilds, 0
     for _ in range(reps):
-        for t in best:
-            numba.set_num_threads(int(str(t)[-1]))
-            sim._kind = other if str(t).startswith("other") else default
+        for key, (threads, kind) in runs.items():
+            numba.set_num_threads(threads)
+            sim._kind = kind
             t0 = time.perf_counter()
             sim.run(steps)
-            best[t] = max(best[t], steps * N / (time.perf_counter() - t0))
+            best[key] = max(best[key], steps * N / (time.perf_counter() - t0))
             done += steps
     names = {contacts.KIND_GENERAL: "general", contacts.KIND_LARGE: "large"}
     out.update(steps=steps, s_per_particle_step_1=1 / best[1], s_per_particle_step_2=1 / best[2],

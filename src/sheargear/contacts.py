@@ -402,32 +402,45 @@ def disk_interaction(i, j, pos, pdata, L, offset, pslot, k):
     pslot[k, 3] = tj
 
 
+@njit(inline="always", **JIT)
+def branched_item(blk, pos, world, pdata, lists, L, offset, pslot, kind):
+    """Work item blk of the branched kernels (general, disk): its pairs, one at a time."""
+    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists[:8]
+    i = blk_i[blk]
+    for k in range(blk_k[blk], blk_k[blk + 1]):
+        while k >= nbr_start[i + 1]:
+            i += 1
+        j = nbr_j[k]
+        if kind == KIND_DISK:
+            disk_interaction(i, j, pos, pdata, L, offset, pslot, k)
+        else:
+            pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab,
+                             pslot, pslot, k, False)
+
+
+@njit(inline="always", **JIT)
+def unbranched_item(blk, pos, world, pdata, lists, L, offset, pslot, aslot):
+    """Work item blk of KIND_LARGE: its arm pairs one at a time, then its pairs' sums."""
+    nbr_j, arm_start, arm_ab, blk_k, arm_k, pair_i = (lists[1], lists[4], lists[5], lists[6],
+                                                      lists[8], lists[9])
+    k0 = blk_k[blk]
+    k1 = blk_k[blk + 1]
+    for c in range(arm_start[k0], arm_start[k1]):
+        arm_terms(c, pos, world, pdata, L, offset, arm_ab, arm_k, pair_i, nbr_j, aslot)
+    for k in range(k0, k1):
+        pair_sum(arm_start[k], arm_start[k + 1], aslot, pslot, k)
+
+
 @njit(**PJIT)
 def _pair_forces_branched(pos, world, pdata, lists, L, offset, pslot, kind):
-    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists[:8]
-    for blk in prange(n_blocks(arm_start[nbr_start[pos.shape[0]]])):
-        i = blk_i[blk]
-        for k in range(blk_k[blk], blk_k[blk + 1]):
-            while k >= nbr_start[i + 1]:
-                i += 1
-            j = nbr_j[k]
-            if kind == KIND_DISK:
-                disk_interaction(i, j, pos, pdata, L, offset, pslot, k)
-            else:
-                pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab,
-                                 pslot, pslot, k, False)
+    for blk in prange(n_blocks(lists[4][lists[0][pos.shape[0]]])):
+        branched_item(blk, pos, world, pdata, lists, L, offset, pslot, kind)
 
 
 @njit(**PJIT)
 def _pair_forces_unbranched(pos, world, pdata, lists, L, offset, pslot, aslot):
-    nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, _, arm_k, pair_i = lists
-    for blk in prange(n_blocks(arm_start[nbr_start[pos.shape[0]]])):
-        k0 = blk_k[blk]
-        k1 = blk_k[blk + 1]
-        for c in range(arm_start[k0], arm_start[k1]):
-            arm_terms(c, pos, world, pdata, L, offset, arm_ab, arm_k, pair_i, nbr_j, aslot)
-        for k in range(k0, k1):
-            pair_sum(arm_start[k], arm_start[k + 1], aslot, pslot, k)
+    for blk in prange(n_blocks(lists[4][lists[0][pos.shape[0]]])):
+        unbranched_item(blk, pos, world, pdata, lists, L, offset, pslot, aslot)
 
 
 @njit(**JIT)
