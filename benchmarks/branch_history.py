@@ -30,7 +30,8 @@ import numpy as np
 from numba import njit
 
 from sheargear import shapes
-from sheargear.contacts import KIND_GENERAL, branched_item, unbranched_item
+from sheargear.contacts import (KIND_GENERAL, N_GATHER, N_TERMS, branched_item, unbranched_item,
+                                unbranched_rows)
 from sheargear.neighbours import ARM_BLOCK
 from sheargear.simulation import Simulation
 from sheargear.system import Species, System
@@ -40,12 +41,15 @@ ITEMS = 16  # work items of ARM_BLOCK arm pairs per chunk
 
 
 @njit(error_model="numpy")
-def forces_over_items(pos, world, pdata, lists, L, offset, pslot, aslot, b0, b1, large):
+def forces_over_items(pos, world, pdata, lists, L, offset, pslot, b0, b1, large):
     """contacts.pair_forces over work items b0:b1 only (serial): the general kernel's items,
     or with large the unbranched ones (contacts.KIND_LARGE)."""
+    rows = unbranched_rows(world.shape[1])
+    g = np.empty((N_GATHER, rows))
+    terms = np.empty((N_TERMS, rows))
     for blk in range(b0, b1):
         if large:
-            unbranched_item(blk, pos, world, pdata, lists, L, offset, pslot, aslot)
+            unbranched_item(blk, pos, world, pdata, lists, L, offset, pslot, g, terms)
         else:
             branched_item(blk, pos, world, pdata, lists, L, offset, pslot, KIND_GENERAL)
 
@@ -79,8 +83,7 @@ def main():
     lists, pslot = sim._lists, sim._slots[0].copy()
     blk_k, arm_start = lists[6], lists[4]
     n_items = -(-int(arm_start[lists[0][-1]]) // ARM_BLOCK)
-    aslot = sim._slots[2].copy()
-    arrays = (sim.pos, sim.world, system.pdata, lists, system.L, sim.offset, pslot, aslot)
+    arrays = (sim.pos, sim.world, system.pdata, lists, system.L, sim.offset, pslot)
     # bytes per particle that a force evaluation touches: state, arms, per-particle table, and
     # per pair its j, arm range, reverse entry and slot, per arm pair its code
     n_pairs = int(lists[0][-1])
@@ -107,7 +110,7 @@ def main():
             p = sim.pos.copy()
             copies.append(((p, sim.world.copy(), system.pdata.copy(),
                             tuple(a.copy() for a in lists), system.L, sim.offset,
-                            pslot.copy(), aslot.copy()), 0, base))
+                            pslot.copy()), 0, base))
         t, t_large = ns_per_pair(copies, blk_k, max(1, 250 // K))
         mb = K * particles * per_particle / 2**20
         rows["copies"].append({"copies": K, "particles": K * particles, "ns_per_pair": t,

@@ -92,8 +92,7 @@ def kernel_rates(sim, calls, reps):
     nbr_start = sim._lists[0]
     pslot, pext = np.zeros_like(sim._slots[0]), np.zeros_like(sim._slots[1])
     args = (sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset, pslot)
-    aslot = np.zeros_like(sim._slots[2])
-    kernels = {"forces": lambda: contacts.pair_forces(*args, aslot, sim._kind),
+    kernels = {"forces": lambda: contacts.pair_forces(*args, sim._kind),
                "extras": lambda: contacts.pair_extras(*args, pext)}
     best = {(k, t): 0.0 for k in kernels for t in (1, 2)}
     for _ in range(reps):

@@ -40,6 +40,19 @@ def test_large_systems_take_the_unbranched_kernel():
     assert contacts.pair_kind(body, n_arms) == contacts.KIND_GENERAL
 
 
+def slots_of(sim, kinds):
+    """The pair slots of sim's current lists by each pair kernel in kinds."""
+    s = sim.system
+    n = sim._lists[0][-1]
+    out = []
+    for kind in kinds:
+        pslot = np.full_like(sim._slots[0], np.nan)
+        contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
+                             pslot, kind)
+        out.append(pslot[:n])
+    return out
+
+
 @pytest.mark.parametrize("shape,mixture,phi", [
     ("cross0.5", MONO, 0.85), ("cross1", MONO, 0.8), ("staple", MONO, 0.7),
     ("rod", BIDISPERSE, 0.9), ("custom", MONO, 0.6), ("disk", BIDISPERSE, 0.85),
@@ -48,25 +61,47 @@ def test_large_system_kernel_matches_general(warm, shape, mixture, phi):
     # The unbranched kernel (KIND_LARGE) computes the same closest points and forces with
     # other arithmetic (an extra projection, one division for both force components, arm
     # pairs summed per pair afterwards): slots agree with the general kernel to round-off.
-    # Dense states mix every regime: touching or not, clamped ends, parallel rods (their
-    # explicit branch), point-like disks, staple pairs with more than PAIR_SUM_FIXED arm pairs.
+    # Dense states mix every regime: touching or not, clamped ends, parallel rods and
+    # point-like disks (redone with branches after the SIMD pass), staple pairs with more
+    # than PAIR_SUM_FIXED arm pairs.
     sim = make_sim(shape, N=120, phi=phi, mixture=mixture, gamma_dot=1e-2, seed=4, step=2)
     sim.run(200)
     sim.measure()  # lists at this state
-    s = sim.system
     n = sim._lists[0][-1]
-    slots = []
-    for kind in (contacts.KIND_GENERAL, contacts.KIND_LARGE):
-        pslot = np.zeros_like(sim._slots[0])
-        aslot = np.full_like(sim._slots[2], np.nan)  # padding rows must not leak in
-        contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
-                             pslot, aslot, kind)
-        slots.append(pslot[:n])
-    scale = np.abs(slots[0]).max()
-    assert np.count_nonzero(slots[0][:, 0]) > n // 4 and scale > 0
-    np.testing.assert_allclose(slots[1], slots[0], rtol=0, atol=1e-12 * scale)
+    general, large = slots_of(sim, (contacts.KIND_GENERAL, contacts.KIND_LARGE))
+    scale = np.abs(general).max()
+    assert np.count_nonzero(general[:, 0]) > n // 4 and scale > 0
+    np.testing.assert_allclose(large, general, rtol=0, atol=1e-12 * scale)
     if shape == "staple":
         assert np.diff(sim._lists[4][:n + 1]).max() > contacts.PAIR_SUM_FIXED
+
+
+def test_large_system_kernel_on_crossing_spines(warm):
+    # crossing spines (r = 0 < R_MIN) leave the SIMD pass for the explicit branch, whose force
+    # acts along the centres' separation: the same as the general kernel's
+    sim = make_sim("cross0.5", N=32, phi=0.6, gamma_dot=0.0, seed=2)
+    pos = sim.pos.copy()
+    for k in range(4):  # four pairs of crosses, 45 degrees apart, almost on the same centre
+        pos[2 * k + 1] = pos[2 * k] + [0.3, -0.2, np.pi / 4]
+    pos[:, :2] %= sim.system.L
+    sim = make_sim("cross0.5", N=32, phi=0.6, gamma_dot=0.0, pos=pos)
+    sim.measure()
+    assert np.count_nonzero(sim.contacts().r <= contacts.R_MIN) >= 4
+    general, large = slots_of(sim, (contacts.KIND_GENERAL, contacts.KIND_LARGE))
+    np.testing.assert_allclose(large, general, rtol=0, atol=1e-12 * np.abs(general).max())
+
+
+def test_pair_sum_ignores_the_padding():
+    # pair sums read PAIR_SUM_FIXED columns whatever the pair's count: the columns past it,
+    # even non-finite, must not reach the sums
+    terms = np.full((contacts.N_TERMS, 8), np.nan)
+    terms[:4, 2:4] = [[1.0, 2.0], [3.0, 4.0], [5.0, 6.0], [7.0, 8.0]]
+    pslot = np.zeros((1, contacts.N_SLOT))
+    contacts.pair_sum(2, 4, terms, pslot, 0)
+    np.testing.assert_array_equal(pslot[0], [3.0, 7.0, 11.0, -15.0])
+    terms[:4, 2:8] = 1.0
+    contacts.pair_sum(2, 8, terms, pslot, 0)  # more than PAIR_SUM_FIXED: the plain loop
+    np.testing.assert_array_equal(pslot[0], [6.0, 6.0, 6.0, -6.0])
 
 
 def test_large_system_kernel_run_matches_general(warm):
@@ -122,7 +157,7 @@ def test_specialised_kernels_directly_match_general_on_one_state(warm):
         for kind in (sim._kind, contacts.KIND_GENERAL):
             pslot = np.zeros_like(sim._slots[0])
             contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
-                                 pslot, np.zeros_like(sim._slots[2]), kind)
+                                 pslot, kind)
             slots.append(pslot[:nbr_start[-1]])
         assert np.count_nonzero(slots[1][:, 0]) > 0
         np.testing.assert_allclose(slots[0], slots[1], rtol=1e-12, atol=1e-15)
@@ -139,7 +174,7 @@ def test_force_kernel_matches_the_kernel_with_extras(warm, shape, phi):
     plain = np.zeros_like(sim._slots[0])
     with_extras = np.zeros_like(sim._slots[0])
     contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset, plain,
-                         np.zeros_like(sim._slots[2]), sim._kind)
+                         sim._kind)
     contacts.pair_extras(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
                          with_extras, np.zeros_like(sim._slots[1]))
     assert np.count_nonzero(plain[:nbr_start[-1], 0]) > 0

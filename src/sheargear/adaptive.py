@@ -65,7 +65,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
     Returns (status, ticks done).
     """
     nbr_start, rev_start, rev_k = lists[0], lists[2], lists[3]
-    pslot, aslot = slots[0], slots[2]
+    pslot = slots[0]
     vel, pred, world_pred, u, motion, trig = work
     R_max = pdata[:, P_R].max()
     spt = gamma_dot * tick
@@ -82,7 +82,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
             if not ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L,
                                offset, skin, now, spt, R_max, k, k / max(k_last, 1)):
                 return OVERFLOW, done
-            pair_forces(pos, world, pdata, lists, L, offset, pslot, aslot, kind)
+            pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
             actl[1] += 1
         dt = k * tick
         offset_new = box_strain(now + k, spt) * L
@@ -93,7 +93,7 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
             have_v1 = True
         else:
             _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
-        pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, aslot, kind)
+        pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
         actl[1] += 1
         _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
                      trig, err)

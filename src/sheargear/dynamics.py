@@ -233,7 +233,7 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     lists: (nbr_start (N+1,), nbr_j (cap,), rev_start (N+1,), rev_k (cap,), arm_start (cap+1,),
     arm_ab (cap_arms,), blk_k, blk_i (neighbours.block_capacity), arm_k (cap_arms,),
     pair_i (cap,)) int64, as in neighbours.
-    slots: (pslot (cap, 4), pext (cap, 7), aslot (cap_arms + 3, 4)) float64.
+    slots: (pslot (cap, 4), pext (cap, 7)) float64.
     work: (vel (N, 3), pred (N, 3), world_pred (N, A, 4), u (N, 3), motion (n_blocks, 5),
     trig (N, 4)) float64; u is the displacement (x, y) relative to the host flow and the
     rotation since the last build; motion the corrector's per-block maxima (MOTION_BLOCK,
@@ -249,7 +249,7 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     last good copy of the state).
     """
     nbr_start, rev_start, rev_k = lists[0], lists[2], lists[3]
-    pslot, aslot = slots[0], slots[2]
+    pslot = slots[0]
     vel, pred, world_pred, u, motion, trig = work
     strain_per_step = gamma_dot * dt
     heun = integrator == HEUN
@@ -262,11 +262,11 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
                            skin, n_now, strain_per_step, R_max):
             return OVERFLOW, s
         offset_new = box_strain(n_now + 1, strain_per_step) * L
-        pair_forces(pos, world, pdata, lists, L, offset, pslot, aslot, kind)
+        pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
         if heun:
             _stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                            gamma_dot, L, dt, vel, pred, world_pred, trig)
-            pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, aslot, kind)
+            pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
         else:
             _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,

@@ -89,15 +89,16 @@ def segment_closest(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y):
 
 
 @njit(inline="always", **JIT)
-def segment_closest_unbranched(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y):
-    """segment_closest without data-dependent branches in the generic case: returns (s, t).
+def segment_closest_select(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y):
+    """segment_closest's generic case with selects and no branch at all: returns (s, t, generic).
 
     The same closest points up to round-off: s from the unclamped solution, t = the clamped
     foot of P(s) on Q, then s = the clamped foot of Q(t) on P, every time (when t needs no
-    clamp, that last foot is s again, to round-off). Selects (min, max) instead of the clamp
+    clamp, that last foot is s again, to round-off). Selects (min, max) replace the clamp
     branches, whose outcomes the branch predictor cannot learn in a large system (see
-    contacts.KIND_LARGE); the degenerate cases keep segment_closest's explicit branches, which
-    a given scene takes always or never.
+    contacts.KIND_LARGE), and without any branch a loop over arm pairs compiles to SIMD code.
+    generic is False where segment_closest takes a degenerate branch (point-like or parallel
+    spines); s and t are then meaningless (possibly NaN) and the caller must use segment_closest.
     """
     rx = p0x - q0x
     ry = p0y - q0y
@@ -105,9 +106,6 @@ def segment_closest_unbranched(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y):
     e = d2x * d2x + d2y * d2y
     cross = d1x * d2y - d1y * d2x
     denom = cross * cross
-    if a == 0.0 or e == 0.0 or denom <= PARALLEL_SIN2 * a * e:
-        s, t, _ = segment_closest(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y)
-        return s, t
     # the reciprocals do not wait for the first division: only one division is on the chain
     inv_a = 1.0 / a
     inv_e = 1.0 / e
@@ -117,6 +115,18 @@ def segment_closest_unbranched(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y):
     s = min(max((b * f - c * e) / denom, 0.0), 1.0)
     t = min(max((b * s + f) * inv_e, 0.0), 1.0)
     s = min(max((b * t - c) * inv_a, 0.0), 1.0)
+    # bitwise, not `and`: a short-circuit would be a branch
+    generic = (a != 0.0) & (e != 0.0) & (denom > PARALLEL_SIN2 * a * e)
+    return s, t, generic
+
+
+@njit(inline="always", **JIT)
+def segment_closest_unbranched(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y):
+    """segment_closest_select, with segment_closest's explicit branches for the degenerate
+    cases (which a given scene takes always or never): returns (s, t)."""
+    s, t, generic = segment_closest_select(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y)
+    if not generic:
+        s, t, _ = segment_closest(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y)
     return s, t
 
 

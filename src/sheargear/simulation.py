@@ -18,7 +18,7 @@ import numpy as np
 
 from . import adaptive, dynamics
 from .box import box_strain
-from .contacts import N_EXT, N_SLOT, PAIR_SUM_FIXED, contact_list, pair_kind, update_world
+from .contacts import N_EXT, N_SLOT, contact_list, pair_kind, update_world
 from .initial import random_state
 from .neighbours import block_capacity
 
@@ -122,8 +122,7 @@ class Simulation:
                        np.zeros(capacity + 1, np.int64), np.zeros(arm_capacity, np.int64),
                        np.zeros(n_blk, np.int64), np.zeros(n_blk - 1, np.int64),
                        np.zeros(arm_capacity, np.int64), np.zeros(capacity, np.int64))
-        self._slots = (np.zeros((capacity, N_SLOT)), np.zeros((capacity, N_EXT)),
-                       np.zeros((arm_capacity + PAIR_SUM_FIXED - 1, N_SLOT)))
+        self._slots = (np.zeros((capacity, N_SLOT)), np.zeros((capacity, N_EXT)))
         self._ints[0] = -1
 
     def _grow(self):
