@@ -300,6 +300,40 @@ def unbranched_rows(A):
 
 
 @njit(inline="always", **JIT)
+def closest_terms(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y, s, t, Dij, dx, dy, crossing):
+    """KIND_LARGE: force on i and torques on i and j (without its sign) of the arm pair whose
+    closest points are at s, t; also the spine distance r.
+
+    Not touching gives exact zeros times the would-be force (a 0/1 factor, not a branch).
+    crossing, a literal: take contact_normal's branch for crossing spines (r <= R_MIN);
+    without it there is no branch, and r <= R_MIN gives nonsense that the caller must redo.
+    """
+    pix = p0x + s * d1x
+    piy = p0y + s * d1y
+    qjx = q0x + t * d2x
+    qjy = q0y + t * d2y
+    ex = pix - qjx
+    ey = piy - qjy
+    r2 = ex * ex + ey * ey
+    r = np.sqrt(r2)
+    inv_D = 1.0 / Dij
+    touching = np.float64(r2 < Dij * Dij)
+    if crossing and not r > R_MIN:
+        nx, ny = contact_normal(ex, ey, r, dx, dy)
+        fmag = touching * inv_D * (1.0 - r * inv_D)
+        Fx = fmag * nx
+        Fy = fmag * ny
+    else:
+        # |F| = (1 - r/D)/D along (p_i - p_j)/r: one division for both components
+        h = touching * inv_D * (1.0 - r * inv_D) / r
+        Fx = h * ex
+        Fy = h * ey
+    cx = 0.5 * (pix + qjx)
+    cy = 0.5 * (piy + qjy)
+    return Fx, Fy, cx * Fy - cy * Fx, (cx - dx) * Fy - (cy - dy) * Fx, r
+
+
+@njit(inline="always", **JIT)
 def arm_gather(c, col, pos, world, pdata, L, offset, arm_ab, arm_k, pair_i, nbr_j, g):
     """KIND_LARGE: arm pair c's spines, relative to r_i, and D_ij into column col of g."""
     k = arm_k[c]
@@ -335,7 +369,7 @@ def arm_terms(g, m, terms):
     more level of inlining between the loop and the arithmetic, LLVM did not vectorise it
     (numba 0.68.1; 18 against 3.4 ns per arm pair on this machine's AVX-512).
     """
-    # rows as 1-D views: 25 % faster than 2-D indexing in the loop, measured at N = 65536
+    # rows as contiguous 1-D views: the form in which this loop was checked to vectorise
     P0X, P0Y, D1X, D1Y = g[G_P0X], g[G_P0Y], g[G_D1X], g[G_D1Y]
     Q0X, Q0Y, D2X, D2Y = g[G_Q0X], g[G_Q0Y], g[G_D2X], g[G_D2Y]
     DD, DX, DY = g[G_D], g[G_DX], g[G_DY]
@@ -351,26 +385,12 @@ def arm_terms(g, m, terms):
         d2y = D2Y[col]
         Dij = DD[col]
         s, t, generic = segment_closest_select(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y)
-        pix = p0x + s * d1x
-        piy = p0y + s * d1y
-        qjx = q0x + t * d2x
-        qjy = q0y + t * d2y
-        ex = pix - qjx
-        ey = piy - qjy
-        r2 = ex * ex + ey * ey
-        r = np.sqrt(r2)
-        inv_D = 1.0 / Dij
-        touching = np.float64(r2 < Dij * Dij)
-        # |F| = (1 - r/D)/D along (p_i - p_j)/r: one division for both components
-        h = touching * inv_D * (1.0 - r * inv_D) / r
-        Fx = h * ex
-        Fy = h * ey
-        cx = 0.5 * (pix + qjx)
-        cy = 0.5 * (piy + qjy)
+        Fx, Fy, ti, tj, r = closest_terms(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y, s, t, Dij,
+                                          DX[col], DY[col], False)
         T0[col] = Fx
         T1[col] = Fy
-        T2[col] = cx * Fy - cy * Fx
-        T3[col] = (cx - DX[col]) * Fy - (cy - DY[col]) * Fx
+        T2[col] = ti
+        T3[col] = tj
         OK[col] = np.float64(generic & (r > R_MIN))
 
 
@@ -393,31 +413,12 @@ def arm_terms_exact(g, col, terms):
     dx = g[G_DX, col]
     dy = g[G_DY, col]
     s, t = segment_closest_unbranched(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y)
-    pix = p0x + s * d1x
-    piy = p0y + s * d1y
-    qjx = q0x + t * d2x
-    qjy = q0y + t * d2y
-    ex = pix - qjx
-    ey = piy - qjy
-    r2 = ex * ex + ey * ey
-    r = np.sqrt(r2)
-    inv_D = 1.0 / Dij
-    touching = np.float64(r2 < Dij * Dij)
-    if r > R_MIN:
-        h = touching * inv_D * (1.0 - r * inv_D) / r
-        Fx = h * ex
-        Fy = h * ey
-    else:
-        nx, ny = contact_normal(ex, ey, r, dx, dy)
-        fmag = touching * inv_D * (1.0 - r * inv_D)
-        Fx = fmag * nx
-        Fy = fmag * ny
-    cx = 0.5 * (pix + qjx)
-    cy = 0.5 * (piy + qjy)
+    Fx, Fy, ti, tj, _ = closest_terms(p0x, p0y, d1x, d1y, q0x, q0y, d2x, d2y, s, t, Dij, dx, dy,
+                                      True)
     terms[0, col] = Fx
     terms[1, col] = Fy
-    terms[2, col] = cx * Fy - cy * Fx
-    terms[3, col] = (cx - dx) * Fy - (cy - dy) * Fx
+    terms[2, col] = ti
+    terms[3, col] = tj
 
 
 @njit(inline="always", **JIT)
