@@ -244,20 +244,23 @@ def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslo
 # not worth a third compiled copy of the kernel.
 KIND_GENERAL = 0
 KIND_DISK = 1      # every particle one point-like arm at its centre: no segment geometry
-# Large systems: one arm pair per iteration, no data-dependent branch (benchmarks/
-# branch_history.py). The general kernel branches on whether an arm pair touches and on the
-# spine-end clamps; in a run the state hardly changes from step to step, and the branch
-# predictor learns those outcomes by heart for up to ~2000 particles (35-36 ns per pair on
-# this machine), not beyond (86-90 ns). This kernel does the work of every branch and selects
-# (61-71 ns per pair at every N), so it pays only where the predictor cannot keep up.
+# Large systems: no data-dependent branch (benchmarks/branch_history.py). The general kernel
+# branches on whether an arm pair touches and on the spine-end clamps; in a run the state
+# hardly changes from step to step, and the branch predictor learns those outcomes by heart
+# for up to ~2000 particles (35-36 ns per pair on this machine), not beyond (86-90 ns). This
+# kernel does the work of every branch, with selects, in passes over each work item: gather
+# the arm pairs into a structure of arrays, their terms in a loop that LLVM turns into SIMD
+# code (AVX-512 here), the rare degenerate or crossing ones again with branches, the pair
+# sums. So it costs about the same at every N (benchmarks/scaling.py, whole Heun steps on
+# this machine, against the general kernel: 0.88-0.98x at N = 512, 1.06-1.16x at 2048 on
+# 1 thread and 0.95x on 2, 1.35-1.7x from 4096 on, 1 and 2 threads; a machine with narrower
+# vectors than this one's AVX-512 gains less).
 # Its forces equal the general kernel's to round-off, not to the bit (another summation
 # order and closest-point arithmetic): the choice depends on N (or the config's
 # pair_kernel), never on the thread count, so runs stay bit-identical for any number of
-# threads. The crossover does depend on threads, since each thread's share of the list is
-# what the predictor must learn: on this 2-core machine N = 4096 ran 1.28x faster unbranched
-# on 1 thread (the sweep runner's setting) but 1.47x slower on 2; from N = 8192 on,
-# unbranched won on both. Machines with many threads per run may prefer pair_kernel:
-# branched up to larger N (measure: benchmarks/scaling.py).
+# threads. The crossover depends on threads, since each thread's share of the list is what
+# the predictor must learn. Below LARGE_N the general kernel stays: faster at N = 512 and on
+# 2 threads at 2048, and its bits are those that small runs of earlier versions reproduce.
 KIND_LARGE = 2
 LARGE_N = 4096
 
