@@ -547,12 +547,11 @@ def _pair_forces_unbranched(pos, world, pdata, lists, L, offset, pslot):
 def pair_forces(pos, world, pdata, lists, L, offset, pslot, kind=KIND_GENERAL):
     """Forces and torques of every pair of the half neighbour list into its slot (the step loop).
 
-    pos (N, 3), world (N, A, 4) [D]: the state and its arms; lists as in neighbours. kind:
-    a KIND_* flag from pair_kind; the
-    branched kernels (general, disk) call theirs with literal flags, so no flag is tested
-    inside the arm loop (measured 1.12x on the general kernel against testing a run-time
-    extras flag there); the unbranched kernel has a parallel loop of its own, so that the
-    general kernel's code stays as it was.
+    pos (N, 3), world (N, A, 4) [D]: the state and its arms; lists as in neighbours. kind: a
+    KIND_* flag from pair_kind; the branched kernels (general, disk) call theirs with literal
+    flags, so no flag is tested inside the arm loop (measured 1.12x on the general kernel
+    against testing a run-time extras flag there); the unbranched kernel has a parallel loop
+    of its own, so that the general kernel's code stays as it was.
     """
     if kind == KIND_LARGE:
         _pair_forces_unbranched(pos, world, pdata, lists, L, offset, pslot)
