@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._jit import JIT, PJIT
-from .box import minimum_image, sheared_row
+from .box import minimum_image_near, sheared_row
 from .geometry import SAT_MARGIN, arm_pair, arms_apart
 
 # arm indices per particle fit in ARM_BITS bits of an arm_ab entry
@@ -84,7 +84,9 @@ def _bin(pos, L, nc):
 
 @njit(inline="always", **JIT)
 def _is_pair(i, j, pos, R, skin, L, offset):
-    dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, offset)
+    # positions are wrapped: the comparing image, not the dividing one (same image for any
+    # pair within reach)
+    dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
     cut = R[i] + R[j] + skin
     return dx * dx + dy * dy < cut * cut
 
@@ -165,7 +167,7 @@ def _arm_pairs(i, j, pos, world, body, n_arms, D, skin, L, offset, out, base):
     Writes them at out[base:] unless out has size 0; returns their number. The cut is widened
     by SAT_MARGIN, so that an arm pair at the cut is kept, never lost to round-off.
     """
-    dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, offset)
+    dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
     cut = 0.5 * (D[i] + D[j]) + skin
     lim = cut * (1.0 + SAT_MARGIN)
     count = 0
