@@ -252,15 +252,15 @@ KIND_DISK = 1      # every particle one point-like arm at its centre: no segment
 # the arm pairs into a structure of arrays, their terms in a loop that LLVM turns into SIMD
 # code (AVX-512 here), the rare degenerate or crossing ones again with branches, the pair
 # sums. So it costs about the same at every N (benchmarks/scaling.py, whole Heun steps on
-# this machine, against the general kernel: 0.88-0.98x at N = 512, 1.06-1.16x at 2048 on
-# 1 thread and 0.95x on 2, 1.35-1.7x from 4096 on, 1 and 2 threads; a machine with narrower
-# vectors than this one's AVX-512 gains less).
+# this machine, against the general kernel: 0.82-0.97x at N = 512, even at 2048, 1.3-1.76x
+# from 4096 on (1 thread); a machine with narrower vectors than this one's AVX-512 gains
+# less).
 # Its forces equal the general kernel's to round-off, not to the bit (another summation
 # order and closest-point arithmetic): the choice depends on N (or the config's
 # pair_kernel), never on the thread count, so runs stay bit-identical for any number of
 # threads. The crossover depends on threads, since each thread's share of the list is what
-# the predictor must learn. Below LARGE_N the general kernel stays: faster at N = 512 and on
-# 2 threads at 2048, and its bits are those that small runs of earlier versions reproduce.
+# the predictor must learn. Below LARGE_N the general kernel stays: faster at N = 512, even
+# at 2048, and its bits are those that small runs of earlier versions reproduce.
 KIND_LARGE = 2
 LARGE_N = 4096
 
