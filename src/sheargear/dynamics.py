@@ -289,7 +289,7 @@ def measure(pos, world, body, pdata, n_arms, lists, slots, L, gamma_dot, offset,
     contacting arm pairs, of which side-to-side.
     """
     nbr_start, rev_start, rev_k = lists[0], lists[2], lists[3]
-    pslot, pext = slots[0], slots[1]
+    pslot, pext = slots
     pair_extras(pos, world, pdata, lists, L, offset, pslot, pext)
     for i in range(pos.shape[0]):
         fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
