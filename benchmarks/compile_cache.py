@@ -2,7 +2,9 @@
 
 Every measurement runs in a fresh subprocess with NUMBA_CACHE_DIR pointing at a temporary
 directory, so the user's cache is neither used nor touched:
-  - cold: an empty cache; the first Simulation.run compiles every kernel (and fills the cache);
+  - cold: an empty cache; the first Simulation.run compiles every kernel it uses (and fills
+    the cache); once with the small-system kernels, once more with the large-system one
+    (contacts.KIND_LARGE, which small runs never compile);
   - warm: the same cache again; start-up is loading the kernels;
   - speed: Heun particle-steps/s (N = 512 beta = 0.5 crosses, phi = 0.75, sheared) of the code
     compiled in that process (cold) and of the code loaded from the cache (warm), alternated;
@@ -32,11 +34,11 @@ from sheargear import shapes
 from sheargear.simulation import Simulation
 from sheargear.system import Species, System
 t_import = time.perf_counter() - t0
-steps, reps = int(sys.argv[1]), int(sys.argv[2])
+steps, reps, kernel = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 t1 = time.perf_counter()
 for integrator in ("heun", "adaptive"):  # the paper's scheme and the default
     tiny = Simulation(System(shapes.cross(4.0, beta=0.5), (Species(),), N=16, phi=0.3),
-                      gamma_dot=1e-3, seed=1, integrator=integrator)
+                      gamma_dot=1e-3, seed=1, integrator=integrator, pair_kernel=kernel)
     tiny.run(2)
     tiny.measure()
 t_first = time.perf_counter() - t1
@@ -71,10 +73,10 @@ output: tiny.h5
 """
 
 
-def child(cache, steps, reps):
+def child(cache, steps, reps, kernel="auto"):
     env = dict(os.environ, NUMBA_CACHE_DIR=cache)
     t = time.perf_counter()
-    res = subprocess.run([sys.executable, "-c", CHILD, str(steps), str(reps)], env=env,
+    res = subprocess.run([sys.executable, "-c", CHILD, str(steps), str(reps), kernel], env=env,
                          capture_output=True, text=True, check=True)
     out = json.loads(res.stdout.strip().splitlines()[-1])
     out["wall_s"] = time.perf_counter() - t
@@ -117,6 +119,11 @@ def main():
                   f"{warm['startup_s']:.2f} s; fresh {cold['rate_1']:.3g}/{cold['rate_2']:.3g}, "
                   f"cached {warm['rate_1']:.3g}/{warm['rate_2']:.3g} particle-steps/s (1/2 thr)",
                   flush=True)
+        # a large system's first run: the same tiny runs with the large-system kernel
+        cache = os.path.join(tmp, "cache-large")
+        os.makedirs(cache)
+        large = child(cache, 0, 0, "unbranched")
+        print(f"large-system kernel: cold first run {large['first_run_s']:.1f} s", flush=True)
         work = os.path.join(tmp, "cli")
         os.makedirs(work)
         cache = os.path.join(tmp, "cache0")
@@ -134,6 +141,7 @@ def main():
     bestw = {k: max(r["warm"][k] for r in rows) for k in ("rate_1", "rate_2")}
     summary = {
         "cold_compile_s": min(r["cold"]["first_run_s"] for r in rows),
+        "cold_compile_large_s": large["first_run_s"],
         "warm_startup_s": min(r["warm"]["startup_s"] for r in rows),
         "warm_import_s": min(r["warm"]["import_s"] for r in rows),
         "fresh_rate_1": best["rate_1"], "fresh_rate_2": best["rate_2"],
@@ -146,7 +154,7 @@ def main():
     sys.path.insert(0, HERE)
     from throughput import machine
     result = {"machine": machine(), "steps": args.steps, "reps": args.reps, "runs": rows,
-              "summary": summary}
+              "large": large, "summary": summary}
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "compile_cache.json"), "w") as f:
         json.dump(result, f, indent=1)
@@ -160,6 +168,8 @@ def main():
              "| quantity | value |", "|---|---|",
              "| cold compile (first tiny runs, Heun and adaptive: every kernel a run uses) | "
              f"{s['cold_compile_s']:.1f} s (target <= 60 s) |",
+             "| the same with the large-system kernel (N >= 4096; one run) | "
+             f"{s['cold_compile_large_s']:.1f} s |",
              f"| warm start-up (import + tiny run + measure) | {s['warm_startup_s']:.2f} s |",
              f"| warm `sheargear run` on a 32-particle config (whole command) | {cli_line} |",
              f"| fresh code, particle-steps/s, 1 / 2 threads | {s['fresh_rate_1']:.3g} / "

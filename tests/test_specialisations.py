@@ -2,9 +2,11 @@
 
 import numpy as np
 import pytest
+from numba import njit
 from conftest import BIDISPERSE, MONO, make_sim
 
 from sheargear import contacts
+from sheargear.contacts import KIND_LARGE
 
 
 @pytest.mark.parametrize("shape,kind", [
@@ -89,6 +91,35 @@ def test_large_system_kernel_on_crossing_spines(warm):
     assert np.count_nonzero(sim.contacts().r <= contacts.R_MIN) >= 4
     general, large = slots_of(sim, (contacts.KIND_GENERAL, contacts.KIND_LARGE))
     np.testing.assert_allclose(large, general, rtol=0, atol=1e-12 * np.abs(general).max())
+
+
+@njit
+def _compiled_pair_forces(pos, world, pdata, lists, L, offset, pslot, large, kind):
+    # pair_forces from compiled code: KIND_LARGE as a constant (a global name, as in
+    # dynamics.advance_large), or kind known at run time
+    if large:
+        contacts.pair_forces(pos, world, pdata, lists, L, offset, pslot, KIND_LARGE)
+    else:
+        contacts.pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
+
+
+def test_compiled_callers_choose_the_kernel_when_compiled(warm):
+    # In compiled code the large-system kernel is compiled in only where KIND_LARGE is a
+    # constant (dynamics.advance_large); a kind known only at run time takes the branched
+    # kernels, and KIND_LARGE at run time is refused rather than silently run by them.
+    sim = make_sim("cross0.5", N=120, phi=0.85, gamma_dot=1e-2, seed=4, step=2)
+    sim.run(100)
+    sim.measure()
+    s, n = sim.system, sim._lists[0][-1]
+    general, large = slots_of(sim, (contacts.KIND_GENERAL, contacts.KIND_LARGE))
+    assert not np.array_equal(general, large)  # other arithmetic: round-off tells them apart
+    args = (sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset)
+    for as_constant, kind, expected in ((True, 0, large), (False, contacts.KIND_GENERAL, general)):
+        pslot = np.full_like(sim._slots[0], np.nan)
+        _compiled_pair_forces(*args, pslot, as_constant, kind)
+        np.testing.assert_array_equal(pslot[:n], expected)
+    with pytest.raises(ValueError, match="KIND_LARGE"):
+        _compiled_pair_forces(*args, np.zeros_like(sim._slots[0]), False, contacts.KIND_LARGE)
 
 
 def test_pair_sum_ignores_the_padding():

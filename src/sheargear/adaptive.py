@@ -19,7 +19,7 @@ from numba import njit, prange
 
 from ._jit import JIT, PJIT
 from .box import box_strain
-from .contacts import P_R, gather, orient_turned, pair_forces
+from .contacts import KIND_LARGE, P_R, gather, orient_turned, pair_forces
 from .dynamics import (OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct,
                        _stage_predict, ensure_list, velocity)
 
@@ -55,9 +55,9 @@ def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
         err[i] = 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
 
 
-@njit(**JIT)
-def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
-                     L, gamma_dot, tick, tol, skin, step, n_ticks, kind, norm=0):
+@njit(inline="always", **JIT)
+def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
+                      L, gamma_dot, tick, tol, skin, step, n_ticks, kind, norm):
     """Advance by exactly n_ticks ticks of adaptive Heun-Euler steps (see module docstring).
 
     Arrays as in dynamics.advance; err (N,) scratch; actl (3,) the controller state;
@@ -123,6 +123,23 @@ def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, i
         ints[3] = bad
         return UNSTABLE, done
     return OK, done
+
+
+@njit(**JIT)
+def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
+                     L, gamma_dot, tick, tol, skin, step, n_ticks, kind, norm=0):
+    """_advance_adaptive with a branched pair kernel (kind: KIND_GENERAL or KIND_DISK)."""
+    return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
+                             actl, L, gamma_dot, tick, tol, skin, step, n_ticks, kind, norm)
+
+
+@njit(**JIT)
+def advance_adaptive_large(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
+                           actl, L, gamma_dot, tick, tol, skin, step, n_ticks, norm=0):
+    """_advance_adaptive with the large-system kernel (KIND_LARGE; dynamics.advance_large)."""
+    return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
+                             actl, L, gamma_dot, tick, tol, skin, step, n_ticks, KIND_LARGE,
+                             norm)
 
 
 @njit(**PJIT)

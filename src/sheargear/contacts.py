@@ -18,7 +18,8 @@ order (deterministic whatever the thread count):
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import overload
 
 from ._jit import JIT, PJIT
 from .box import minimum_image, minimum_image_near
@@ -543,8 +544,7 @@ def _pair_forces_unbranched(pos, world, pdata, lists, L, offset, pslot):
         unbranched_item(blk, pos, world, pdata, lists, L, offset, pslot, g, terms)
 
 
-@njit(**JIT)
-def pair_forces(pos, world, pdata, lists, L, offset, pslot, kind=KIND_GENERAL):
+def pair_forces(pos, world, pdata, lists, L, offset, pslot, kind):
     """Forces and torques of every pair of the half neighbour list into its slot (the step loop).
 
     pos (N, 3), world (N, A, 4) [D]: the state and its arms; lists as in neighbours. kind: a
@@ -552,11 +552,32 @@ def pair_forces(pos, world, pdata, lists, L, offset, pslot, kind=KIND_GENERAL):
     flags, so no flag is tested inside the arm loop (measured 1.12x on the general kernel
     against testing a run-time extras flag there); the unbranched kernel has a parallel loop
     of its own, so that the general kernel's code stays as it was.
+
+    Called from Python, kind selects at run time. In compiled code (the overload below) the
+    large-system kernel is chosen when the caller is compiled, and only if kind is the
+    constant KIND_LARGE, by its global name (dynamics.advance_large; numba types an attribute
+    contacts.KIND_LARGE as a plain integer): code that never runs the kernel never compiles
+    it, ~7 s of a cold start. A run-time kind takes the branched kernels, which refuse
+    KIND_LARGE rather than run it as the general kernel.
     """
     if kind == KIND_LARGE:
         _pair_forces_unbranched(pos, world, pdata, lists, L, offset, pslot)
     else:
         _pair_forces_branched(pos, world, pdata, lists, L, offset, pslot, kind)
+
+
+@overload(pair_forces, jit_options=JIT, prefer_literal=True)
+def _pair_forces_compiled(pos, world, pdata, lists, L, offset, pslot, kind):
+    if isinstance(kind, types.IntegerLiteral) and kind.literal_value == KIND_LARGE:
+        def large(pos, world, pdata, lists, L, offset, pslot, kind):
+            _pair_forces_unbranched(pos, world, pdata, lists, L, offset, pslot)
+        return large
+
+    def branched(pos, world, pdata, lists, L, offset, pslot, kind):
+        if kind == KIND_LARGE:
+            raise ValueError("pair_forces: KIND_LARGE in compiled code must be a constant")
+        _pair_forces_branched(pos, world, pdata, lists, L, offset, pslot, kind)
+    return branched
 
 
 @njit(**PJIT)

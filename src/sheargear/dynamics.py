@@ -18,7 +18,7 @@ from numba import njit, prange
 
 from ._jit import JIT, PJIT
 from .box import box_strain, wrap
-from .contacts import (P_C2, P_D, P_MOBR, P_MOBT, P_R, P_S2, gather, orient, orient_turned,
+from .contacts import (KIND_LARGE, P_C2, P_D, P_MOBR, P_MOBT, P_R, P_S2, gather, orient, orient_turned,
                        pair_extras, pair_forces, sum_extras)
 from .neighbours import build, needs_rebuild
 
@@ -224,9 +224,9 @@ def ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L, offs
     return True
 
 
-@njit(**JIT)
-def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
-            L, gamma_dot, dt, skin, integrator, step, n_steps, check_every, kind):
+@njit(inline="always", **JIT)
+def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
+             L, gamma_dot, dt, skin, integrator, step, n_steps, check_every, kind):
     """Advance the state by up to n_steps steps (the step order is in the module docstring).
 
     pos (N, 3) [D, D, rad] x, y, theta, updated in place; world (N, A, 4) its arms.
@@ -277,6 +277,23 @@ def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
                 ints[3] = bad
                 return UNSTABLE, s + 1
     return OK, n_steps
+
+
+@njit(**JIT)
+def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
+            L, gamma_dot, dt, skin, integrator, step, n_steps, check_every, kind):
+    """_advance with a branched pair kernel (kind: KIND_GENERAL or KIND_DISK)."""
+    return _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints, L, gamma_dot,
+                    dt, skin, integrator, step, n_steps, check_every, kind)
+
+
+@njit(**JIT)
+def advance_large(pos, world, body, pdata, n_arms, lists, slots, work, ints,
+                  L, gamma_dot, dt, skin, integrator, step, n_steps, check_every):
+    """_advance with the large-system kernel (KIND_LARGE), a separate entry so that runs of
+    small systems never compile it (contacts.pair_forces)."""
+    return _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints, L, gamma_dot,
+                    dt, skin, integrator, step, n_steps, check_every, KIND_LARGE)
 
 
 @njit(**JIT)

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import adaptive, dynamics
 from .box import box_strain
-from .contacts import N_EXT, N_SLOT, contact_list, pair_kind, update_world
+from .contacts import KIND_LARGE, N_EXT, N_SLOT, contact_list, pair_kind, update_world
 from .initial import random_state
 from .neighbours import block_capacity
 
@@ -160,12 +160,15 @@ class Simulation:
         s = self.system
         done = 0
         while done < n_steps:
+            # the large-system kernel has entries of its own (contacts.pair_forces)
+            large = self._kind == KIND_LARGE
             if self.adaptive:
-                status, k = adaptive.advance_adaptive(
-                    self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
-                    self._work, self._err, self._ints, self._actl, s.L, self.gamma_dot,
-                    self.dt, self.tol, self.skin, self.step_count, n_steps - done, self._kind,
-                    self._norm)
+                args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
+                        self._slots, self._work, self._err, self._ints, self._actl, s.L,
+                        self.gamma_dot, self.dt, self.tol, self.skin, self.step_count,
+                        n_steps - done)
+                status, k = (adaptive.advance_adaptive_large(*args, self._norm) if large else
+                             adaptive.advance_adaptive(*args, self._kind, self._norm))
                 done += k
                 self.step_count += k
                 if status == dynamics.OVERFLOW:
@@ -173,10 +176,11 @@ class Simulation:
                 elif status == dynamics.UNSTABLE:
                     raise Unstable(self.step_count, self.strain, int(self._ints[3]))
                 continue
-            status, k = dynamics.advance(
-                self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
-                self._work, self._ints, s.L, self.gamma_dot, self.dt, self.skin, self._code,
-                self.step_count, n_steps - done, check_every, self._kind)
+            args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
+                    self._work, self._ints, s.L, self.gamma_dot, self.dt, self.skin, self._code,
+                    self.step_count, n_steps - done, check_every)
+            status, k = (dynamics.advance_large(*args) if large else
+                         dynamics.advance(*args, self._kind))
             done += k
             self.step_count += k
             self._actl[1] += k * (2 if self._code == dynamics.HEUN else 1)
