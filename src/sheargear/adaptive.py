@@ -20,7 +20,7 @@ from numba import njit, prange
 from ._jit import JIT, PJIT
 from .box import box_strain
 from .contacts import KIND_LARGE, P_R, gather, orient_turned, pair_forces
-from .dynamics import (OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct,
+from .dynamics import (HEUN, OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct,
                        _stage_predict, ensure_list, velocity)
 
 TICKS = 4096          # ticks per dt_max
@@ -110,7 +110,8 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             actl[0] = max(1, int(k * fac))
             continue
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, True)
+                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
+                       np.int64(HEUN))
         done += k
         have_v1 = False
         k_last = k

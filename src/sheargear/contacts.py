@@ -490,7 +490,12 @@ def disk_interaction(i, j, pos, pdata, L, offset, pslot, k):
     pslot[k, 3] = tj
 
 
-@njit(inline="always", **JIT)
+# The branched kernels' work item is a call from their parallel loop, not inlined into it:
+# numba's parfor passes then see a small loop body instead of the whole contact arithmetic,
+# 9-12 s off the cold compile (two alternated pairs of cold runs); the call per 64 arm pairs
+# costs nothing measurable (benchmarks/stages.py, alternated, N = 512 and 2048). The same for
+# pair_extras' loop gained nothing clear (four pairs), so that loop stays as it was.
+@njit(**JIT)
 def branched_item(blk, pos, world, pdata, lists, L, offset, pslot, kind):
     """Work item blk of the branched kernels (general, disk): its pairs, one at a time."""
     nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists[:8]
@@ -531,7 +536,8 @@ def unbranched_item(blk, pos, world, pdata, lists, L, offset, pslot, g, terms):
 @njit(**PJIT)
 def _pair_forces_branched(pos, world, pdata, lists, L, offset, pslot, kind):
     for blk in prange(n_blocks(lists[4][lists[0][pos.shape[0]]])):
-        branched_item(blk, pos, world, pdata, lists, L, offset, pslot, kind)
+        # np.int64: one compiled copy of the item (neighbours._scan)
+        branched_item(np.int64(blk), pos, world, pdata, lists, L, offset, pslot, kind)
 
 
 @njit(**PJIT)

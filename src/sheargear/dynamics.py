@@ -91,8 +91,10 @@ def motion_blocks(n):
 
 @njit(**PJIT)
 def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                   gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, heun):
+                   gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, integrator):
+    # integrator: EULER or HEUN (an int64 from every caller: see ensure_list)
     n = pos.shape[0]
+    heun = integrator == HEUN
     for blk in prange(motion.shape[0]):
         m_since = 0.0
         m_step = 0.0
@@ -195,9 +197,15 @@ def _column_max(a, c):
     return m
 
 
+# Constants passed to a compiled function from compiled code are typed as literals (1 is
+# Literal[int](1)), each a compiled copy of its own beside the int64 one that run-time values
+# get: ensure_list and _stage_correct were compiled twice, ~5 s of the cold start. Callers pass
+# np.int64(...) instead, an int64 like any run-time value.
+
+
 @njit(**JIT)
 def ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L, offset, skin, step,
-                strain_per_step, R_max, ahead=1, grow=1.0):
+                strain_per_step, R_max, ahead, grow):
     """Rebuild the neighbour lists at this step if they may miss an arm pair; False on overflow.
 
     Looks ahead over the coming step (ahead clock units; its predictor and the step itself must
@@ -259,7 +267,7 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
         n_now = step + s
         offset = box_strain(n_now, strain_per_step) * L
         if not ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L, offset,
-                           skin, n_now, strain_per_step, R_max):
+                           skin, n_now, strain_per_step, R_max, np.int64(1), 1.0):
             return OVERFLOW, s
         offset_new = box_strain(n_now + 1, strain_per_step) * L
         pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
@@ -270,7 +278,8 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
         else:
             _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, heun)
+                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
+                       integrator)
         if check_every > 0 and (s + 1) % check_every == 0:
             bad = _check(pos, motion, lim2)
             if bad >= 0:

@@ -93,7 +93,10 @@ def _is_pair(i, j, pos, R, skin, L, offset):
 
 # _scan and _arm_pairs are called twice each per build (count, then fill) and are not inlined:
 # a build is rare (well under 1 % of steps), and one compiled copy of each instead of two
-# keeps the cold compile within its budget.
+# keeps the cold compile within its budget. Their callers pass np.int64(...) for a loop index
+# and for constants, so that the calls compile once: numba types a prange index as int64 in
+# the host function and as uint64 in the parallel body, and a constant as a literal, each
+# another compiled copy (dynamics.ensure_list).
 @njit(**JIT)
 def _scan(i, pos, R, skin, L, offset, nc, cell_start, members, out, base):
     """Visit the partners j > i of i; write them at out[base:] when out is not None-like (size 0)."""
@@ -140,7 +143,8 @@ def _circle_pairs(pos, R, skin, L, offset):
     counts = np.empty(n, np.int64)
     empty = np.empty(0, np.int64)
     for i in prange(n):
-        counts[i] = _scan(i, pos, R, skin, L, offset, nc, cell_start, members, empty, 0)
+        counts[i] = _scan(np.int64(i), pos, R, skin, L, offset, nc, cell_start, members, empty,
+                          np.int64(0))
     start = np.empty(n + 1, np.int64)
     start[0] = 0
     for i in range(n):
@@ -148,7 +152,7 @@ def _circle_pairs(pos, R, skin, L, offset):
     nbr = np.empty(start[n], np.int64)
     for i in prange(n):
         b = start[i]
-        _scan(i, pos, R, skin, L, offset, nc, cell_start, members, nbr, b)
+        _scan(np.int64(i), pos, R, skin, L, offset, nc, cell_start, members, nbr, b)
         # insertion sort of the (short) row: canonical summation order
         for u in range(b + 1, start[i + 1]):
             v = nbr[u]
@@ -226,8 +230,8 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
     empty = np.empty(0, np.int64)
     for i in prange(n):
         for q in range(c_start[i], c_start[i + 1]):
-            c_arms[q] = _arm_pairs(i, c_j[q], pos, world, body, n_arms, D, skin, L, offset,
-                                   empty, 0)
+            c_arms[q] = _arm_pairs(np.int64(i), c_j[q], pos, world, body, n_arms, D, skin, L,
+                                   offset, empty, np.int64(0))
     total = 0
     total_arms = 0
     for q in range(m):
@@ -254,8 +258,8 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
     for i in prange(n):
         for q in range(c_start[i], c_start[i + 1]):
             if c_arms[q] > 0:
-                _arm_pairs(i, c_j[q], pos, world, body, n_arms, D, skin, L, offset, arm_ab,
-                           arm_start[slot[q]])
+                _arm_pairs(np.int64(i), c_j[q], pos, world, body, n_arms, D, skin, L, offset,
+                           arm_ab, arm_start[slot[q]])
         for k in range(nbr_start[i], nbr_start[i + 1]):
             pair_i[k] = i
             for c in range(arm_start[k], arm_start[k + 1]):

@@ -205,7 +205,7 @@ class Simulation:
         while not dynamics.ensure_list(self.pos, self.world, s.body, s.pdata, s.n_arms,
                                        self._lists, u, motion, self._ints, s.L, self.offset,
                                        self.skin, self.step_count, self.gamma_dot * self.dt,
-                                       s.R_max):
+                                       s.R_max, 1, 1.0):
             self._grow()
 
     # -- measurements ----------------------------------------------------------------------
