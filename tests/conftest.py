@@ -23,6 +23,9 @@ SHAPES = {
     "cross1": lambda: shapes.cross(4.0, beta=1.0),
     "staple": lambda: shapes.staple(4.0),
     "custom": lambda: shapes.custom([[0, 0, 3, 0], [0, 0, 1, 2], [3, 0, 3.5, -1]]),
+    # nine arms: A^2 > 64 arm pairs per pair, past the list build's bit masks
+    "star9": lambda: shapes.custom([[0, 0, 1.5 * np.cos(2 * np.pi * k / 9),
+                                     1.5 * np.sin(2 * np.pi * k / 9)] for k in range(9)]),
 }
 
 

@@ -24,7 +24,7 @@ def listed_arm_pairs(sim):
 @pytest.mark.parametrize("shape,mixture,phi,N", [
     ("disk", BIDISPERSE, 0.8, 300), ("rod", BIDISPERSE, 0.8, 200), ("cross0.25", MONO, 0.7, 150),
     ("cross1", MONO, 0.6, 150), ("staple", MONO, 0.5, 120), ("cross0.5", MONO, 0.6, 30),
-    ("custom", MONO, 0.5, 60),
+    ("custom", MONO, 0.5, 60), ("star9", MONO, 0.5, 60),
 ])
 @pytest.mark.parametrize("step", [0, 3, 17, 49, 51])  # strains 0, 0.3, 1.7, 4.9, 5.1 (flips)
 def test_list_equals_brute_force(warm, shape, mixture, phi, N, step):

@@ -168,13 +168,17 @@ def _circle_pairs(pos, R, skin, L, offset):
 def _arm_pairs(i, j, pos, world, body, n_arms, D, skin, L, offset, out, base):
     """Arm pairs (a, b) of i and j whose spines are closer than D_ij + skin, in (a, b) order.
 
-    Writes them at out[base:] unless out has size 0; returns their number. The cut is widened
-    by SAT_MARGIN, so that an arm pair at the cut is kept, never lost to round-off.
+    Writes them at out[base:] unless out has size 0; returns their number and, when
+    A^2 <= MASK_BITS (A = world.shape[1]), the mask with bit a A + b set for each of them
+    (_unmask). The cut is widened by SAT_MARGIN, so that an arm pair at the cut is kept,
+    never lost to round-off.
     """
     dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
     cut = 0.5 * (D[i] + D[j]) + skin
     lim = cut * (1.0 + SAT_MARGIN)
     count = 0
+    mask = np.uint64(0)
+    A = world.shape[1]
     for a in range(n_arms[i]):
         ax = world[i, a, 0]
         ay = world[i, a, 1]
@@ -201,8 +205,28 @@ def _arm_pairs(i, j, pos, world, body, n_arms, D, skin, L, offset, out, base):
                 continue
             if out.shape[0] > 0:
                 out[base + count] = (a << ARM_BITS) | b
+            if A * A <= MASK_BITS:
+                mask |= np.uint64(1) << np.uint64(a * A + b)
             count += 1
-    return count
+    return count, mask
+
+
+# The list build finds each candidate pair's arm pairs twice: to count them (where the pair's
+# arm pairs go depends on every earlier pair's count), then to write them. For particles of up
+# to 8 arms the first pass keeps them as a bit mask per candidate pair (8 B), and the second
+# decodes it instead of repeating the geometry (~0.35 of a 1.3 us build per particle).
+MASK_BITS = 64
+
+
+@njit(inline="always", **JIT)
+def _unmask(mask, n_a, n_b, A, out, base):
+    """Write the arm pairs of an _arm_pairs mask at out[base:], in (a, b) order."""
+    c = base
+    for a in range(n_a):
+        for b in range(n_b):
+            if (mask >> np.uint64(a * A + b)) & np.uint64(1):
+                out[c] = (a << ARM_BITS) | b
+                c += 1
 
 
 @njit(inline="always", **JIT)
@@ -226,12 +250,18 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
     n = pos.shape[0]
     c_start, c_j = _circle_pairs(pos, R, skin, L, offset)
     m = c_start[n]
+    A = world.shape[1]
+    masked = A * A <= MASK_BITS
     c_arms = np.empty(m, np.int64)
+    c_mask = np.empty(m if masked else 0, np.uint64)
     empty = np.empty(0, np.int64)
     for i in prange(n):
         for q in range(c_start[i], c_start[i + 1]):
-            c_arms[q] = _arm_pairs(np.int64(i), c_j[q], pos, world, body, n_arms, D, skin, L,
-                                   offset, empty, np.int64(0))
+            count, mask = _arm_pairs(np.int64(i), c_j[q], pos, world, body, n_arms, D, skin, L,
+                                     offset, empty, np.int64(0))
+            c_arms[q] = count
+            if masked:
+                c_mask[q] = mask
     total = 0
     total_arms = 0
     for q in range(m):
@@ -258,8 +288,12 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
     for i in prange(n):
         for q in range(c_start[i], c_start[i + 1]):
             if c_arms[q] > 0:
-                _arm_pairs(np.int64(i), c_j[q], pos, world, body, n_arms, D, skin, L, offset,
-                           arm_ab, arm_start[slot[q]])
+                if masked:
+                    _unmask(c_mask[q], n_arms[i], n_arms[c_j[q]], A, arm_ab,
+                            arm_start[slot[q]])
+                else:
+                    _arm_pairs(np.int64(i), c_j[q], pos, world, body, n_arms, D, skin, L,
+                               offset, arm_ab, arm_start[slot[q]])
         for k in range(nbr_start[i], nbr_start[i + 1]):
             pair_i[k] = i
             for c in range(arm_start[k], arm_start[k + 1]):
