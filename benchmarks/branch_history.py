@@ -51,7 +51,7 @@ def forces_over_items(pos, world, pdata, lists, L, offset, pslot, b0, b1, large)
         if large:
             unbranched_item(blk, pos, world, pdata, lists, L, offset, pslot, g, terms)
         else:
-            branched_item(blk, pos, world, pdata, lists, L, offset, pslot, KIND_GENERAL)
+            branched_item(blk, blk + 1, pos, world, pdata, lists, L, offset, pslot, KIND_GENERAL)
 
 
 def ns_per_pair(runs, blk_k, reps):

@@ -490,17 +490,22 @@ def disk_interaction(i, j, pos, pdata, L, offset, pslot, k):
     pslot[k, 3] = tj
 
 
-# The branched kernels' work item is a call from their parallel loop, not inlined into it:
+# The branched kernels' work items are calls from their parallel loop, not inlined into it:
 # numba's parfor passes then see a small loop body instead of the whole contact arithmetic,
-# 9-12 s off the cold compile (two alternated pairs of cold runs); the call per 64 arm pairs
-# costs nothing measurable (benchmarks/stages.py, alternated, N = 512 and 2048). The same for
-# pair_extras' loop gained nothing clear (four pairs), so that loop stays as it was.
+# 9-12 s off the cold compile (two alternated pairs of cold runs). A call per work item cost
+# 3-5 % of a force evaluation at N = 512 (1 thread, three alternated pairs), a call per
+# ITEMS_PER_CALL items nothing measurable, while N = 512 still has ~10 calls to share
+# between threads. The same for pair_extras' loop gained nothing clear (four pairs), so that
+# loop stays as it was.
+ITEMS_PER_CALL = 4
+
+
 @njit(**JIT)
-def branched_item(blk, pos, world, pdata, lists, L, offset, pslot, kind):
-    """Work item blk of the branched kernels (general, disk): its pairs, one at a time."""
+def branched_item(blk, b1, pos, world, pdata, lists, L, offset, pslot, kind):
+    """Work items blk:b1 of the branched kernels (general, disk): their pairs, one at a time."""
     nbr_start, nbr_j, _, _, arm_start, arm_ab, blk_k, blk_i = lists[:8]
     i = blk_i[blk]
-    for k in range(blk_k[blk], blk_k[blk + 1]):
+    for k in range(blk_k[blk], blk_k[b1]):
         while k >= nbr_start[i + 1]:
             i += 1
         j = nbr_j[k]
@@ -535,9 +540,12 @@ def unbranched_item(blk, pos, world, pdata, lists, L, offset, pslot, g, terms):
 
 @njit(**PJIT)
 def _pair_forces_branched(pos, world, pdata, lists, L, offset, pslot, kind):
-    for blk in prange(n_blocks(lists[4][lists[0][pos.shape[0]]])):
-        # np.int64: one compiled copy of the item (neighbours._scan)
-        branched_item(np.int64(blk), pos, world, pdata, lists, L, offset, pslot, kind)
+    n_items = n_blocks(lists[4][lists[0][pos.shape[0]]])
+    for c in prange((n_items + ITEMS_PER_CALL - 1) // ITEMS_PER_CALL):
+        # np.int64: one compiled copy of the items (neighbours._scan)
+        b0 = np.int64(c) * ITEMS_PER_CALL
+        branched_item(b0, min(b0 + ITEMS_PER_CALL, n_items), pos, world, pdata, lists, L, offset,
+                      pslot, kind)
 
 
 @njit(**PJIT)
