@@ -35,11 +35,16 @@ prep = Simulation(system, gamma_dot=5e-2, seed=1)
 prep.run(1000 if time_it else 2)
 sim = Simulation(system, gamma_dot=1e-4, pos=prep.pos, step=0)
 sim.run(20)
+# every process loads both kernels' compiled code (each has its own entries), so that the
+# memory baseline at N = 512 carries the same fixed cost as every measured N
+default = sim._kind
+for kind in (contacts.KIND_GENERAL, contacts.KIND_LARGE, default):
+    sim._kind = kind
+    sim.run(1)
 out = {"N": N, "pairs": int(sim._lists[0][-1])}
 if time_it:
     steps = max(50, int(1e7 / N))
     # the default kernel and the other of general / large, each on 1 and 2 threads
-    default = sim._kind
     other = contacts.KIND_GENERAL if default == contacts.KIND_LARGE else contacts.KIND_LARGE
     runs = {1: (1, default), 2: (2, default), "other1": (1, other), "other2": (2, other)}
     best = dict.fromkeys(runs, 0.0)
