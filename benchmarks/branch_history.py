@@ -47,11 +47,11 @@ def forces_over_items(pos, world, pdata, lists, L, offset, pslot, b0, b1, large)
     rows = unbranched_rows(world.shape[1])
     g = np.empty((N_GATHER, rows))
     terms = np.empty((N_TERMS, rows))
-    for blk in range(b0, b1):
-        if large:
+    if large:
+        for blk in range(b0, b1):
             unbranched_item(blk, pos, world, pdata, lists, L, offset, pslot, g, terms)
-        else:
-            branched_item(blk, blk + 1, pos, world, pdata, lists, L, offset, pslot, KIND_GENERAL)
+    else:
+        branched_item(b0, b1, pos, world, pdata, lists, L, offset, pslot, KIND_GENERAL)
 
 
 def ns_per_pair(runs, blk_k, reps):
