@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import BIDISPERSE, make_sim
+from conftest import make_sim
 
 from sheargear import adaptive
 from sheargear.simulation import Simulation

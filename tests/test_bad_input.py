@@ -9,7 +9,6 @@ neighbours of the refused values (N = 1, the largest dt, the smallest N) are run
 the line is drawn in the right place.
 """
 
-import math
 import os
 import shutil
 import stat

@@ -1,6 +1,5 @@
 """Eqs. (13)-(14) in motion: isolated rotation, affine flow, relaxation, determinism."""
 
-import hashlib
 import os
 import subprocess
 import sys
@@ -12,7 +11,7 @@ from conftest import MONO, SHAPES, make_sim
 
 from sheargear import shapes
 from sheargear.simulation import Simulation
-from sheargear.system import Species, System
+from sheargear.system import System
 
 
 def isolated(shape_key, gamma_dot=0.1, dt=0.02):

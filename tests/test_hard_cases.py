@@ -33,7 +33,7 @@ from sheargear import box, driver, output, shapes
 from sheargear.cli import main
 from sheargear.config import load_config
 from sheargear.geometry import BRANCH_PARALLEL, segment_closest
-from sheargear.simulation import Simulation, Unstable
+from sheargear.simulation import Simulation
 from sheargear.system import Species, System
 
 MONO = (Species(),)
