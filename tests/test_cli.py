@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
 import h5py
 import numpy as np
@@ -205,6 +206,74 @@ def test_resume_refuses_another_config(warm, tmp_path):
     res = cli("run", cfg, "-q", "--resume", "--phi", "0.61")
     assert res.exit_code == 2 and "phi" in res.output
     assert (tmp_path / "run.h5").read_bytes() == before
+
+
+def _interrupt_compile(monkeypatch):
+    """Simulation.compile raises what Ctrl-C raises while the kernels compile."""
+    from sheargear.simulation import Simulation
+
+    def interrupted(self):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(Simulation, "compile", interrupted)
+
+
+@pytest.mark.parametrize("mode", ["new", "force", "resume"])
+def test_ctrl_c_before_the_first_step_leaves_the_output_as_it_was(warm, tmp_path, monkeypatch,
+                                                                 mode):
+    cfg = write_config(tmp_path)
+    path = tmp_path / "run.h5"
+    if mode != "new":
+        assert cli("run", cfg, "-q").exit_code == 0
+        if mode == "resume":
+            output.set_status(path, "interrupted")
+    before = path.read_bytes() if mode != "new" else None
+    _interrupt_compile(monkeypatch)
+    res = cli("run", cfg, "-q", *{"new": [], "force": ["--force"], "resume": ["--resume"]}[mode])
+    assert res.exit_code == 130, res.output
+    assert "stopped before the first step" in res.output
+    if mode == "new":
+        assert not path.exists() and not (tmp_path / "run.summary.csv").exists()
+        assert "not created" in res.output
+    else:
+        assert path.read_bytes() == before and "unchanged" in res.output
+    assert not glob.glob(str(tmp_path / "*.creating"))
+
+
+def test_a_slow_start_says_that_it_compiles(warm, tmp_path, monkeypatch):
+    from sheargear import driver
+    from sheargear.simulation import Simulation
+    cfg = write_config(tmp_path)
+    res = cli("run", cfg)   # warm kernels: a start far below COMPILE_NOTE_S, no note
+    assert res.exit_code == 0 and "compiling the kernels" not in res.output
+    compile_ = Simulation.compile
+
+    def slow(self):
+        time.sleep(0.5)
+        compile_(self)
+    monkeypatch.setattr(Simulation, "compile", slow)
+    monkeypatch.setattr(driver, "COMPILE_NOTE_S", 0.05)
+    res = cli("run", cfg, "--force")
+    assert res.exit_code == 0 and "compiling the kernels" in res.output
+    res = cli("run", cfg, "--force", "-q")   # quiet: no note
+    assert res.exit_code == 0 and "compiling the kernels" not in res.output
+
+
+def test_ctrl_c_during_a_first_compile_stops_at_once(tmp_path):
+    """A real first run (empty kernel cache): SIGINT while it compiles ends it within seconds,
+    exit 130, no output file (it would otherwise compile on for about a minute)."""
+    cfg = write_config(tmp_path)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-m", "sheargear.cli", "run", str(cfg)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    line = proc.stderr.readline()   # the note, COMPILE_NOTE_S into the compilation
+    assert "compiling the kernels" in line, line
+    proc.send_signal(signal.SIGINT)
+    t0 = time.monotonic()
+    out, err = proc.communicate(timeout=60)
+    assert time.monotonic() - t0 < 10.0
+    assert proc.returncode == 130, err
+    assert "stopped before the first step" in err and "Traceback" not in err
+    assert not (tmp_path / "run.h5").exists()
 
 
 def test_analyze_writes_group_and_summary_columns(warm, tmp_path):

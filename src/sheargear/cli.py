@@ -2,7 +2,8 @@
 
 Exit codes: 0 success (also a run stopped by SIGTERM after writing its checkpoint), 1 a run
 that failed (unstable integration), 2 bad input (one line on stderr naming the key, the value
-and what is allowed; nothing written), 130 a run stopped by Ctrl-C after its checkpoint.
+and what is allowed; nothing written), 130 a run stopped by Ctrl-C after its checkpoint
+(or before its first step, its output not created or changed).
 """
 
 import sys

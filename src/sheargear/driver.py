@@ -1,6 +1,7 @@
 """one run: a strain ramp from a config to its HDF5 file and summary row.
 
-`run(config)` is a plain loop. In this order, until the planned number of steps is done:
+`run(config)` compiles the kernels (or loads them from the cache) before it writes anything,
+then is a plain loop. In this order, until the planned number of steps is done:
   1. advance the simulation to the next event (sample, snapshot, checkpoint, end), in chunks
      short enough for the progress bar and for signals to be seen (~0.25 s of work);
   2. on a sample step, record observables.sample (which never changes the state);
@@ -16,6 +17,7 @@ import os
 import signal
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 
@@ -29,6 +31,10 @@ from .simulation import BoxTooSmall, Simulation, Unstable
 from .summary import format_table, summarize, write_csv
 
 COMPLETE, INTERRUPTED, FAILED = "complete", "interrupted", "failed"
+
+# Seconds of start-up (placement, compilation or cache load) after which a run says that it is
+# compiling: a warm start takes ~0.5 s, a cold one about a minute of silence otherwise.
+COMPILE_NOTE_S = 2.0
 
 # What h5py raises for a file that is not HDF5, truncated or corrupted.
 _UNREADABLE = (OSError, RuntimeError, KeyError, ValueError)
@@ -212,6 +218,14 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
               error_norm=config.error_norm, pair_kernel=config.pair_kernel)
     # read and checked before the file is touched (a repair below rewrites it)
     ck = _checkpoint_to_resume(config, system, path) if mode == "resume" else None
+    # kernels compile (or load from the cache) here, before anything is written: Ctrl-C during
+    # a first run's minute of compilation stops at once, the file not yet created or changed
+    note = threading.Timer(COMPILE_NOTE_S, log, (
+        "compiling the kernels for this run (about a minute on the first run of this version; "
+        "cached for later runs)",))
+    note.daemon = True
+    if not quiet:
+        note.start()
     try:
         if ck is None and initial_pos is not None:
             sim = Simulation(system, pos=_start_state(initial_pos, system), step=0, **kw)
@@ -219,6 +233,8 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
             sim = Simulation(system, seed=config.seed, **kw)
         else:
             sim = Simulation(system, pos=ck["pos"], step=ck["step"], **kw)
+        sim.compile()
+        note.cancel()
         if mode == "resume":
             if not output.is_writable(path):
                 output.repair(path)
@@ -230,6 +246,12 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         raise ConfigError("N", config.N, str(e)) from None
     except output.CorruptCheckpoint as e:
         raise ConfigError("output", path, f"corrupted checkpoint: {e}") from None
+    except KeyboardInterrupt:
+        log(f"SIGINT: stopped before the first step; {path} "
+            + ("unchanged" if os.path.exists(path) else "not created"))
+        return RunResult(INTERRUPTED, path, None, 0, 0.0, signal.SIGINT)
+    finally:
+        note.cancel()
     if mode == "new":
         tmp = f"{path}.creating"
         try:

@@ -157,37 +157,43 @@ class Simulation:
     # -- stepping --------------------------------------------------------------------------
     def run(self, n_steps, check_every=0):
         """Advance n_steps steps. check_every > 0 checks for non-finite values that often."""
-        s = self.system
         done = 0
         while done < n_steps:
-            # the large-system kernel has entries of its own (contacts.pair_forces)
-            large = self._kind == KIND_LARGE
-            if self.adaptive:
-                args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
-                        self._slots, self._work, self._err, self._ints, self._actl, s.L,
-                        self.gamma_dot, self.dt, self.tol, self.skin, self.step_count,
-                        n_steps - done)
-                status, k = (adaptive.advance_adaptive_large(*args, self._norm) if large else
-                             adaptive.advance_adaptive(*args, self._kind, self._norm))
-                done += k
-                self.step_count += k
-                if status == dynamics.OVERFLOW:
-                    self._grow()
-                elif status == dynamics.UNSTABLE:
-                    raise Unstable(self.step_count, self.strain, int(self._ints[3]))
-                continue
-            args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
-                    self._work, self._ints, s.L, self.gamma_dot, self.dt, self.skin, self._code,
-                    self.step_count, n_steps - done, check_every)
-            status, k = (dynamics.advance_large(*args) if large else
-                         dynamics.advance(*args, self._kind))
+            status, k = self._advance(n_steps - done, check_every)
             done += k
             self.step_count += k
-            self._actl[1] += k * (2 if self._code == dynamics.HEUN else 1)
+            if not self.adaptive:
+                self._actl[1] += k * (2 if self._code == dynamics.HEUN else 1)
             if status == dynamics.OVERFLOW:
                 self._grow()
             elif status == dynamics.UNSTABLE:
                 raise Unstable(self.step_count, self.strain, int(self._ints[3]))
+
+    def _advance(self, n_steps, check_every):
+        """One call of the step loop this simulation uses: (status, steps done)."""
+        s = self.system
+        # the large-system kernel has entries of its own (contacts.pair_forces)
+        large = self._kind == KIND_LARGE
+        if self.adaptive:
+            args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
+                    self._slots, self._work, self._err, self._ints, self._actl, s.L,
+                    self.gamma_dot, self.dt, self.tol, self.skin, self.step_count, n_steps)
+            return (adaptive.advance_adaptive_large(*args, self._norm) if large else
+                    adaptive.advance_adaptive(*args, self._kind, self._norm))
+        args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
+                self._work, self._ints, s.L, self.gamma_dot, self.dt, self.skin, self._code,
+                self.step_count, n_steps, check_every)
+        return (dynamics.advance_large(*args) if large else
+                dynamics.advance(*args, self._kind))
+
+    def compile(self):
+        """Compile (or load from the kernel cache) the step loop and the measurement kernels
+        this simulation uses, without a step: a first run's minute of compilation then
+        happens where the caller chooses (the run driver: before it writes anything, where
+        Ctrl-C can still stop it at once). The state is unchanged; the neighbour list may be
+        built, as the first step or measurement would build it."""
+        self._advance(0, 0)
+        self.measure()
 
     @property
     def force_evaluations(self):
