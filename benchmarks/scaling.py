@@ -30,6 +30,8 @@ from sheargear import contacts, shapes
 from sheargear.simulation import Simulation
 from sheargear.system import Species, System
 N, reps, time_it = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == "1"
+sys.path.insert(0, sys.argv[4])
+from throughput import Steal
 system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=N, phi=0.72)
 prep = Simulation(system, gamma_dot=5e-2, seed=1)
 prep.run(1000 if time_it else 2)
@@ -49,27 +51,28 @@ if time_it:
     runs = {1: (1, default), 2: (2, default), "other1": (1, other), "other2": (2, other)}
     best = dict.fromkeys(runs, 0.0)
     b0, done = sim.rebuilds, 0
-    for _ in range(reps):
-        for key, (threads, kind) in runs.items():
-            numba.set_num_threads(threads)
-            sim._kind = kind
-            t0 = time.perf_counter()
-            sim.run(steps)
-            best[key] = max(best[key], steps * N / (time.perf_counter() - t0))
-            done += steps
+    with Steal() as steal:
+        for _ in range(reps):
+            for key, (threads, kind) in runs.items():
+                numba.set_num_threads(threads)
+                sim._kind = kind
+                t0 = time.perf_counter()
+                sim.run(steps)
+                best[key] = max(best[key], steps * N / (time.perf_counter() - t0))
+                done += steps
     names = {contacts.KIND_GENERAL: "general", contacts.KIND_LARGE: "large"}
     out.update(steps=steps, s_per_particle_step_1=1 / best[1], s_per_particle_step_2=1 / best[2],
                rebuild_fraction=(sim.rebuilds - b0) / done, kernel=names[default],
                other_kernel=names[other], s_per_particle_step_1_other=1 / best["other1"],
-               s_per_particle_step_2_other=1 / best["other2"])
+               s_per_particle_step_2_other=1 / best["other2"], steal_percent=steal.percent)
 out["maxrss_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 print(json.dumps(out))
 """
 
 
 def child(N, reps, time_it=True):
-    res = subprocess.run([sys.executable, "-c", CHILD, str(N), str(reps), "1" if time_it else "0"],
-                         capture_output=True, text=True, check=True)
+    res = subprocess.run([sys.executable, "-c", CHILD, str(N), str(reps), "1" if time_it else "0",
+                          HERE], capture_output=True, text=True, check=True)
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
@@ -96,7 +99,8 @@ def main():
               f"{1e9 * r['s_per_particle_step_2']:7.1f} ns (2 thr)  x{r['speedup_2']:.2f}  "
               f"{'-' if bpp is None else f'{bpp:.0f} B'}/particle  {r['other_kernel']} kernel "
               f"{1e9 * r['s_per_particle_step_1_other']:7.1f} / "
-              f"{1e9 * r['s_per_particle_step_2_other']:7.1f} ns (1 / 2 thr)", flush=True)
+              f"{1e9 * r['s_per_particle_step_2_other']:7.1f} ns (1 / 2 thr)  "
+              f"steal {r['steal_percent']:.1f} %", flush=True)
     sys.path.insert(0, HERE)
     from throughput import machine
     result = {"machine": machine(), "phi": 0.72, "shape": "cross beta=0.5 alpha=4",
@@ -108,10 +112,12 @@ def main():
     lines = ["# Scaling with N, beta = 0.5 crosses, phi = 0.72", "",
              f"Machine: {m['cpu']}, {m['cores']} cores, numba {m['numba']}. Best of {args.reps} "
              "repetitions per thread count, in a fresh process per N. Memory: peak RSS minus "
-             f"the N = 512 process ({base} kB), per extra particle.", "",
+             f"the N = 512 process ({base} kB), per extra particle. CPU stolen: the share of "
+             "the machine's CPU time the hypervisor gave to other guests during the timings "
+             "(/proc/stat).", "",
              "| N | listed pairs | kernel | ns / particle-step, 1 thread | 2 threads | 2/1 | "
-             "steps rebuilding the list | bytes / particle | the other kernel, 1 / 2 threads |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "steps rebuilding the list | bytes / particle | the other kernel, 1 / 2 threads | "
+             "CPU stolen |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         bpp = r["bytes_per_particle"]
         lines.append(f"| {r['N']} | {r['pairs']} | {r['kernel']} | "
@@ -119,7 +125,8 @@ def main():
                      f"{1e9 * r['s_per_particle_step_2']:.1f} | {r['speedup_2']:.2f} | "
                      f"{100 * r['rebuild_fraction']:.2f} % | {'-' if bpp is None else f'{bpp:.0f}'} | "
                      f"{r['other_kernel']}: {1e9 * r['s_per_particle_step_1_other']:.1f} / "
-                     f"{1e9 * r['s_per_particle_step_2_other']:.1f} |")
+                     f"{1e9 * r['s_per_particle_step_2_other']:.1f} | "
+                     f"{r.get('steal_percent', float('nan')):.1f} % |")
     by_n = {r["N"]: r for r in rows}
     if 2048 in by_n and max(by_n) > 2048:
         big = by_n[max(by_n)]

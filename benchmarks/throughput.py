@@ -5,15 +5,25 @@ Heun steps at gamma_dot = 1e-4 (compile excluded; 1 and 2 threads interleaved, b
 repetitions, since the machine is shared). Also: the disk specialisation against the general
 kernel, the force kernel of the step loop against the one with the sampled observables, and
 the skin trade-off on beta = 0.5 crosses at phi = 0.75.
+
+What two cores give on this machine: for the target scene, separate processes, alternated
+round by round, each timing its own steps over the same seconds: one 1-thread process alone,
+two 1-thread processes at once (what a sweep with two workers runs), one 2-thread process.
+Their ratios to the first show how much of the 2-thread shortfall is the machine's (two
+independent copies of the work cannot run faster than it allows) and how much is the step's
+own parallel overhead. Each timing also records the CPU time the hypervisor stole from this
+virtual machine (/proc/stat "steal"), which makes a shared machine's slow hours visible.
 Writes benchmarks/results/throughput.json and throughput.md.
 
-    python benchmarks/throughput.py [--quick] [--reps 5] [--steps 1000]
+    python benchmarks/throughput.py [--quick] [--reps 5] [--steps 1000] [--rounds 3]
 """
 
 import argparse
 import json
 import os
 import platform
+import subprocess
+import sys
 import time
 
 import numba
@@ -67,23 +77,105 @@ def sheared(system, prep_steps, skin=None):
     return sim
 
 
+def cpu_ticks():
+    """(stolen, all) CPU ticks of this machine so far (/proc/stat), or None off Linux."""
+    try:
+        with open("/proc/stat") as f:
+            ticks = [int(v) for v in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    # user nice system idle iowait irq softirq steal [guest guest_nice, already in user]
+    return ticks[7] if len(ticks) > 7 else 0, sum(ticks[:8])
+
+
+class Steal:
+    """Percentage of the machine's CPU time stolen by the hypervisor over the timed spans."""
+
+    def __init__(self):
+        self.stolen = self.total = 0
+
+    def __enter__(self):
+        self._t0 = cpu_ticks()
+        return self
+
+    def __exit__(self, *exc):
+        t1 = cpu_ticks()
+        if self._t0 and t1:
+            self.stolen += t1[0] - self._t0[0]
+            self.total += t1[1] - self._t0[1]
+
+    @property
+    def percent(self):
+        return 100.0 * self.stolen / self.total if self.total else float("nan")
+
+
 def time_runs(sims, steps, reps, threads=(1, 2)):
-    """Best particle-steps/s of each (label, sim) at each thread count, interleaved."""
+    """Best particle-steps/s of each (label, sim) at each thread count, interleaved; the
+    fraction of steps rebuilding the list; the steal percentage over the timings."""
     best = {(lab, t): 0.0 for lab, _ in sims for t in threads}
     rebuilt = {lab: [0, 0] for lab, _ in sims}
+    steal = Steal()
     for _ in range(reps):
         for t in threads:
             numba.set_num_threads(t)
             for lab, sim in sims:
                 b0 = sim.rebuilds
-                t0 = time.perf_counter()
-                sim.run(steps)
-                wall = time.perf_counter() - t0
+                with steal:
+                    t0 = time.perf_counter()
+                    sim.run(steps)
+                    wall = time.perf_counter() - t0
                 best[lab, t] = max(best[lab, t], steps * sim.system.N / wall)
                 rebuilt[lab][0] += sim.rebuilds - b0
                 rebuilt[lab][1] += steps
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    return best, {lab: r / n for lab, (r, n) in rebuilt.items()}
+    return best, {lab: r / n for lab, (r, n) in rebuilt.items()}, steal.percent
+
+
+def worker(threads, start_at, reps, steps, prep_steps):
+    """One process of the two-core comparison: the target scene, sheared, then reps timings
+    of steps Heun steps from the wall-clock time start_at on. Prints one JSON line."""
+    numba.set_num_threads(threads)
+    system = System(shapes.cross(4.0, beta=0.5), MONO, N=512, phi=0.75)
+    sim = sheared(system, prep_steps)
+    sim.run(steps)
+    while time.time() < start_at:
+        time.sleep(0.001)
+    rates = []
+    with Steal() as steal:
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            sim.run(steps)
+            rates.append(steps * system.N / (time.perf_counter() - t0))
+    print(json.dumps({"rates": rates, "steal_percent": steal.percent}))
+
+
+# the process layouts of the two-core comparison: numba threads of each process
+LAYOUTS = {"one process, 1 thread": (1,), "two processes, 1 thread each": (1, 1),
+           "one process, 2 threads": (2,)}
+
+
+def two_cores(rounds, reps, steps, prep_steps):
+    """Median particle-steps/s of each layout (summed over its processes), alternated round by
+    round; every process starts timing at the same moment (after its preparation)."""
+    rates = {k: [] for k in LAYOUTS}
+    steal = {k: [] for k in LAYOUTS}
+    for _ in range(rounds):
+        for name, layout in LAYOUTS.items():
+            start_at = time.time() + 15.0  # preparation and kernel load take a few seconds
+            procs = [subprocess.Popen(
+                [sys.executable, os.path.abspath(__file__), "--worker", str(t), str(start_at),
+                 str(reps), str(steps), str(prep_steps)], stdout=subprocess.PIPE, text=True)
+                for t in layout]
+            outs = [json.loads(p.communicate()[0].strip().splitlines()[-1]) for p in procs]
+            if any(p.returncode for p in procs):
+                raise RuntimeError(f"a worker of {name!r} failed")
+            rates[name].append(sum(float(np.median(o["rates"])) for o in outs))
+            steal[name].append(max(o["steal_percent"] for o in outs))
+    alone = float(np.median(rates["one process, 1 thread"]))
+    return [{"layout": name, "processes": len(layout), "threads_each": layout[0],
+             "particle_steps_per_s": float(np.median(rates[name])),
+             "per_round": rates[name], "over_one_thread": float(np.median(rates[name])) / alone,
+             "steal_percent": float(np.nanmax(steal[name]))} for name, layout in LAYOUTS.items()]
 
 
 def kernel_rates(sim, calls, reps):
@@ -116,8 +208,15 @@ def main():
     ap.add_argument("--quick", action="store_true", help="short preparation and timing")
     ap.add_argument("--reps", type=int, default=None)
     ap.add_argument("--steps", type=int, default=None)
+    ap.add_argument("--rounds", type=int, default=None,
+                    help="rounds of the two-core comparison (0: skip it)")
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
+    ap.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)  # a process of two_cores
     args = ap.parse_args()
+    if args.worker:
+        t, start_at, reps, steps, prep = args.worker
+        worker(int(t), float(start_at), int(reps), int(steps), int(prep))
+        return
     prep_steps = 1000 if args.quick else 5000
     steps = args.steps or (200 if args.quick else 1000)
     reps = args.reps or (3 if args.quick else 5)
@@ -126,14 +225,14 @@ def main():
     for name, shape, mixture, phi in SCENES:
         system = System(shape(), mixture, N=N, phi=phi)
         sim = sheared(system, prep_steps)
-        best, reb = time_runs([("x", sim)], steps, reps)
+        best, reb, stolen = time_runs([("x", sim)], steps, reps)
         r1, r2 = best["x", 1], best["x", 2]
         rows.append({"scene": name, "phi": phi, "N": N, "kernel": ["general", "disk"][sim._kind],
                      "particle_steps_per_s_1": r1, "particle_steps_per_s_2": r2,
                      "force_evals_per_s_1": 2 * r1 / N, "force_evals_per_s_2": 2 * r2 / N,
-                     "speedup_2": r2 / r1, "rebuild_fraction": reb["x"]})
+                     "speedup_2": r2 / r1, "rebuild_fraction": reb["x"], "steal_percent": stolen})
         print(f"{name:24s} phi={phi:.2f}  1 thr {r1:.3g}  2 thr {r2:.3g}  x{r2 / r1:.2f}  "
-              f"rebuilds {100 * reb['x']:.2f} %", flush=True)
+              f"rebuilds {100 * reb['x']:.2f} %  steal {stolen:.1f} %", flush=True)
 
     # specialisation: the disk kernel against the general one, same scene, same run
     system = System(shapes.disk(), BIDISPERSE, N=N, phi=0.84)
@@ -141,7 +240,7 @@ def main():
     gen = Simulation(system, gamma_dot=1e-4, pos=spec.pos, step=spec.step_count)
     gen._kind = contacts.KIND_GENERAL
     gen.run(50)
-    best, _ = time_runs([("disk", spec), ("general", gen)], steps, reps)
+    best, _, _ = time_runs([("disk", spec), ("general", gen)], steps, reps)
     special = [{"scene": "disks, D 1:1.4", "phi": 0.84, "specialised": "disk",
                 "gain_1": best["disk", 1] / best["general", 1],
                 "gain_2": best["disk", 2] / best["general", 2],
@@ -167,12 +266,19 @@ def main():
         s = Simulation(system, gamma_dot=1e-4, pos=base.pos, step=base.step_count, skin=sk)
         s.run(50)
         sims.append((sk, s))
-    best, reb = time_runs(sims, steps, reps, threads=(1,))
+    best, reb, _ = time_runs(sims, steps, reps, threads=(1,))
     skin_rows = [{"skin": sk, "pairs": int(s._lists[0][-1]), "particle_steps_per_s_1": best[sk, 1],
                   "rebuild_fraction": reb[sk]} for sk, s in sims]
     for r in skin_rows:
         print(f"skin {r['skin']:.1f}: {r['pairs']} pairs, {r['particle_steps_per_s_1']:.3g}, "
               f"rebuilds {100 * r['rebuild_fraction']:.2f} %", flush=True)
+
+    # what two cores give: processes alternated round by round (module docstring)
+    rounds = 3 if args.rounds is None else args.rounds
+    cores = two_cores(rounds, 2 * reps, steps, prep_steps) if rounds > 0 else []
+    for r in cores:
+        print(f"{r['layout']:30s} {r['particle_steps_per_s']:.3g}  x{r['over_one_thread']:.2f}  "
+              f"steal up to {r['steal_percent']:.1f} %", flush=True)
 
     # compile times come from their own fresh-process benchmark; quoted here when it has run
     try:
@@ -183,7 +289,8 @@ def main():
     result = {"machine": machine(), "quick": args.quick, "steps": steps, "reps": reps,
               "compile": compile_times,
               "prep_steps": prep_steps, "default_skin": DEFAULT_SKIN, "targets": TARGETS,
-              "scenes": rows, "specialisations": special, "extras": extras, "skin": skin_rows}
+              "scenes": rows, "specialisations": special, "extras": extras, "skin": skin_rows,
+              "two_cores": {"rounds": rounds, "reps": 2 * reps, "layouts": cores}}
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "throughput.json"), "w") as f:
         json.dump(result, f, indent=1)
@@ -203,18 +310,35 @@ def markdown(res):
         "gamma_dot = 1e-4." + (" **Quick run.**" if res["quick"] else ""),
         "",
         "| scene | phi | kernel | particle-steps/s, 1 thread | 2 threads | 2/1 | "
-        "force evals/s, 1 thread | 2 threads | steps rebuilding the list |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "force evals/s, 1 thread | 2 threads | steps rebuilding the list | CPU stolen |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in res["scenes"]:
         lines.append(f"| {r['scene']} | {r['phi']:.2f} | {r['kernel']} | "
                      f"{r['particle_steps_per_s_1']:.3g} | {r['particle_steps_per_s_2']:.3g} | "
                      f"{r['speedup_2']:.2f} | {r['force_evals_per_s_1']:.0f} | "
-                     f"{r['force_evals_per_s_2']:.0f} | {100 * r['rebuild_fraction']:.2f} % |")
+                     f"{r['force_evals_per_s_2']:.0f} | {100 * r['rebuild_fraction']:.2f} % | "
+                     f"{r.get('steal_percent', float('nan')):.1f} % |")
     t = res["targets"]
     lines += ["", f"Targets (beta = 0.5, phi = 0.75): >= {t['1 thread']:.3g} (1 thread), "
-              f">= {t['2 threads']:.3g} (2 threads), 2/1 >= {t['speed-up']}.", "",
-              "## Specialised kernels (same scene, same run)", "",
+              f">= {t['2 threads']:.3g} (2 threads), 2/1 >= {t['speed-up']}. CPU stolen: the "
+              "share of the machine's CPU time that the hypervisor gave to other guests while "
+              "the row was timed (/proc/stat); an idle machine has 0.", ""]
+    tc = res.get("two_cores") or {}
+    if tc.get("layouts"):
+        lines += ["## What two cores give (beta = 0.5 crosses, phi = 0.75, N = 512)", "",
+                  f"Separate processes, each timing {tc['reps']} x {res['steps']} steps over the "
+                  f"same seconds; median per process, summed; the median over {tc['rounds']} "
+                  "alternated rounds. Two 1-thread processes are two independent copies of "
+                  "the work: the most two cores of this machine give, and what a sweep with "
+                  "two workers gets.", "",
+                  "| layout | particle-steps/s | over one 1-thread process | CPU stolen (worst "
+                  "round) |", "|---|---|---|---|"]
+        for r in tc["layouts"]:
+            lines.append(f"| {r['layout']} | {r['particle_steps_per_s']:.3g} | "
+                         f"{r['over_one_thread']:.2f} | {r['steal_percent']:.1f} % |")
+        lines.append("")
+    lines += ["## Specialised kernels (same scene, same run)", "",
               "| scene | kernel | specialised, 1 thread | general, 1 thread | gain, 1 thread | "
               "gain, 2 threads |", "|---|---|---|---|---|---|"]
     for r in res["specialisations"]:
