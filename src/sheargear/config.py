@@ -98,7 +98,7 @@ from .system import Species, System, species_counts
 
 __all__ = [
     "ConfigError", "RunConfig", "load_config", "parse_set_option", "stability_bound",
-    "min_particles", "Z_MAX", "REAL_AXIS_LIMIT", "TOP_KEYS",
+    "min_particles", "Z_MAX", "REAL_AXIS_LIMIT", "TOP_KEYS", "Loader", "read_yaml", "split_key",
 ]
 
 TOP_KEYS = ("shape", "mixture", "N", "phi", "gamma_dot", "strain", "time", "dt", "integrator",
@@ -167,11 +167,11 @@ class ConfigError(ValueError):
 # YAML
 # ----------------------------------------------------------------------------------------------
 
-class _Loader(yaml.SafeLoader):
+class Loader(yaml.SafeLoader):
     """SafeLoader that reads 1e-4 and 1.5e3 as floats (YAML 1.2) and refuses duplicate keys."""
 
 
-_Loader.add_implicit_resolver(
+Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^(?:[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+"
                r"|[-+]?\.[0-9_]+[eE][-+]?[0-9]+)$"),
@@ -196,7 +196,7 @@ def _construct_mapping(loader, node):
     return loader.construct_mapping(node, deep=True)
 
 
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
 def _yaml_problem(err: yaml.YAMLError) -> str:
@@ -210,7 +210,9 @@ def _yaml_problem(err: yaml.YAMLError) -> str:
     return text
 
 
-def _read_yaml(path: Path):
+def read_yaml(path: Path):
+    """The YAML document at path, read with Loader (run configs and sweep files alike); a
+    ConfigError naming <file> if it cannot be read or parsed."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -220,7 +222,7 @@ def _read_yaml(path: Path):
     except (OSError, UnicodeDecodeError) as err:
         raise ConfigError("<file>", str(path), f"cannot be read ({err})") from None
     try:
-        return yaml.load(text, Loader=_Loader)
+        return yaml.load(text, Loader=Loader)
     except yaml.YAMLError as err:
         raise ConfigError("<file>", str(path),
                           "is not valid YAML: " + _yaml_problem(err)) from None
@@ -235,7 +237,7 @@ _DOTTED = re.compile(rf"^{_NAME}(?:\[\d+\])*(?:\.{_NAME}(?:\[\d+\])*)*$")
 _DOTTED_HELP = "must be a dotted key such as shape.beta, checkpoint.minutes or mixture[1].D"
 
 
-def _split_key(dotted: str) -> list:
+def split_key(dotted: str) -> list:
     """'mixture[1].D' -> ['mixture', 1, 'D']; None if malformed."""
     if not isinstance(dotted, str) or not _DOTTED.match(dotted):
         return None
@@ -249,7 +251,7 @@ def _split_key(dotted: str) -> list:
 
 def _set_dotted(raw: dict, dotted: str, value) -> None:
     """Set raw[path] = value in place, creating missing mappings on the way."""
-    path = _split_key(dotted)
+    path = split_key(dotted)
     if path is None:
         raise ConfigError(dotted, value, _DOTTED_HELP)
     node = raw
@@ -292,10 +294,10 @@ def parse_set_option(text: str):
         raise ConfigError("--set", text, "must be KEY=VALUE, e.g. shape.beta=0.25")
     key, _, value_text = text.partition("=")
     key = key.strip()
-    if _split_key(key) is None:
+    if split_key(key) is None:
         raise ConfigError("--set", text, "KEY " + _DOTTED_HELP)
     try:
-        value = yaml.load(value_text, Loader=_Loader)
+        value = yaml.load(value_text, Loader=Loader)
     except yaml.YAMLError as err:
         raise ConfigError("--set", text, "VALUE is not valid YAML: " + _yaml_problem(err)) \
             from None
@@ -917,7 +919,7 @@ def load_config(source, overrides: Iterable = ()) -> RunConfig:
     if isinstance(source, RunConfig):
         raw = source.to_dict()
     elif isinstance(source, (str, Path)):
-        raw = _read_yaml(Path(source))
+        raw = read_yaml(Path(source))
     elif isinstance(source, Mapping):
         raw = copy.deepcopy(dict(source))
     else:  # _validate says what the top level must be

@@ -358,7 +358,7 @@ def load_sweep(source, *, output_dir=None, workers=None, threads_per_worker=None
     cfg = _config()
     if isinstance(source, (str, Path)):
         path = Path(source)
-        raw = cfg._read_yaml(path)
+        raw = cfg.read_yaml(path)
         here = path.resolve().parent
         sweep_path = str(path.resolve())
     else:
@@ -378,7 +378,7 @@ def load_sweep(source, *, output_dir=None, workers=None, threads_per_worker=None
         if not base_path.is_absolute():
             base_path = here / base_path
         base_file = str(base_path)
-        base = cfg._read_yaml(base_path)
+        base = cfg.read_yaml(base_path)
     if not isinstance(base, Mapping):
         raise _error("base", base, "must be a run config mapping or the path of a run config "
                                    "file")
@@ -389,7 +389,7 @@ def load_sweep(source, *, output_dir=None, workers=None, threads_per_worker=None
                                        "e.g. {phi: [0.70, 0.72]}")
     axes = []
     for key, spec in axes_raw.items():
-        path_ = cfg._split_key(key) if isinstance(key, str) else None
+        path_ = cfg.split_key(key) if isinstance(key, str) else None
         if path_ is None:
             raise _error(f"axes.{key}", spec, "must be a dotted config key such as phi or "
                                               "shape.beta")
@@ -422,7 +422,7 @@ def load_sweep(source, *, output_dir=None, workers=None, threads_per_worker=None
             raise _error("ladder", ladder, f"must be one of the axes ({', '.join(keys)})")
         moving = keys if combine == "zip" else [ladder]
         for k in moving:
-            top = cfg._split_key(k)[0]
+            top = cfg.split_key(k)[0]
             if top in LADDER_FIXED:
                 why = ("a handed-on state does not use the seed" if top == "seed" else
                        "a ladder hands positions on, which needs the same particles")
@@ -675,7 +675,7 @@ def read_manifest(output_dir):
     path = os.path.join(output_dir, MANIFEST)
     try:
         with open(path) as fh:
-            doc = yaml.load(fh, Loader=_config()._Loader)
+            doc = yaml.load(fh, Loader=_config().Loader)
     except FileNotFoundError:
         return None
     except (OSError, yaml.YAMLError):
