@@ -144,3 +144,21 @@ def test_same_result_on_one_and_two_threads(warm, kw, kind):
         assert res.returncode == 0, res.stderr
         out.append(res.stdout.split())
     assert out[0] == out[1]
+
+
+@pytest.mark.parametrize("kw", [{}, dict(integrator="adaptive", dt=0.3, tol=1e-3),
+                                dict(pair_kernel="unbranched")])
+def test_compile_changes_nothing_a_run_computes(warm, kw):
+    """Simulation.compile (the driver calls it before writing anything) takes no step: a run
+    after it gives the bits of the same run without it, and the step and force counts."""
+    plain, compiled = make_sim(N=40, phi=0.7, **kw), make_sim(N=40, phi=0.7, **kw)
+    before = compiled.pos.copy()
+    compiled.compile()
+    assert np.array_equal(compiled.pos, before) and compiled.step_count == 0
+    assert compiled.force_evaluations == 0
+    for sim in (plain, compiled):
+        sim.run(200)
+    assert np.array_equal(plain.pos, compiled.pos)
+    assert plain.step_count == compiled.step_count
+    assert plain.force_evaluations == compiled.force_evaluations
+    assert np.array_equal(plain.measure()["forces"], compiled.measure()["forces"])
