@@ -252,53 +252,55 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         return RunResult(INTERRUPTED, path, None, 0, 0.0, signal.SIGINT)
     finally:
         note.cancel()
-    if mode == "new":
-        tmp = f"{path}.creating"
-        try:
-            output.create(tmp, config.to_dict(), system, total)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
-
-    samples, snaps = [], []
-    t0 = time.monotonic()
-    last_ckpt_wall = t0
-    last_ckpt_step = sim.step_count
-    ckpt_seconds = 60.0 * config.checkpoint_minutes  # inf: never by wall time
-    step0 = sim.step_count
-    chunk = 64
-    bar = tqdm(total=total, initial=sim.step_count, unit="step", dynamic_ncols=True,
-               disable=quiet or not sys.stderr.isatty(), file=sys.stderr)
-
-    def record():
-        s = sim.step_count
-        if s % every_sample == 0:
-            row = sample(sim)
-            row["step"] = s
-            samples.append(row)
-        if every_snap and s % every_snap == 0:
-            snaps.append((s, sim.strain, sim.pos.copy()))
-
-    def commit():
-        nonlocal samples, snaps, last_ckpt_wall, last_ckpt_step
-        try:
-            output.commit(path, samples, snaps, sim.pos, sim.step_count, sim.rebuilds)
-        except BlockingIOError as e:
-            raise RunError(f"{e.strerror}; it keeps its last checkpoint (continue with "
-                           "--resume)") from None
-        samples, snaps = [], []
-        last_ckpt_wall = time.monotonic()
-        last_ckpt_step = sim.step_count
-
-    if ck is None:
-        # the first checkpoint holds the step-0 sample and snapshot: a checkpoint at step s
-        # then always holds those of steps 0..s, so a resume never records one twice or never
-        record()
-        commit()
-
-    status, caught = COMPLETE, None
+    # from here on SIGINT and SIGTERM are flags that the loop checks (the kernels are compiled:
+    # no step is long), so the file is never left half-made
     with _Signals() as sigs:
+        if mode == "new":
+            tmp = f"{path}.creating"
+            try:
+                output.create(tmp, config.to_dict(), system, total)
+                os.replace(tmp, path)
+            finally:
+                if os.path.exists(tmp):
+                    os.remove(tmp)
+
+        samples, snaps = [], []
+        t0 = time.monotonic()
+        last_ckpt_wall = t0
+        last_ckpt_step = sim.step_count
+        ckpt_seconds = 60.0 * config.checkpoint_minutes  # inf: never by wall time
+        step0 = sim.step_count
+        chunk = 64
+        bar = tqdm(total=total, initial=sim.step_count, unit="step", dynamic_ncols=True,
+                   disable=quiet or not sys.stderr.isatty(), file=sys.stderr)
+
+        def record():
+            s = sim.step_count
+            if s % every_sample == 0:
+                row = sample(sim)
+                row["step"] = s
+                samples.append(row)
+            if every_snap and s % every_snap == 0:
+                snaps.append((s, sim.strain, sim.pos.copy()))
+
+        def commit():
+            nonlocal samples, snaps, last_ckpt_wall, last_ckpt_step
+            try:
+                output.commit(path, samples, snaps, sim.pos, sim.step_count, sim.rebuilds)
+            except BlockingIOError as e:
+                raise RunError(f"{e.strerror}; it keeps its last checkpoint (continue with "
+                               "--resume)") from None
+            samples, snaps = [], []
+            last_ckpt_wall = time.monotonic()
+            last_ckpt_step = sim.step_count
+
+        if ck is None:
+            # the first checkpoint holds the step-0 sample and snapshot: a checkpoint at step s
+            # then always holds those of steps 0..s, so a resume never records one twice or never
+            record()
+            commit()
+
+        status, caught = COMPLETE, None
         try:
             while sim.step_count < total:
                 s = sim.step_count
