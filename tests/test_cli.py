@@ -258,6 +258,27 @@ def test_a_slow_start_says_that_it_compiles(warm, tmp_path, monkeypatch):
     assert res.exit_code == 0 and "compiling the kernels" not in res.output
 
 
+def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypatch):
+    """SIGINT that lands while the file is being made (after compilation) is a flag like any
+    later one: the run stops after its first chunk with a checkpoint, and resumes."""
+    from sheargear import driver
+    create = driver.output.create
+
+    def create_then_sigint(*args, **kw):
+        create(*args, **kw)
+        os.kill(os.getpid(), signal.SIGINT)
+    monkeypatch.setattr(driver.output, "create", create_then_sigint)
+    cfg = write_config(tmp_path)
+    res = cli("run", cfg, "-q")
+    assert res.exit_code == 130, res.output
+    path = tmp_path / "run.h5"
+    assert output.read_attrs(path)["status"] == "interrupted"
+    assert 0 < output.read_checkpoint(path)["step"] < 1000   # TINY: 1000 steps
+    monkeypatch.setattr(driver.output, "create", create)
+    assert cli("run", cfg, "-q", "--resume").exit_code == 0
+    assert output.read_attrs(path)["status"] == "complete"
+
+
 def test_ctrl_c_during_a_first_compile_stops_at_once(tmp_path):
     """A real first run (empty kernel cache): SIGINT while it compiles ends it within seconds,
     exit 130, no output file (it would otherwise compile on for about a minute)."""
