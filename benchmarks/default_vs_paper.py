@@ -14,7 +14,7 @@ own standard error. Force evaluations are the engine's count (Simulation.force_e
 Runs one (scene, seed) per worker process, 1 thread each.
 Writes benchmarks/results/default_vs_paper.json and .md.
 
-    python benchmarks/default_vs_paper.py [--seeds 8] [--strain 2] [--gamma-dot 1e-4]
+    python benchmarks/default_vs_paper.py [--seeds 16] [--strain 2] [--gamma-dot 1e-4]   # 34 min on 2 cores
 """
 
 import argparse
@@ -112,7 +112,7 @@ def markdown(report):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seeds", type=int, default=8)
+    ap.add_argument("--seeds", type=int, default=16)
     ap.add_argument("--strain", type=float, default=2.0)
     ap.add_argument("--gamma-dot", type=float, default=1e-4)
     ap.add_argument("--N", type=int, default=256)
