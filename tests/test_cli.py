@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import h5py
@@ -286,7 +287,12 @@ def test_ctrl_c_during_a_first_compile_stops_at_once(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONUNBUFFERED="1")
     proc = subprocess.Popen([sys.executable, "-m", "sheargear.cli", "run", str(cfg)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    line = proc.stderr.readline()   # the note, COMPILE_NOTE_S into the compilation
+    guard = threading.Timer(300.0, proc.kill)   # a process that never speaks fails, not hangs
+    guard.start()
+    try:
+        line = proc.stderr.readline()   # the note, COMPILE_NOTE_S into the compilation
+    finally:
+        guard.cancel()
     assert "compiling the kernels" in line, line
     proc.send_signal(signal.SIGINT)
     t0 = time.monotonic()
