@@ -340,3 +340,26 @@ def test_jamming_command_on_a_synthetic_table(tmp_path):
     assert float(est["phi_1"]) == pytest.approx(0.72)
     assert float(est["phi_2"]) == pytest.approx(0.75)
     assert float(est["phi_J"]) == pytest.approx(0.735)
+
+
+@pytest.mark.parametrize("integrator", ["heun", "adaptive"])
+def test_the_run_reports_integration_steps_not_clock_ticks(warm, tmp_path, integrator):
+    """An adaptive run's clock counts ticks of dt_max / TICKS: the steps it reports (and the
+    rate from them) are its integration steps, each between one tick and dt_max long."""
+    import re
+
+    from sheargear.adaptive import TICKS
+    cfg = write_config(tmp_path, integrator=integrator, dt=0.3 if integrator == "adaptive" else 0.02)
+    res = cli("run", cfg)
+    assert res.exit_code == 0, res.output
+    m = re.search(r"^(\d+) steps(?: \(adaptive; (\d+) ticks of dt_max/(\d+)\))? in ", res.output,
+                  re.M)
+    assert m, res.output
+    steps = int(m.group(1))
+    if integrator == "heun":
+        assert steps == 1000 and m.group(2) is None   # TINY: strain 0.2 = 1000 steps of 0.02
+    else:
+        ticks = int(m.group(2))
+        assert int(m.group(3)) == TICKS
+        assert ticks == round(0.2 / (0.01 * 0.3 / TICKS))   # the clock covers the strain
+        assert ticks / TICKS <= steps < ticks

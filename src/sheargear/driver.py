@@ -49,7 +49,7 @@ class RunResult:
     status: str            # COMPLETE or INTERRUPTED
     path: str
     summary: dict | None
-    steps: int
+    steps: int             # integration steps this call took (adaptive: accepted steps)
     wall: float
     signal: int | None = None
 
@@ -269,7 +269,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         last_ckpt_wall = t0
         last_ckpt_step = sim.step_count
         ckpt_seconds = 60.0 * config.checkpoint_minutes  # inf: never by wall time
-        step0 = sim.step_count
+        step0, taken0 = sim.step_count, sim.steps_taken
         chunk = 64
         bar = tqdm(total=total, initial=sim.step_count, unit="step", dynamic_ncols=True,
                    disable=quiet or not sys.stderr.isatty(), file=sys.stderr)
@@ -338,7 +338,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         name = signal.Signals(caught).name
         log(f"{name}: stopped at step {sim.step_count} (strain {sim.strain:.6g}); "
             f"checkpoint written to {path}; continue with --resume")
-        return RunResult(INTERRUPTED, path, None, sim.step_count - step0, wall, caught)
+        return RunResult(INTERRUPTED, path, None, sim.steps_taken - taken0, wall, caught)
     ts = output.read_timeseries(path)
     cfg = config.to_dict()
     transient = config.transient if config.gamma_dot > 0 else 0.0
@@ -346,10 +346,12 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     row["wall_seconds"] = wall
     output.set_status(path, COMPLETE, {k: v for k, v in row.items() if v is not None})
     write_csv([row], summary_path(path))
+    done = sim.steps_taken - taken0
     if not quiet:
-        done = sim.step_count - step0
-        log(f"{done} steps in {wall:.1f} s ({done * system.N / max(wall, 1e-9):.3g} "
+        how = (f" (adaptive; {sim.step_count - step0} ticks of dt_max/{sim.dt_max / sim.dt:.0f})"
+               if sim.adaptive else "")
+        log(f"{done} steps{how} in {wall:.1f} s ({done * system.N / max(wall, 1e-9):.3g} "
             f"particle-steps/s); neighbour-list builds: {sim.rebuilds}")
         print(format_table(row))
         print(f"wrote {path} and {summary_path(path)}")
-    return RunResult(COMPLETE, path, row, sim.step_count - step0, wall)
+    return RunResult(COMPLETE, path, row, done, wall)

@@ -201,6 +201,15 @@ class Simulation:
         return int(self._actl[1])
 
     @property
+    def steps_taken(self):
+        """Integration steps so far in this object: accepted adaptive steps (each costs two force
+        evaluations, a rejected try one: force_evaluations = 2 steps + rejected_steps), or the
+        fixed-step scheme's steps. For adaptive runs step_count is the clock, in ticks."""
+        if self.adaptive:
+            return (self.force_evaluations - self.rejected_steps) // 2
+        return self.force_evaluations // (2 if self._code == dynamics.HEUN else 1)
+
+    @property
     def rejected_steps(self):
         """Adaptive steps rejected and retried shorter."""
         return int(self._actl[2])
