@@ -113,12 +113,14 @@ added, removed or reordered), is refused with exit code 2 and one line naming wh
 
 Dry run. ``sheargear sweep sweep.yaml --dry-run`` prints the table of points, their files,
 what a run would do with each (new, skip, resume, rerun, or changed: refused without
---force), the particle-steps, and a wall time estimated from a short calibration run of the
-first point in this process (``--calibration-steps``, 0 to skip) at threads_per_worker
-threads: particle-steps to run / (particle-steps per second x workers), or the longest ladder
-if that takes longer. The
-calibration runs from the random initial state, whose contact count differs from the steady
-state's, and the first point stands for all: treat the estimate as a factor-of-two guide.
+--force), the particle-steps (N times the point's clock: its steps, or for the adaptive
+scheme its ticks of dt_max / 4096), and a wall time estimated from a short calibration run of
+the first point in this process (``--calibration-steps`` integration steps, 0 to skip) at
+threads_per_worker threads: particle-steps to run / (particle-steps per second x workers), or
+the longest ladder if that takes longer, the calibration's rate counted in the same clock.
+The calibration runs from the random initial state, whose contact count differs from the
+steady state's (and whose adaptive steps are shorter: the estimate errs long for adaptive
+points), and the first point stands for all: treat the estimate as a factor-of-two guide.
 
 Exit codes: 0 every point is done, 1 some point failed, 2 a bad sweep file or a refused
 change (one line naming the key), 130 stopped by Ctrl-C, 143 stopped by SIGTERM.
@@ -1449,9 +1451,14 @@ def _duration(seconds):
 
 
 def calibrate(cfg, steps=300, threads=1):
-    """Particle-steps per second of cfg's system at `threads` numba threads: a warm-up call
-    (compilation or cache load), then `steps` timed Heun steps from the random placement."""
+    """(particle clock units per second, particle-steps per second) of cfg's system at
+    `threads` numba threads: a warm-up call (compilation or cache load), then `steps` timed
+    integration steps from the random placement. The clock unit is a step for fixed-step
+    schemes and a tick (dt_max / adaptive.TICKS) for the adaptive one, whose steps grow from
+    dt_max / 16 and cover many ticks each: the first rate is what a point's clock (its
+    n_steps) costs, the second what its steps do."""
     import numba
+    from .adaptive import TICKS
     from .simulation import Simulation
     before = numba.get_num_threads()
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
@@ -1460,9 +1467,16 @@ def calibrate(cfg, steps=300, threads=1):
                          integrator=cfg.integrator, seed=cfg.seed, skin=cfg.skin,
                          pair_kernel=cfg.pair_kernel)
         sim.run(5)
+        clock0, steps0 = sim.step_count, sim.steps_taken
         tic = time.perf_counter()
-        sim.run(steps)
-        return cfg.N * steps / max(time.perf_counter() - tic, 1e-9)
+        if sim.adaptive:
+            while sim.steps_taken - steps0 < steps:
+                sim.run(TICKS)   # at most dt_max of clock: a step or more per call
+        else:
+            sim.run(steps)
+        wall = max(time.perf_counter() - tic, 1e-9)
+        return (cfg.N * (sim.step_count - clock0) / wall,
+                cfg.N * (sim.steps_taken - steps0) / wall)
     finally:
         numba.set_num_threads(before)
 
@@ -1522,13 +1536,14 @@ def dry_run(sw: Sweep, *, force=False, calibration_steps=300, scheduler=None,
     first = next((p for p in points if p.config is not None), None)
     if calibration_steps > 0 and first is not None and to_run > 0:
         try:
-            rate = calibrate(first.config, calibration_steps, sw.threads_per_worker)
+            rate, step_rate = calibrate(first.config, calibration_steps,
+                                        sw.threads_per_worker)
         except Exception as e:  # noqa: BLE001 - no estimate, but the table stands
             echo(f"calibration failed ({type(e).__name__}: {e}); no wall time estimate")
         else:
             wall = max(to_run / (rate * workers), max(chain_cost.values()) / rate)
             echo(f"calibration: {calibration_steps} steps of {first.name} (N = {first.config.N}) "
-                 f"at {sw.threads_per_worker} thread(s): {rate:.3g} particle-steps/s")
+                 f"at {sw.threads_per_worker} thread(s): {step_rate:.3g} particle-steps/s")
             echo(f"estimated wall time: {_duration(wall)} on {where}")
     if refusal:
         echo(f"error: {refusal}")
