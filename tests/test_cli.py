@@ -18,6 +18,7 @@ from conftest import wait_for_checkpoint
 
 from sheargear import output
 from sheargear.cli import main
+from sheargear.config import load_config
 from sheargear.observables import SAMPLE_FIELDS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -259,9 +260,12 @@ def test_a_slow_start_says_that_it_compiles(warm, tmp_path, monkeypatch):
     assert res.exit_code == 0 and "compiling the kernels" not in res.output
 
 
-def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypatch):
+@pytest.mark.parametrize("integrator,clock", [("heun", "step"), ("adaptive", "tick")])
+def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypatch,
+                                                         integrator, clock):
     """SIGINT that lands while the file is being made (after compilation) is a flag like any
-    later one: the run stops after its first chunk with a checkpoint, and resumes."""
+    later one: the run stops after its first chunk with a checkpoint, and resumes. The message
+    names the run's clock (an adaptive run counts ticks of dt_max / TICKS, not steps)."""
     from sheargear import driver
     create = driver.output.create
 
@@ -269,12 +273,13 @@ def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypa
         create(*args, **kw)
         os.kill(os.getpid(), signal.SIGINT)
     monkeypatch.setattr(driver.output, "create", create_then_sigint)
-    cfg = write_config(tmp_path)
+    cfg = write_config(tmp_path, integrator=integrator, dt=0.3 if integrator == "adaptive" else 0.02)
     res = cli("run", cfg, "-q")
     assert res.exit_code == 130, res.output
+    assert f"SIGINT: stopped at {clock} " in res.output
     path = tmp_path / "run.h5"
     assert output.read_attrs(path)["status"] == "interrupted"
-    assert 0 < output.read_checkpoint(path)["step"] < 1000   # TINY: 1000 steps
+    assert 0 < output.read_checkpoint(path)["step"] < load_config(str(cfg)).n_steps
     monkeypatch.setattr(driver.output, "create", create)
     assert cli("run", cfg, "-q", "--resume").exit_code == 0
     assert output.read_attrs(path)["status"] == "complete"

@@ -168,6 +168,11 @@ def _start_state(pos, system):
     return pos
 
 
+def _clock(sim):
+    """The unit of the run's clock (step_count): an adaptive run counts ticks of dt_max / TICKS."""
+    return "tick" if sim.adaptive else "step"
+
+
 class _Signals:
     """Turn SIGINT/SIGTERM into a flag the loop checks between chunks."""
 
@@ -238,7 +243,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         if mode == "resume":
             if not output.is_writable(path):
                 output.repair(path)
-            log(f"resuming {path} at step {sim.step_count} (strain {sim.strain:.6g})")
+            log(f"resuming {path} at {_clock(sim)} {sim.step_count} (strain {sim.strain:.6g})")
     except PlacementError as e:
         raise ConfigError("phi", config.phi, f"must be low enough to place the particles at "
                           f"random without crossing spines ({e.reason}); lower it") from None
@@ -271,7 +276,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         ckpt_seconds = 60.0 * config.checkpoint_minutes  # inf: never by wall time
         step0, taken0 = sim.step_count, sim.steps_taken
         chunk = 64
-        bar = tqdm(total=total, initial=sim.step_count, unit="step", dynamic_ncols=True,
+        bar = tqdm(total=total, initial=sim.step_count, unit=_clock(sim), dynamic_ncols=True,
                    disable=quiet or not sys.stderr.isatty(), file=sys.stderr)
 
         def record():
@@ -336,7 +341,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     if status == INTERRUPTED:
         output.set_status(path, INTERRUPTED)
         name = signal.Signals(caught).name
-        log(f"{name}: stopped at step {sim.step_count} (strain {sim.strain:.6g}); "
+        log(f"{name}: stopped at {_clock(sim)} {sim.step_count} (strain {sim.strain:.6g}); "
             f"checkpoint written to {path}; continue with --resume")
         return RunResult(INTERRUPTED, path, None, sim.steps_taken - taken0, wall, caught)
     ts = output.read_timeseries(path)
