@@ -14,7 +14,8 @@ own standard error. Force evaluations are the engine's count (Simulation.force_e
 Runs one (scene, seed) per worker process, 1 thread each.
 Writes benchmarks/results/default_vs_paper.json and .md.
 
-    python benchmarks/default_vs_paper.py [--seeds 16] [--strain 2] [--gamma-dot 1e-4]   # 34 min on 2 cores
+    # 34 min on 2 cores
+    python benchmarks/default_vs_paper.py [--seeds 16] [--strain 2] [--gamma-dot 1e-4]
 """
 
 import argparse

@@ -39,6 +39,12 @@ def write_config(tmp_path, name="tiny.yaml", **changes):
     return path
 
 
+def config_for(tmp_path, integrator):
+    """TINY with this integrator (the adaptive one with dt_max 0.3, below the crosses' bound)."""
+    return write_config(tmp_path, integrator=integrator,
+                        dt=0.3 if integrator == "adaptive" else 0.02)
+
+
 def cli(*args):
     return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
 
@@ -273,7 +279,7 @@ def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypa
         create(*args, **kw)
         os.kill(os.getpid(), signal.SIGINT)
     monkeypatch.setattr(driver.output, "create", create_then_sigint)
-    cfg = write_config(tmp_path, integrator=integrator, dt=0.3 if integrator == "adaptive" else 0.02)
+    cfg = config_for(tmp_path, integrator)
     res = cli("run", cfg, "-q")
     assert res.exit_code == 130, res.output
     assert f"SIGINT: stopped at {clock} " in res.output
@@ -354,7 +360,7 @@ def test_the_run_reports_integration_steps_not_clock_ticks(warm, tmp_path, integ
     import re
 
     from sheargear.adaptive import TICKS
-    cfg = write_config(tmp_path, integrator=integrator, dt=0.3 if integrator == "adaptive" else 0.02)
+    cfg = config_for(tmp_path, integrator)
     res = cli("run", cfg)
     assert res.exit_code == 0, res.output
     m = re.search(r"^(\d+) steps(?: \(adaptive; (\d+) ticks of dt_max/(\d+)\))? in ", res.output,

@@ -114,7 +114,7 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quie
         click.echo(f"no config given: running the embedded demo ({DEMO}) to {cfg.output}",
                    err=True)
     try:
-        result = run_config(cfg, resume=resume, force=force, quiet=quiet)
+        result = run_config(cfg, resume=resume, force=force, quiet=quiet, exit_at_start=True)
     except ConfigError as e:
         _fail(str(e))
     except RunError as e:

@@ -13,6 +13,7 @@ The run's clock is the integer step counter; strain = step gamma_dot dt exactly 
 For gamma_dot = 0 (pure relaxation) intervals are in time units instead of strain.
 """
 
+import contextlib
 import os
 import signal
 import sys
@@ -168,6 +169,37 @@ def _start_state(pos, system):
     return pos
 
 
+def _not_started(path):
+    return (f"SIGINT: stopped before the first step; {path} "
+            + ("unchanged" if os.path.exists(path) else "not created"))
+
+
+@contextlib.contextmanager
+def _exit_on_sigint(enabled, say):
+    """If enabled, SIGINT ends the process at once (after say(); exit 130) while this is open.
+    It wraps placement and compilation, when the driver has written nothing, so nothing is
+    lost. A KeyboardInterrupt instead is swallowed when it lands in one of llvmlite's ctypes
+    callbacks during compilation, which then goes on and fails later with a traceback (about one
+    Ctrl-C in two during a cold start). Numba writes its cache files whole (a temporary file,
+    then a rename), so the cache stays sound."""
+    def handle(signum, frame):
+        say()
+        sys.stderr.flush()
+        os._exit(128 + signum)
+    installed = False
+    if enabled:
+        try:
+            old = signal.signal(signal.SIGINT, handle)
+            installed = True
+        except ValueError:  # not the main thread: no signals arrive here
+            pass
+    try:
+        yield
+    finally:
+        if installed:
+            signal.signal(signal.SIGINT, old)
+
+
 def _clock(sim):
     """The unit of the run's clock (step_count): an adaptive run counts ticks of dt_max / TICKS."""
     return "tick" if sim.adaptive else "step"
@@ -196,13 +228,16 @@ class _Signals:
             signal.signal(sig, old)
 
 
-def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=None):
+def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=None,
+        exit_at_start=False):
     """Run the config's strain ramp to its output file; see the module docstring for the order.
 
     Raises ConfigError for anything wrong with the input or the output path (nothing written),
     RunError when the integration goes unstable (the file keeps its last checkpoint).
     initial_pos: (N, 3) [D, D, rad] state inside the box that a new run starts from at step 0
     instead of a random placement (sweep ladders); a resumed run continues its checkpoint.
+    exit_at_start: SIGINT before the first step ends the process (exit 130) instead of raising
+    KeyboardInterrupt (the command line; see _exit_on_sigint).
     """
     from tqdm import tqdm
 
@@ -232,15 +267,16 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     if not quiet:
         note.start()
     try:
-        if ck is None and initial_pos is not None:
-            sim = Simulation(system, pos=_start_state(initial_pos, system), step=0, **kw)
-        elif ck is None:
-            sim = Simulation(system, seed=config.seed, **kw)
-        else:
-            sim = Simulation(system, pos=ck["pos"], step=ck["step"], **kw)
-        sim.compile()
+        with _exit_on_sigint(exit_at_start, lambda: log(_not_started(path))):
+            if ck is None and initial_pos is not None:
+                sim = Simulation(system, pos=_start_state(initial_pos, system), step=0, **kw)
+            elif ck is None:
+                sim = Simulation(system, seed=config.seed, **kw)
+            else:
+                sim = Simulation(system, pos=ck["pos"], step=ck["step"], **kw)
+            sim.compile()
         note.cancel()
-        if mode == "resume":
+        if mode == "resume":   # the repair rewrites the file: after the window that exits
             if not output.is_writable(path):
                 output.repair(path)
             log(f"resuming {path} at {_clock(sim)} {sim.step_count} (strain {sim.strain:.6g})")
@@ -252,8 +288,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     except output.CorruptCheckpoint as e:
         raise ConfigError("output", path, f"corrupted checkpoint: {e}") from None
     except KeyboardInterrupt:
-        log(f"SIGINT: stopped before the first step; {path} "
-            + ("unchanged" if os.path.exists(path) else "not created"))
+        log(_not_started(path))
         return RunResult(INTERRUPTED, path, None, 0, 0.0, signal.SIGINT)
     finally:
         note.cancel()
