@@ -65,7 +65,7 @@ def stages(N):
         pos_c[:] = pos
         dynamics._stage_correct(pos_c, s.pdata, s.body, s.n_arms, pslot, nbr_start, rev_start,
                                 rk, gd, L, dt, sim.offset, vel, pred, world_c, u, motion, trig,
-                                dynamics.HEUN)
+                                dynamics.HEUN, vel)
 
     def build():
         neighbours.build(pos, world, s.body, s.n_arms, D, R, sim.skin, L, sim.offset, built)

@@ -68,7 +68,7 @@ def _stage(which, reps, pos, world, pos_c, world_c, body, pdata, n_arms, lists, 
             pos_c[:] = pos
             dynamics._stage_correct(pos_c, pdata, body, n_arms, pslot, nbr_start, rev_start,
                                     rev_k, gamma_dot, L, dt, offset, vel, pred, world_c, u,
-                                    motion, trig, np.int64(dynamics.HEUN))
+                                    motion, trig, np.int64(dynamics.HEUN), vel)
 
 
 def timed(f, threads):

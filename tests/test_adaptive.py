@@ -49,6 +49,22 @@ def test_error_falls_with_tolerance_and_matches_heun(dense_state, norm):
     assert evals[0] < evals[1] < evals[2]
 
 
+def test_an_accepted_step_of_dt_max_is_the_heun_step(dense_state):
+    # the embedded pair's solution is the Heun step, whose velocities at the predictor the
+    # corrector takes from the error stage: bit for bit the Heun scheme at dt = dt_max (the
+    # clocks agree exactly: dt_max is a whole power-of-two multiple of a tick)
+    system, pos = dense_state
+    dt = 0.02
+    heun = Simulation(system, gamma_dot=1e-2, dt=dt, pos=pos)
+    ada = Simulation(system, gamma_dot=1e-2, dt=dt, integrator="adaptive", pos=pos, tol=1e9)
+    ada._actl[0] = adaptive.TICKS  # start at dt_max: never rejected, never grown beyond
+    heun.run(20)
+    ada.run(20 * adaptive.TICKS)
+    assert ada.steps_taken == 20 and ada.rejected_steps == 0
+    assert np.array_equal(ada.pos, heun.pos)
+    assert ada.strain == heun.strain
+
+
 def test_loose_tolerance_reaches_the_stability_limit_without_blowing_up(dense_state):
     system, pos = dense_state
     sim = Simulation(system, gamma_dot=1e-4, dt=0.5, integrator="adaptive", pos=pos, tol=1e-1)

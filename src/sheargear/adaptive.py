@@ -20,7 +20,7 @@ from numba import njit, prange
 from ._jit import JIT, PJIT
 from .box import box_strain
 from .contacts import KIND_LARGE, P_R, gather, orient_turned, pair_forces
-from .dynamics import (HEUN, OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct,
+from .dynamics import (ADAPTIVE, OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct,
                        _stage_predict, ensure_list, velocity)
 
 TICKS = 4096          # ticks per dt_max
@@ -40,19 +40,24 @@ SAFETY = 0.9
 GROW_MAX = 2.0
 SHRINK_MIN = 0.2
 # actl (3,) int64 carried between calls: [ticks per step now, force evaluations, rejected steps]
+ERR = 3               # column of the error in the (N, 4) scratch of _stage_error
 
 
 @njit(**PJIT)
 def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
                  trig, err):
-    """err_i = dt/2 max(|v2 - v1|, R_i |w2 - w1|): the Euler-Heun difference of particle i."""
+    """err (N, 4): the velocities v2, w2 at the predictor (for the corrector) and
+    err_i = dt/2 max(|v2 - v1|, R_i |w2 - w1|), the Euler-Heun difference of particle i."""
     for i in prange(pred.shape[0]):
         fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
         vx, vy, w = velocity(i, pred, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2], trig[i, 3])
+        err[i, 0] = vx
+        err[i, 1] = vy
+        err[i, 2] = w
         ex = vx - vel[i, 0]
         ey = vy - vel[i, 1]
         et = pdata[i, P_R] * abs(w - vel[i, 2])
-        err[i] = 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
+        err[i, ERR] = 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
 
 
 @njit(inline="always", **JIT)
@@ -60,7 +65,8 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
                       L, gamma_dot, tick, tol, skin, step, n_ticks, kind, norm):
     """Advance by exactly n_ticks ticks of adaptive Heun-Euler steps (see module docstring).
 
-    Arrays as in dynamics.advance; err (N,) scratch; actl (3,) the controller state;
+    Arrays as in dynamics.advance; err (N, 4) scratch (_stage_error); actl (3,) the controller
+    state;
     norm: a value of NORMS.
     Returns (status, ticks done).
     """
@@ -98,9 +104,9 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
         _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
                      trig, err)
         if norm == 0:
-            e = np.sqrt(np.mean(err * err)) / tol
+            e = np.sqrt(np.mean(err[:, ERR] * err[:, ERR])) / tol
         else:
-            e = err.max() / tol
+            e = err[:, ERR].max() / tol
         if not np.isfinite(e):
             ints[3] = _first_non_finite(pred)
             return UNSTABLE, done
@@ -111,7 +117,7 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             continue
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                        gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
-                       np.int64(HEUN))
+                       np.int64(ADAPTIVE), err)
         done += k
         have_v1 = False
         k_last = k

@@ -91,10 +91,16 @@ def motion_blocks(n):
 
 @njit(**PJIT)
 def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                   gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, integrator):
-    # integrator: EULER or HEUN (an int64 from every caller: see ensure_list)
+                   gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, integrator,
+                   v2):
+    # integrator (an int64 from every caller: see ensure_list): EULER; HEUN, whose velocities
+    # at the predictor come from the forces in pslot; or ADAPTIVE, the same step with those
+    # velocities already in v2[:, :3] (adaptive._stage_error needs them first; gathering
+    # them again took 5 of the corrector's 25 us at N = 512, ~4 % of an adaptive step).
+    # v2 is read only for ADAPTIVE.
     n = pos.shape[0]
     heun = integrator == HEUN
+    given = integrator == ADAPTIVE
     for blk in prange(motion.shape[0]):
         m_since = 0.0
         m_step = 0.0
@@ -102,10 +108,13 @@ def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
         who = blk * MOTION_BLOCK
         bad = 0.0
         for i in range(blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)):
-            if heun:
-                fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
-                vx, vy, w = velocity(i, pred, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2],
-                                     trig[i, 3])
+            if heun or given:
+                if given:
+                    vx, vy, w = v2[i, 0], v2[i, 1], v2[i, 2]
+                else:
+                    fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+                    vx, vy, w = velocity(i, pred, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2],
+                                         trig[i, 3])
                 dx = 0.5 * dt * (vel[i, 0] + vx)
                 dy = 0.5 * dt * (vel[i, 1] + vy)
                 dth = 0.5 * dt * (vel[i, 2] + w)
@@ -279,7 +288,7 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
             _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                        gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
-                       integrator)
+                       integrator, vel)
         if check_every > 0 and (s + 1) % check_every == 0:
             bad = _check(pos, motion, lim2)
             if bad >= 0:

@@ -107,7 +107,7 @@ class Simulation:
                       np.zeros((N, 3)), dynamics.motion_blocks(N), np.zeros((N, 4)))
         update_world(self.pos, system.body, system.n_arms, self.world, self._work[5])
         self._ints = np.array([-1, 0, 0, 0, 0], dtype=np.int64)
-        self._err = np.zeros(N)
+        self._err = np.zeros((N, 4))  # adaptive._stage_error
         # the pair kernel: disks get a specialised path (same results), large systems the
         # unbranched one (same to round-off; contacts.KIND_LARGE)
         self._kind = pair_kind(system.body, system.n_arms, pair_kernel or "auto")
