@@ -66,8 +66,7 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
     """Advance by exactly n_ticks ticks of adaptive Heun-Euler steps (see module docstring).
 
     Arrays as in dynamics.advance; err (N, 4) scratch (_stage_error); actl (3,) the controller
-    state;
-    norm: a value of NORMS.
+    state; norm: a value of NORMS.
     Returns (status, ticks done).
     """
     nbr_start, rev_start, rev_k = lists[0], lists[2], lists[3]
