@@ -140,6 +140,22 @@ def write_csv(rows, path):
     os.replace(tmp, path)
 
 
+# Notes longer than this are shortened in the printed table (a short run can give a note for
+# every observable, ~1500 characters); the summary file keeps them whole.
+NOTES_SHOWN = 240
+
+
+def short_notes(notes, limit=NOTES_SHOWN):
+    """The notes as the printed table shows them: whole if short, else the observables they
+    name ("name: why", joined by "; "), the first note, and where the rest are."""
+    if len(notes) <= limit:
+        return notes
+    named = [name for name, _ in COLUMNS if f"; {name}: " in "; " + notes]
+    first = notes.split("; ")[0]
+    return (f"errors unreliable for {', '.join(named)}; first: {first} (every note is in the "
+            "notes column of the summary file)")
+
+
 def format_table(row):
     """The summary as an aligned text table: observable, mean, error, meaning."""
     lines = [f"{'observable':<18} {'mean':>14} {'error':>12}  meaning"]
@@ -148,5 +164,5 @@ def format_table(row):
     lines.append(f"steady-state samples: {row['n_samples']}, correlation strain: "
                  f"{row['correlation_strain']:.3g}, errors reliable: {row['reliable']}")
     if row["notes"]:
-        lines.append(f"notes: {row['notes']}")
+        lines.append(f"notes: {short_notes(row['notes'])}")
     return "\n".join(lines)
