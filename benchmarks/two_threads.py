@@ -18,7 +18,7 @@ predictor, corrector): which part of the step loses the most. Reports, per kind,
 quartiles and best of the pairwise ratios and the share of windows at >= 1.7. Writes
 benchmarks/results/two_threads.json and two_threads.md.
 
-    python benchmarks/two_threads.py [--seconds 240]
+    python benchmarks/two_threads.py [--seconds 300]
 """
 
 import argparse
@@ -90,7 +90,7 @@ def summary(t1, t2, unit_1):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seconds", type=float, default=240.0,
+    ap.add_argument("--seconds", type=float, default=300.0,
                     help="time spent alternating windows (stages get a quarter more)")
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
     args = ap.parse_args()
