@@ -355,22 +355,25 @@ def test_jamming_command_on_a_synthetic_table(tmp_path):
 
 @pytest.mark.parametrize("integrator", ["heun", "adaptive"])
 def test_the_run_reports_integration_steps_not_clock_ticks(warm, tmp_path, integrator):
-    """An adaptive run's clock counts ticks of dt_max / TICKS: the steps it reports (and the
-    rate from them) are its integration steps, each between one tick and dt_max long."""
+    """An adaptive run's clock counts decimal ticks of strain (the largest 10^-p at most
+    gamma_dot dt_max / TICKS): the steps it reports (and the rate from them) are its
+    integration steps, each between one tick and dt_max long."""
     import re
 
     from sheargear.adaptive import TICKS
     cfg = config_for(tmp_path, integrator)
     res = cli("run", cfg)
     assert res.exit_code == 0, res.output
-    m = re.search(r"^(\d+) steps(?: \(adaptive; (\d+) ticks of dt_max/(\d+)\))? in ", res.output,
-                  re.M)
+    m = re.search(r"^(\d+) steps(?: \(adaptive; (\d+) ticks of (\S+) strain\))? in ",
+                  res.output, re.M)
     assert m, res.output
     steps = int(m.group(1))
     if integrator == "heun":
         assert steps == 1000 and m.group(2) is None   # TINY: strain 0.2 = 1000 steps of 0.02
     else:
-        ticks = int(m.group(2))
-        assert int(m.group(3)) == TICKS
-        assert ticks == round(0.2 / (0.01 * 0.3 / TICKS))   # the clock covers the strain
-        assert ticks / TICKS <= steps < ticks
+        ticks, tick = int(m.group(2)), float(m.group(3))
+        # gamma_dot dt_max / TICKS = 0.01 x 0.3 / 4096 = 7.3e-7: the tick is 1e-7 of strain
+        assert tick == 1e-7
+        assert ticks == round(0.2 / tick)   # the clock covers the strain
+        largest = int(0.3 // (tick / 0.01))  # dt_max in ticks (Simulation.max_ticks)
+        assert ticks / largest <= steps < ticks

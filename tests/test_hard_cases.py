@@ -19,6 +19,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from decimal import Decimal
 from fractions import Fraction
 
 import numba
@@ -33,7 +34,7 @@ from sheargear import box, driver, output, shapes
 from sheargear.cli import main
 from sheargear.config import load_config
 from sheargear.geometry import BRANCH_PARALLEL, segment_closest
-from sheargear.simulation import Simulation
+from sheargear.simulation import IntegratorState, Simulation
 from sheargear.system import Species, System
 
 MONO = (Species(),)
@@ -110,19 +111,28 @@ def final_sim(path):
                       step=ck["step"]), cfg
 
 
+def _decimal_grid(interval, n):
+    """0, interval, 2 interval, ... as the decimal numbers they are written as (0.012, not
+    0.012000000000000002), each rounded once to a float."""
+    return np.array([float(Decimal(repr(interval)) * k) for k in range(n)])
+
+
 def assert_run_file_sane(path):
     sim, cfg = final_sim(path)
     assert output.read_attrs(path)["status"] == "complete"
     assert sim.step_count == cfg.n_steps
     assert_sane(sim)
     ts = output.read_timeseries(path)
-    assert np.array_equal(ts["strain"], ts["step"] * cfg.gamma_dot * cfg.dt)
+    # samples and snapshots sit exactly at the strains asked for, stored as those decimals
+    if cfg.gamma_dot > 0:
+        assert np.array_equal(ts["strain"], _decimal_grid(cfg.sample_interval, len(ts["strain"])))
     for k in ("pxx", "pxy", "pyx", "pyy", "pressure", "energy", "Z"):
         assert np.all(np.isfinite(ts[k])), k
     snaps, strain, step = output.read_snapshots(path)
     assert np.all(np.isfinite(snaps))
     assert np.all(snaps[:, :, :2] >= 0) and np.all(snaps[:, :, :2] < sim.system.L)
-    assert np.array_equal(strain, step * cfg.gamma_dot * cfg.dt)
+    if cfg.gamma_dot > 0:
+        assert np.array_equal(strain, _decimal_grid(cfg.snapshot_interval, len(strain)))
     return sim, cfg, ts, snaps
 
 
@@ -546,8 +556,13 @@ def _committed_file(tmp_path):
     path = tmp_path / "run.h5"
     output.create(path, {"N": 4}, system, 10)
     pos = np.zeros((4, 3))
-    output.commit(path, [], [], pos, 0, 0)
+    output.commit(path, [], [], pos, _state(pos, 0), 0)
     return path, pos
+
+
+def _state(pos, step):
+    return IntegratorState(pos=pos, step=step, shown_step=step, controller=0,
+                           force_evaluations=0, rejected_steps=0)
 
 
 def _reader(path, how, hold):
@@ -570,7 +585,7 @@ def test_sheargear_readers_never_block_a_commit(tmp_path):
     path, pos = _committed_file(tmp_path)
     proc = _reader(path, "sheargear", 30)
     t = time.monotonic()
-    output.commit(path, [], [], pos + 1.0, 5, 0)
+    output.commit(path, [], [], pos + 1.0, _state(pos + 1.0, 5), 0)
     assert time.monotonic() - t < 10.0 and proc.poll() is None
     proc.kill()
     proc.wait()
@@ -583,7 +598,7 @@ def test_a_commit_waits_for_a_foreign_reader_to_release_the_file(tmp_path):
     proc = _reader(path, "plain", 1.0)
     with pytest.raises(BlockingIOError):
         h5py.File(path, "a", libver="latest").close()  # what an immediate open runs into
-    output.commit(path, [], [], pos + 1.0, 7, 0)
+    output.commit(path, [], [], pos + 1.0, _state(pos + 1.0, 7), 0)
     assert proc.wait() == 0
     assert output.read_checkpoint(path)["step"] == 7
 
@@ -593,7 +608,7 @@ def test_a_commit_gives_up_on_a_file_locked_for_good(tmp_path, monkeypatch):
     monkeypatch.setattr(output, "LOCK_WAIT", 0.3)
     proc = _reader(path, "plain", 30)
     with pytest.raises(BlockingIOError, match="locked by another program"):
-        output.commit(path, [], [], pos + 1.0, 9, 0)
+        output.commit(path, [], [], pos + 1.0, _state(pos + 1.0, 9), 0)
     proc.kill()
     proc.wait()
     assert output.read_checkpoint(path)["step"] == 0   # the committed state is untouched

@@ -8,10 +8,15 @@ root mean square) exceeds tol [D] is rejected and retried shorter; an
 accepted one sets the next step from (tol / err)^(1/2) (first-order estimate), growing at most
 2x per step and never beyond dt_max, the stability-bounded largest step.
 
-Time is counted in integer ticks of dt_max / TICKS, so that strain = ticks x gamma_dot x tick
-exactly and the Lees-Edwards offset comes from an integer counter as in the fixed-step
-schemes; steps are whole numbers of ticks, clipped so that runs land exactly on sample and
-checkpoint times.
+Time is counted in integer ticks, so that strain = ticks x gamma_dot x tick exactly and the
+Lees-Edwards offset comes from an integer counter as in the fixed-step schemes; steps are whole
+numbers of ticks, at most max_ticks (dt_max / tick; TICKS when the tick is dt_max / TICKS).
+
+Two ways to advance (`exact`): exactly by n ticks, the last step clipped to land on the end
+(what a state at a requested time needs), or only by whole steps of the controller's own
+choosing, stopping before the step that would pass the end. The second leaves the sequence of
+steps independent of where calls end: `Simulation` advances its trajectory that way and reaches
+a requested time by an exact branch from it, which the next call discards (simulation.py).
 """
 
 import numpy as np
@@ -23,7 +28,7 @@ from .contacts import KIND_LARGE, P_R, gather, orient_turned, pair_forces
 from .dynamics import (ADAPTIVE, OK, OVERFLOW, UNSTABLE, _first_non_finite, _stage_correct,
                        _stage_predict, ensure_list, velocity)
 
-TICKS = 4096          # ticks per dt_max
+TICKS = 4096          # ticks per dt_max when the caller does not choose the tick
 # [D] local error per step: with the max norm and dt_max at the stability bound, the
 # loosest tolerance that kept every steady-state observable of every scene of
 # benchmarks/speed_vs_error.py within error bars of the paper's Heun (README "Performance")
@@ -39,7 +44,8 @@ DEFAULT_NORM = "max"
 SAFETY = 0.9
 GROW_MAX = 2.0
 SHRINK_MIN = 0.2
-# actl (3,) int64 carried between calls: [ticks per step now, force evaluations, rejected steps]
+# actl (3,) int64 carried between calls: [ticks per step now, force evaluations, rejected steps];
+# actl[0] is the controller's state, part of the integrator's state (checkpointed with it)
 ERR = 3               # column of the error in the (N, 4) scratch of _stage_error
 
 
@@ -62,8 +68,11 @@ def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
 
 @njit(inline="always", **JIT)
 def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
-                      L, gamma_dot, tick, tol, skin, step, n_ticks, kind, norm):
-    """Advance by exactly n_ticks ticks of adaptive Heun-Euler steps (see module docstring).
+                      L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind,
+                      norm):
+    """Advance by adaptive Heun-Euler steps of at most max_ticks ticks (module docstring):
+    by exactly n_ticks ticks (exact != 0), or by the controller's whole steps as far as they
+    fit in n_ticks (exact == 0).
 
     Arrays as in dynamics.advance; err (N, 4) scratch (_stage_error); actl (3,) the controller
     state; norm: a value of NORMS.
@@ -79,7 +88,11 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
     have_v1 = False
     while done < n_ticks:
         now = step + done
-        k = min(actl[0], n_ticks - done, TICKS)
+        k = min(actl[0], max_ticks)
+        if k > n_ticks - done:
+            if exact == 0:
+                break
+            k = n_ticks - done
         if k < 1:
             k = 1
         offset = box_strain(now, spt) * L
@@ -123,7 +136,7 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
         fac = GROW_MAX if e == 0.0 else min(GROW_MAX, max(SHRINK_MIN, SAFETY / np.sqrt(e)))
         # a step clipped to land on an event does not shrink the controller's step
         if k == actl[0]:
-            actl[0] = min(TICKS, max(1, int(k * fac)))
+            actl[0] = min(max_ticks, max(1, int(k * fac)))
     bad = _first_non_finite(pos)
     if bad >= 0:
         ints[3] = bad
@@ -133,19 +146,22 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
 
 @njit(**JIT)
 def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
-                     L, gamma_dot, tick, tol, skin, step, n_ticks, kind, norm=0):
+                     L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind,
+                     norm=0):
     """_advance_adaptive with a branched pair kernel (kind: KIND_GENERAL or KIND_DISK)."""
     return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
-                             actl, L, gamma_dot, tick, tol, skin, step, n_ticks, kind, norm)
+                             actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks,
+                             exact, kind, norm)
 
 
 @njit(**JIT)
 def advance_adaptive_large(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
-                           actl, L, gamma_dot, tick, tol, skin, step, n_ticks, norm=0):
+                           actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact,
+                           norm=0):
     """_advance_adaptive with the large-system kernel (KIND_LARGE; dynamics.advance_large)."""
     return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
-                             actl, L, gamma_dot, tick, tol, skin, step, n_ticks, KIND_LARGE,
-                             norm)
+                             actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks,
+                             exact, KIND_LARGE, norm)
 
 
 @njit(**PJIT)

@@ -50,9 +50,15 @@ dt when γ̇ = 0; each is raised to one step if it would be shorter):
     snapshot_interval  total / 100
     checkpoint.strain  1.0 when shearing; total / 10 when relaxing
 
-Intervals are converted to whole steps by rounding to the nearest step (`RunConfig.steps`);
-the run has n_steps = ceil(total / one step) steps, with a relative tolerance of 1e-9 so that
-100 / (1e-4 × 0.02) = 49999999.99999999 gives 5e7 and not 5e7 + 1.
+The clock counts whole ticks. For euler and heun a tick is a step, γ̇ dt of strain; for the
+adaptive scheme it is 10^-p of strain (of time when γ̇ = 0), the largest such decimal quantum
+that is at most a 4096th of the largest step (`RunConfig.per_step`): any interval written with
+at most p decimals is a whole number of ticks, so samples and snapshots land exactly on the
+strains asked for. Intervals are converted to whole ticks by rounding to the nearest one
+(`RunConfig.steps`) and the run has n_steps = ceil(total / one tick) ticks, both computed with
+the decimal values of the keys (exact rational arithmetic: 100 / (1e-4 × 0.02) is 5e7, not
+49999999.99999999); the clock values stored with samples and snapshots are those decimals
+(`RunConfig.clock_at`).
 
 Validation
 ----------
@@ -78,6 +84,7 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+from fractions import Fraction
 import numbers
 import re
 from dataclasses import dataclass, fields
@@ -517,6 +524,25 @@ def _check_mixture(raw) -> tuple:
     return tuple(species)
 
 
+def _decimal(x) -> Fraction:
+    """The decimal a float was written as: its shortest round-tripping repr, exactly."""
+    return Fraction(repr(float(x)))
+
+
+def clock_quantum(gamma_dot: float, dt: float, integrator: str) -> Fraction:
+    """The clock's tick [clock] as an exact rational: gamma_dot dt (dt when gamma_dot = 0) for
+    fixed-step schemes; for the adaptive scheme (dt its largest step) the largest 10^-p, p an
+    integer, that is at most gamma_dot dt / adaptive.TICKS (dt / TICKS when gamma_dot = 0)."""
+    largest = _decimal(gamma_dot) * _decimal(dt) if gamma_dot > 0.0 else _decimal(dt)
+    if integrator != "adaptive":
+        return largest
+    bound = largest / TICKS
+    p = 0
+    while Fraction(1, 10**p) > bound:
+        p += 1
+    return Fraction(1, 10**p)
+
+
 def _check_interval(key, value, per_step, step_name, total, clock, extra=""):
     """A clock interval in [one step, total] (relative tolerance STEP_TOL)."""
     allowed = (f"must be a number between one step's {clock} ({step_name} = {per_step:.6g}) "
@@ -595,11 +621,10 @@ def _validate(raw) -> "RunConfig":
                           f"{_min_box(shape, mixture):.4g} D (twice the particle extent); "
                           f"use N >= {min_particles(shape, mixture, phi)} at phi = {phi:g}")
 
-    # the adaptive scheme counts its clock in ticks of dt / adaptive.TICKS (dt = largest step)
-    tick = dt / TICKS if integrator == "adaptive" else dt
-    per_step = gamma_dot * tick if shearing else tick
-    step_name = ("gamma_dot*dt" if shearing else "dt") + (
-        f"/{TICKS}, the adaptive tick" if integrator == "adaptive" else "")
+    # the adaptive scheme's clock counts decimal ticks below dt / adaptive.TICKS (clock_quantum)
+    per_step = float(clock_quantum(gamma_dot, dt, integrator))
+    step_name = ("the adaptive tick" if integrator == "adaptive" else
+                 "gamma_dot*dt" if shearing else "dt")
     if "transient" in raw:
         transient = _real("transient", raw["transient"], f"a number in [0, {total:g})")
         if not 0.0 <= transient < total:
@@ -775,24 +800,45 @@ class RunConfig:
         return self.strain if self.gamma_dot > 0.0 else self.time
 
     @property
+    def quantum(self) -> Fraction:
+        """Clock advance of one tick, exactly (clock_quantum): gamma_dot*dt (dt when
+        gamma_dot = 0) for the fixed-step schemes, a decimal 10^-p for the adaptive one."""
+        return clock_quantum(self.gamma_dot, self.dt, self.integrator)
+
+    @property
     def per_step(self) -> float:
-        """Clock advance of one step: gamma_dot*dt, or dt when gamma_dot = 0 (for the adaptive
-        scheme, a "step" is one tick of dt / adaptive.TICKS)."""
-        tick = self.dt / TICKS if self.integrator == "adaptive" else self.dt
-        return self.gamma_dot * tick if self.gamma_dot > 0.0 else tick
+        """Clock advance of one tick (a step of the fixed-step schemes) [clock]."""
+        return float(self.quantum)
+
+    @property
+    def tick(self) -> float:
+        """Time of one tick [t0]: dt for the fixed-step schemes, the adaptive clock's quantum
+        over gamma_dot (or the quantum itself when gamma_dot = 0)."""
+        if self.integrator != "adaptive":
+            return self.dt
+        q = self.quantum
+        return float(q / _decimal(self.gamma_dot)) if self.gamma_dot > 0.0 else float(q)
 
     def steps(self, amount: float) -> int:
-        """Whole steps nearest to `amount` [clock] (how every interval becomes a period)."""
-        return int(round(amount / self.per_step))
+        """Whole ticks nearest to `amount` [clock] (how every interval becomes a period),
+        from its decimal value (exact: 0.01 / 2e-6 is 5000)."""
+        return round(_decimal(amount) / self.quantum)
+
+    def clock_at(self, step: int) -> float:
+        """The clock [strain, or time] at tick `step`, from its exact decimal value (tick 5000
+        of 2e-6 is 0.01, not 0.010000000000000002)."""
+        return float(step * self.quantum)
 
     @property
     def n_steps(self) -> int:
-        """ceil(total / per_step), integers within a relative STEP_TOL taken as exact."""
-        ratio = self.total / self.per_step
+        """ceil(total / tick), from the decimal values; a ratio within a relative STEP_TOL of
+        an integer is that integer (a total computed in floating point, 10 * 0.01 * dt, misses
+        the multiple of the tick it was meant as by an ulp)."""
+        ratio = _decimal(self.total) / self.quantum
         nearest = round(ratio)
-        if abs(ratio - nearest) <= STEP_TOL * max(1.0, ratio):
-            return max(1, int(nearest))
-        return int(math.ceil(ratio))
+        if abs(ratio - nearest) <= STEP_TOL * max(1, nearest):
+            return max(1, nearest)
+        return max(1, math.ceil(ratio))
 
     @property
     def transient_steps(self) -> int:

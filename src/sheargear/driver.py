@@ -3,14 +3,17 @@
 `run(config)` compiles the kernels (or loads them from the cache) before it writes anything,
 then is a plain loop. In this order, until the planned number of steps is done:
   1. advance the simulation to the next event (sample, snapshot, checkpoint, end), in chunks
-     short enough for the progress bar and for signals to be seen (~0.25 s of work);
+     short enough for the progress bar and for signals to be seen (~0.25 s of work; where
+     chunks end never changes the trajectory, see Simulation.run);
   2. on a sample step, record observables.sample (which never changes the state);
   3. on a snapshot step, keep a copy of (x, y, theta);
   4. every checkpoint_strain of strain or checkpoint_minutes of wall time, and on SIGINT or
      SIGTERM, commit the buffered rows and the state to the file (output.commit);
   5. at the end, commit, summarise the steady state, mark the file complete, write the CSV.
-The run's clock is the integer step counter; strain = step gamma_dot dt exactly as the box uses.
-For gamma_dot = 0 (pure relaxation) intervals are in time units instead of strain.
+The run's clock is the integer tick counter (config.RunConfig.per_step); the strain (time for
+gamma_dot = 0, a pure relaxation) stored with each sample and snapshot is the exact decimal
+value of its tick (RunConfig.clock_at). A checkpoint holds the integrator's whole state
+(simulation.IntegratorState), so a resumed run goes on bit for bit as if never stopped.
 """
 
 import contextlib
@@ -149,6 +152,10 @@ def _checkpoint_to_resume(config, system, path):
         raise corrupted(f"positions outside the box [0, {system.L:.6g}]^2")
     if step > config.n_steps:
         raise corrupted(f"step {step} is beyond the run's {config.n_steps} steps")
+    largest = int(config.dt // config.tick)   # Simulation.max_ticks
+    if config.integrator == "adaptive" and not 1 <= ck["state"].controller <= largest:
+        raise corrupted(f"an adaptive step of {ck['state'].controller} ticks, outside "
+                        f"[1, {largest}]")
     # a checkpoint at step s holds every sample and snapshot of the steps 0..s
     snap = config.snapshot_steps
     expected = (step // config.sample_steps + 1, step // snap + 1 if snap else 0)
@@ -254,8 +261,9 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     total, every_sample = config.n_steps, config.sample_steps
     every_snap, every_ckpt = config.snapshot_steps, config.checkpoint_steps or total
     kw = dict(gamma_dot=config.gamma_dot, dt=config.dt, integrator=config.integrator,
-              skin=config.skin, tol=config.tol,
-              error_norm=config.error_norm, pair_kernel=config.pair_kernel)
+              skin=config.skin, tol=config.tol, error_norm=config.error_norm,
+              pair_kernel=config.pair_kernel,
+              tick=config.tick if config.integrator == "adaptive" else None)
     # read and checked before the file is touched (a repair below rewrites it)
     ck = _checkpoint_to_resume(config, system, path) if mode == "resume" else None
     # kernels compile (or load from the cache) here, before anything is written: Ctrl-C during
@@ -273,13 +281,19 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
             elif ck is None:
                 sim = Simulation(system, seed=config.seed, **kw)
             else:
-                sim = Simulation(system, pos=ck["pos"], step=ck["step"], **kw)
+                sim = Simulation(system, state=ck["state"], **kw)
             sim.compile()
         note.cancel()
         if mode == "resume":   # the repair rewrites the file: after the window that exits
             if not output.is_writable(path):
                 output.repair(path)
-            log(f"resuming {path} at {_clock(sim)} {sim.step_count} (strain {sim.strain:.6g})")
+            log(f"resuming {path} at {_clock(sim)} {sim.step_count} ({config.clock} "
+                f"{config.clock_at(sim.step_count):.6g})")
+            if not np.array_equal(sim.pos, ck["pos"]):
+                log(f"the resumed state differs from the checkpoint's by up to "
+                    f"{np.abs(sim.pos - ck['pos']).max():.3g} (another machine or numba "
+                    "version?): the run goes on from its stored trajectory, but no longer bit "
+                    "for bit as an uninterrupted run here")
     except PlacementError as e:
         raise ConfigError("phi", config.phi, f"must be low enough to place the particles at "
                           f"random without crossing spines ({e.reason}); lower it") from None
@@ -318,15 +332,17 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
             s = sim.step_count
             if s % every_sample == 0:
                 row = sample(sim)
+                row["strain"] = config.clock_at(s) if config.gamma_dot > 0 else 0.0
                 row["step"] = s
                 samples.append(row)
             if every_snap and s % every_snap == 0:
-                snaps.append((s, sim.strain, sim.pos.copy()))
+                snaps.append((s, config.clock_at(s) if config.gamma_dot > 0 else 0.0,
+                              sim.pos.copy()))
 
         def commit():
             nonlocal samples, snaps, last_ckpt_wall, last_ckpt_step
             try:
-                output.commit(path, samples, snaps, sim.pos, sim.step_count, sim.rebuilds)
+                output.commit(path, samples, snaps, sim.pos, sim.state(), sim.rebuilds)
             except BlockingIOError as e:
                 raise RunError(f"{e.strerror}; it keeps its last checkpoint (continue with "
                                "--resume)") from None
@@ -388,7 +404,8 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     write_csv([row], summary_path(path))
     done = sim.steps_taken - taken0
     if not quiet:
-        how = (f" (adaptive; {sim.step_count - step0} ticks of dt_max/{sim.dt_max / sim.dt:.0f})"
+        how = (f" (adaptive; {sim.step_count - step0} ticks of {config.per_step:g} "
+               f"{config.clock})"
                if sim.adaptive else "")
         log(f"{done} steps{how} in {wall:.1f} s ({done * system.N / max(wall, 1e-9):.3g} "
             f"particle-steps/s); neighbour-list builds: {sim.rebuilds}")

@@ -11,8 +11,12 @@ Layout (all datasets readable with plain h5py; units in each dataset's "units" a
     /timeseries/<field>  (n_samples,) one per observables.SAMPLE_FIELDS, plus step (int64)
     /snapshots/pos       (n_snapshots, N, 3) [D, D, rad] x, y in [0, L), theta in [-pi, pi)
     /snapshots/strain    (n_snapshots,), /snapshots/step (n_snapshots,) int64
-    /checkpoint/slot0|1  pos (N, 3), meta (4,) int64: step, n_samples, n_snapshots, rebuilds;
-                         Fletcher-32 checksummed, so a damaged checkpoint fails to read
+    /checkpoint/slot0|1  pos (N, 3) the state at the checkpoint's clock; base_pos (N, 3) and
+                         meta (8,) int64: step, n_samples, n_snapshots, rebuilds, base_step,
+                         controller, force_evaluations, rejected_steps: the integrator's state
+                         (simulation.IntegratorState; base_* is its trajectory, from which the
+                         adaptive scheme reached pos exactly); Fletcher-32 checksummed, so a
+                         damaged checkpoint fails to read
     /checkpoint/current  (1,) int64: the slot holding the last complete checkpoint (-1: none)
     /summary             attrs: steady-state means and errors (when status is complete)
     /analysis            written by `sheargear analyze`
@@ -54,6 +58,7 @@ UNITS = {
 }
 UNIT_SYSTEM = "lengths in D (small particle width), energies in k_e, times in t0 = D^2 k_d/k_e"
 CHUNK = 1024
+N_META = 8  # checkpoint meta entries (module docstring)
 LOCK_WAIT = 60.0  # [s] how long a transaction waits for another program to release the file
 
 
@@ -113,9 +118,10 @@ def create(path, config_dict, system, n_steps):
         for slot in ("slot0", "slot1"):
             # one checksummed chunk each: damaged bytes fail the read instead of resuming
             # from plausible garbage
-            ck.create_dataset(f"{slot}/pos", shape=(N, 3), dtype="f8", chunks=(N, 3),
-                              fletcher32=True)
-            ck.create_dataset(f"{slot}/meta", shape=(4,), dtype="i8", chunks=(4,),
+            for name in ("pos", "base_pos"):
+                ck.create_dataset(f"{slot}/{name}", shape=(N, 3), dtype="f8", chunks=(N, 3),
+                                  fletcher32=True)
+            ck.create_dataset(f"{slot}/meta", shape=(N_META,), dtype="i8", chunks=(N_META,),
                               fletcher32=True)
         ck.create_dataset("current", data=np.array([-1], dtype=np.int64))
         f.create_group("summary")
@@ -145,15 +151,16 @@ def _append(ds, n0, values):
         ds[n0:] = values
 
 
-def commit(path, samples, snapshots, pos, step, rebuilds):
+def commit(path, samples, snapshots, pos, state, rebuilds):
     """One checkpoint transaction: append samples (list of dicts) and snapshots (list of
-    (step, strain, pos)), then the state, then switch the checkpoint pointer."""
+    (step, strain, pos)), then the state (pos at state.shown_step, and the integrator's
+    simulation.IntegratorState), then switch the checkpoint pointer."""
     with open_for_writing(path) as f:
         f.swmr_mode = True
         ck = f["checkpoint"]
         cur = int(ck["current"][0])
         if cur >= 0:
-            _, n_s, n_p, _ = (int(v) for v in ck[f"slot{cur}/meta"][...])
+            n_s, n_p = (int(v) for v in ck[f"slot{cur}/meta"][1:3])
         else:
             n_s = n_p = 0
         ts = f["timeseries"]
@@ -169,8 +176,10 @@ def commit(path, samples, snapshots, pos, step, rebuilds):
             sn["pos"].resize(n_p, axis=0)
         new = 1 - cur if cur >= 0 else 0
         ck[f"slot{new}/pos"][...] = pos
+        ck[f"slot{new}/base_pos"][...] = state.pos
         ck[f"slot{new}/meta"][...] = np.array(
-            [step, n_s + len(samples), n_p + len(snapshots), rebuilds], dtype=np.int64)
+            [state.shown_step, n_s + len(samples), n_p + len(snapshots), rebuilds, state.step,
+             state.controller, state.force_evaluations, state.rejected_steps], dtype=np.int64)
         f.flush()
         ck["current"][0] = new
         f.flush()
@@ -192,30 +201,42 @@ def open_run(path):
 
 
 def read_checkpoint(path):
-    """{'pos', 'step', 'n_samples', 'n_snapshots', 'rebuilds'} of the last checkpoint, or None.
+    """The last checkpoint as a dict, or None: 'pos' (N, 3) the state at clock 'step',
+    'n_samples', 'n_snapshots' (rows it covers), 'rebuilds', and 'state', the
+    simulation.IntegratorState to continue from.
 
     Raises CorruptCheckpoint when the file or its checkpoint cannot be read.
     """
+    from .simulation import IntegratorState
     try:
         with open_run(path) as f:
             cur = int(f["checkpoint/current"][0])
             if cur < 0:
                 return None
-            pos = f[f"checkpoint/slot{cur}/pos"][...]
-            meta = f[f"checkpoint/slot{cur}/meta"][...]
+            slot = f[f"checkpoint/slot{cur}"]
+            if "base_pos" not in slot:
+                raise CorruptCheckpoint(
+                    f"{path}: its checkpoint is of an older sheargear (no integrator state), "
+                    "which cannot be continued exactly")
+            pos, base, meta = slot["pos"][...], slot["base_pos"][...], slot["meta"][...]
             stored = (f["timeseries/step"].shape[0], f["snapshots/step"].shape[0])
     except (OSError, RuntimeError, KeyError, ValueError) as e:
         raise CorruptCheckpoint(f"{path}: cannot read its checkpoint ({e})") from None
-    if pos.ndim != 2 or pos.shape[1:] != (3,) or meta.shape != (4,):
+    if (pos.ndim != 2 or pos.shape[1:] != (3,) or base.shape != pos.shape
+            or meta.shape != (N_META,)):
         raise CorruptCheckpoint(f"{path}: its checkpoint has datasets of the wrong shape")
-    step, n_s, n_p, rebuilds = (int(v) for v in meta)
-    if not np.all(np.isfinite(pos)) or min(step, n_s, n_p) < 0:
+    step, n_s, n_p, rebuilds, base_step, controller, evals, rejected = (int(v) for v in meta)
+    if (not (np.all(np.isfinite(pos)) and np.all(np.isfinite(base)))
+            or min(step, n_s, n_p, base_step, controller, evals, rejected) < 0
+            or base_step > step):
         raise CorruptCheckpoint(f"{path}: its checkpoint holds invalid values")
     if n_s > stored[0] or n_p > stored[1]:
         raise CorruptCheckpoint(f"{path}: its checkpoint counts {n_s} samples and {n_p} "
                                 f"snapshots, the file holds {stored[0]} and {stored[1]}")
+    state = IntegratorState(pos=base, step=base_step, shown_step=step, controller=controller,
+                            force_evaluations=evals, rejected_steps=rejected)
     return {"pos": pos, "step": step, "n_samples": n_s, "n_snapshots": n_p,
-            "rebuilds": rebuilds}
+            "rebuilds": rebuilds, "state": state}
 
 
 def read_attrs(path):

@@ -64,6 +64,37 @@ class Contacts:
         return len(self.i)
 
 
+@dataclass(frozen=True)
+class IntegratorState:
+    """Everything that decides how a Simulation goes on: a checkpoint holds it.
+
+    pos: (N, 3) [D, D, rad] the trajectory's state at clock `step`; shown_step: the clock of
+    the state the simulation shows, >= step (the adaptive scheme reaches a requested tick by a
+    branch off its trajectory, Simulation.run); controller: the adaptive controller's next
+    step [ticks] (0 for fixed-step schemes); force_evaluations, rejected_steps: the counters.
+    """
+
+    pos: np.ndarray
+    step: int
+    shown_step: int
+    controller: int
+    force_evaluations: int
+    rejected_steps: int
+
+
+@dataclass(frozen=True)
+class _Base:
+    """The trajectory's state kept while the shown state is a branch (Simulation._branch)."""
+
+    pos: np.ndarray
+    step: int
+    controller: int
+    u: np.ndarray
+    motion: np.ndarray
+    ints: np.ndarray
+    rebuilds: int
+
+
 def min_box_length(system):
     """Smallest L for which a particle cannot touch two images of another: 2 x 2 R_max."""
     return 4.0 * system.R_max
@@ -73,12 +104,15 @@ class Simulation:
     """A System stepped by Eqs. (13)-(14) under steady shear gamma_dot [1/t0]."""
 
     def __init__(self, system, gamma_dot, dt=0.02, integrator="heun", seed=None, pos=None,
-                 step=0, skin=None, tol=None, error_norm=None, pair_kernel=None):
+                 step=0, skin=None, tol=None, error_norm=None, pair_kernel=None, tick=None,
+                 state=None):
         """dt [t0] is the step, or for integrator="adaptive" the largest step, with time then
-        counted in ticks of dt / adaptive.TICKS (step counts and .dt are in ticks); tol [D] is
-        the adaptive scheme's local error tolerance (default adaptive.DEFAULT_TOL) and
-        error_norm the norm it applies to (a key of adaptive.NORMS, default "max");
-        pair_kernel one of contacts.PAIR_KERNELS (default "auto": by N)."""
+        counted in ticks (step counts and .dt are in ticks) of `tick` [t0] (default
+        dt / adaptive.TICKS); tol [D] is the adaptive scheme's local error tolerance (default
+        adaptive.DEFAULT_TOL) and error_norm the norm it applies to (a key of adaptive.NORMS,
+        default "max"); pair_kernel one of contacts.PAIR_KERNELS (default "auto": by N).
+        The state is a random placement from seed, or pos at clock `step`, or an
+        IntegratorState (from .state(), e.g. a checkpoint) to continue exactly where it was."""
         if system.L <= min_box_length(system):
             raise BoxTooSmall(f"box length L = {system.L:.4g} is not larger than twice the "
                               f"particle extent (4 R_max = {min_box_length(system):.4g})")
@@ -88,16 +122,33 @@ class Simulation:
         self._code = dynamics.INTEGRATORS[integrator]
         self.adaptive = self._code == dynamics.ADAPTIVE
         self.dt_max = float(dt)
-        self.dt = self.dt_max / adaptive.TICKS if self.adaptive else self.dt_max
+        if not self.adaptive:
+            self.dt = self.dt_max
+        elif tick is None:
+            self.dt = self.dt_max / adaptive.TICKS
+        else:
+            self.dt = float(tick)
+            if not 0.0 < self.dt <= self.dt_max:
+                raise ValueError(f"tick = {tick!r}: must be in (0, dt = {self.dt_max!r}]")
+        # the adaptive scheme's largest step in ticks
+        self.max_ticks = (adaptive.TICKS if tick is None else int(self.dt_max // self.dt)) \
+            if self.adaptive else 1
         self.tol = float(adaptive.DEFAULT_TOL if tol is None else tol)
         self.error_norm = adaptive.DEFAULT_NORM if error_norm is None else error_norm
         self._norm = adaptive.NORMS[self.error_norm]
         # adaptive controller state: ticks per step (start at dt_max / 16), force evaluations,
         # rejected steps; fixed-step schemes count their force evaluations in [1]
-        self._actl = np.array([adaptive.TICKS // 16, 0, 0], dtype=np.int64)
+        self._actl = np.array([max(1, self.max_ticks // 16), 0, 0], dtype=np.int64)
+        # the trajectory's own state while the shown one is an exact branch off it (run)
+        self._base = None
         free = 0.5 * system.L - 2.0 * system.R_max  # the list cut must stay below L/2
         self.skin = float(min(DEFAULT_SKIN if skin is None else skin, 0.999 * free))
         self.step_count = int(step)
+        if state is not None:
+            pos = state.pos
+            self.step_count = int(state.step)
+            if self.adaptive:
+                self._actl[0] = int(state.controller)
         if pos is None:
             pos = random_state(system, 0 if seed is None else seed, self.box_strain)
         self.pos = np.ascontiguousarray(pos, dtype=np.float64).copy()
@@ -112,6 +163,11 @@ class Simulation:
         # unbranched one (same to round-off; contacts.KIND_LARGE)
         self._kind = pair_kind(system.body, system.n_arms, pair_kernel or "auto")
         self._allocate(max(16, 4 * N), max(16, 8 * N))
+        if state is not None:
+            if state.shown_step > state.step:
+                self.run(state.shown_step - state.step)
+            self._actl[1] = state.force_evaluations
+            self._actl[2] = state.rejected_steps
 
     # -- buffers ---------------------------------------------------------------------------
     def _allocate(self, capacity, arm_capacity):
@@ -150,16 +206,40 @@ class Simulation:
 
     def set_positions(self, pos):
         """Replace the state (N, 3); the neighbour list is rebuilt at the next use."""
+        self._base = None
         self.pos[:] = pos
         update_world(self.pos, self.system.body, self.system.n_arms, self.world, self._work[5])
         self._ints[0] = -1
 
     # -- stepping --------------------------------------------------------------------------
     def run(self, n_steps, check_every=0):
-        """Advance n_steps steps. check_every > 0 checks for non-finite values that often."""
+        """Advance the clock by n_steps steps (ticks for the adaptive scheme). check_every > 0
+        checks for non-finite values that often (fixed-step schemes; the adaptive one checks
+        every step).
+
+        The trajectory does not depend on how a stretch of clock is cut into calls. The
+        adaptive scheme advances its trajectory only by the steps its controller chooses; where
+        a call ends between two of them, the state shown (pos, measure, ...) is reached by an
+        exact branch, steps clipped to land on the requested tick, which the next call
+        discards before it continues the trajectory. The branch costs a step or two per call.
+        """
+        if n_steps <= 0:
+            return
+        if not self.adaptive:
+            self._steps(n_steps, check_every, True)
+            return
+        target = self.step_count + int(n_steps)
+        self._rejoin()
+        self._steps(target - self.step_count, check_every, False)
+        if self.step_count < target:
+            self._branch(target - self.step_count, check_every)
+
+    def _steps(self, n_steps, check_every, exact):
+        """Step loop calls until n_steps are done (exact) or the next adaptive step would pass
+        them (not exact)."""
         done = 0
         while done < n_steps:
-            status, k = self._advance(n_steps - done, check_every)
+            status, k = self._advance(n_steps - done, check_every, exact)
             done += k
             self.step_count += k
             if not self.adaptive:
@@ -168,8 +248,48 @@ class Simulation:
                 self._grow()
             elif status == dynamics.UNSTABLE:
                 raise Unstable(self.step_count, self.strain, int(self._ints[3]))
+            elif not exact:
+                return
 
-    def _advance(self, n_steps, check_every):
+    def _branch(self, n_ticks, check_every):
+        """Leave the trajectory (kept in _base) for an exact advance by n_ticks."""
+        u, motion = self._work[3], self._work[4]
+        self._base = _Base(self.pos.copy(), self.step_count, int(self._actl[0]), u.copy(),
+                           motion.copy(), self._ints[:2].copy(), int(self._ints[2]))
+        self._steps(n_ticks, check_every, True)
+        self._actl[0] = self._base.controller
+
+    def _rejoin(self):
+        """Back from a branch to the trajectory's state; the neighbour list stays valid if it
+        was not rebuilt on the branch (its motion bookkeeping is restored), else it is
+        rebuilt at the next use."""
+        b = self._base
+        if b is None:
+            return
+        self._base = None
+        self.pos[:] = b.pos
+        self.step_count = b.step
+        self._actl[0] = b.controller
+        update_world(self.pos, self.system.body, self.system.n_arms, self.world, self._work[5])
+        if int(self._ints[2]) == b.rebuilds and self._ints[0] >= 0:
+            self._work[3][:] = b.u
+            self._work[4][:] = b.motion
+            self._ints[:2] = b.ints
+        else:
+            self._ints[0] = -1
+
+    def state(self):
+        """The IntegratorState from which Simulation(..., state=...) continues exactly as this
+        one would (a checkpoint holds it)."""
+        b = self._base
+        return IntegratorState(
+            pos=(self.pos if b is None else b.pos).copy(),
+            step=self.step_count if b is None else b.step,
+            shown_step=self.step_count,
+            controller=int(self._actl[0]) if self.adaptive else 0,
+            force_evaluations=self.force_evaluations, rejected_steps=self.rejected_steps)
+
+    def _advance(self, n_steps, check_every, exact=True):
         """One call of the step loop this simulation uses: (status, steps done)."""
         s = self.system
         # the large-system kernel has entries of its own (contacts.pair_forces)
@@ -177,7 +297,8 @@ class Simulation:
         if self.adaptive:
             args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
                     self._slots, self._work, self._err, self._ints, self._actl, s.L,
-                    self.gamma_dot, self.dt, self.tol, self.skin, self.step_count, n_steps)
+                    self.gamma_dot, self.dt, self.tol, self.skin, self.step_count, n_steps,
+                    self.max_ticks, int(exact))
             return (adaptive.advance_adaptive_large(*args, self._norm) if large else
                     adaptive.advance_adaptive(*args, self._kind, self._norm))
         args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
