@@ -48,7 +48,7 @@ def stages(N):
     rev_sorted = rev_k.copy()
     rev_sorted[:n_pairs] = np.sort(rev_k[:n_pairs])
     pslot = sim._slots[0].copy()
-    vel, pred, world_pred, u, motion, trig = (w.copy() for w in sim._work)
+    vel, pred, world_pred, u, motion, trig, turns = (w.copy() for w in sim._work)
     pos, world = sim.pos.copy(), sim.world.copy()
     pos_c, world_c = pos.copy(), world.copy()
     D, R = s.pdata[:, contacts.P_D].copy(), s.pdata[:, contacts.P_R].copy()
@@ -65,7 +65,7 @@ def stages(N):
         pos_c[:] = pos
         dynamics._stage_correct(pos_c, s.pdata, s.body, s.n_arms, pslot, nbr_start, rev_start,
                                 rk, gd, L, dt, sim.offset, vel, pred, world_c, u, motion, trig,
-                                dynamics.HEUN, vel)
+                                turns, dynamics.HEUN, vel)
 
     def build():
         neighbours.build(pos, world, s.body, s.n_arms, D, R, sim.skin, L, sim.offset, built)

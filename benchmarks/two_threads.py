@@ -56,7 +56,7 @@ def _regions(reps, n, out):
 
 @njit(cache=True)
 def _stage(which, reps, pos, world, pos_c, world_c, body, pdata, n_arms, lists, pslot, L,
-           offset, gamma_dot, dt, vel, pred, world_pred, u, motion, trig, kind):
+           offset, gamma_dot, dt, vel, pred, world_pred, u, motion, trig, turns, kind):
     nbr_start, rev_start, rev_k = lists[0], lists[2], lists[3]
     for _ in range(reps):
         if which == 0:
@@ -68,7 +68,7 @@ def _stage(which, reps, pos, world, pos_c, world_c, body, pdata, n_arms, lists, 
             pos_c[:] = pos
             dynamics._stage_correct(pos_c, pdata, body, n_arms, pslot, nbr_start, rev_start,
                                     rev_k, gamma_dot, L, dt, offset, vel, pred, world_c, u,
-                                    motion, trig, np.int64(dynamics.HEUN), vel)
+                                    motion, trig, turns, np.int64(dynamics.HEUN), vel)
 
 
 def timed(f, threads):
@@ -117,12 +117,13 @@ def main():
 
     s, L, dt, gd = system, system.L, sim.dt, sim.gamma_dot
     pslot = sim._slots[0].copy()
-    vel, pred, world_pred, u, motion, trig = (w.copy() for w in sim._work)
+    vel, pred, world_pred, u, motion, trig, turns = (w.copy() for w in sim._work)
     pos, world = sim.pos.copy(), sim.world.copy()
     pos_c, world_c = pos.copy(), world.copy()
     reps_stage = 1000
     stage_args = (pos, world, pos_c, world_c, s.body, s.pdata, s.n_arms, sim._lists, pslot, L,
-                  sim.offset, gd, dt, vel, pred, world_pred, u, motion, trig, np.int64(sim._kind))
+                  sim.offset, gd, dt, vel, pred, world_pred, u, motion, trig, turns,
+                  np.int64(sim._kind))
     stages = {name: (lambda w=w: _stage(w, reps_stage, *stage_args))
               for w, name in enumerate(("forces", "predictor", "corrector"))}
 

@@ -49,6 +49,22 @@ def test_isolated_particle_rotation_and_order(warm, shape_key):
         assert abs(S2) < 5e-3
 
 
+@pytest.mark.parametrize("shape_key", ["rod", "cross0.5"])
+def test_the_unwrapped_angle_counts_every_turn(warm, shape_key):
+    """Over n periods of the isolated rotation (theta -> theta - 2 pi each, Eq. (21)) the
+    unwrapped angle falls by 2 pi n, while theta itself comes back to where it was: the turns
+    removed by its wrap into [-pi, pi) are counted, one by one."""
+    sim, shape = isolated(shape_key)
+    root = np.sqrt(1 - shape.C ** 2)
+    n_turns = 3
+    n_steps = int(round(n_turns * 4 * np.pi / (sim.gamma_dot * root) / sim.dt))
+    start = sim.theta_unwrapped.copy()
+    sim.run(n_steps)
+    net = sim.theta_unwrapped - start
+    assert net[0] == pytest.approx(-2 * np.pi * n_turns, rel=1e-3)
+    assert sim.turns[0] == -n_turns and sim.pos[0, 2] == pytest.approx(0.3, abs=1e-2)
+
+
 def test_isolated_particle_never_touches_itself_through_the_boundary(warm):
     sim, _ = isolated("staple", gamma_dot=1.0, dt=0.05)
     sim.run(2000)  # strain 100, many offset flips

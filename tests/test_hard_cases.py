@@ -556,13 +556,16 @@ def _committed_file(tmp_path):
     path = tmp_path / "run.h5"
     output.create(path, {"N": 4}, system, 10)
     pos = np.zeros((4, 3))
-    output.commit(path, [], [], pos, _state(pos, 0), 0)
+    output.commit(path, [], [], pos, NO_TURNS, _state(pos, 0), 0)
     return path, pos
+
+
+NO_TURNS = np.zeros(4, np.int64)
 
 
 def _state(pos, step):
     return IntegratorState(pos=pos, step=step, shown_step=step, controller=0,
-                           force_evaluations=0, rejected_steps=0)
+                           force_evaluations=0, rejected_steps=0, turns=NO_TURNS)
 
 
 def _reader(path, how, hold):
@@ -585,7 +588,7 @@ def test_sheargear_readers_never_block_a_commit(tmp_path):
     path, pos = _committed_file(tmp_path)
     proc = _reader(path, "sheargear", 30)
     t = time.monotonic()
-    output.commit(path, [], [], pos + 1.0, _state(pos + 1.0, 5), 0)
+    output.commit(path, [], [], pos + 1.0, NO_TURNS, _state(pos + 1.0, 5), 0)
     assert time.monotonic() - t < 10.0 and proc.poll() is None
     proc.kill()
     proc.wait()
@@ -598,7 +601,7 @@ def test_a_commit_waits_for_a_foreign_reader_to_release_the_file(tmp_path):
     proc = _reader(path, "plain", 1.0)
     with pytest.raises(BlockingIOError):
         h5py.File(path, "a", libver="latest").close()  # what an immediate open runs into
-    output.commit(path, [], [], pos + 1.0, _state(pos + 1.0, 7), 0)
+    output.commit(path, [], [], pos + 1.0, NO_TURNS, _state(pos + 1.0, 7), 0)
     assert proc.wait() == 0
     assert output.read_checkpoint(path)["step"] == 7
 
@@ -608,7 +611,7 @@ def test_a_commit_gives_up_on_a_file_locked_for_good(tmp_path, monkeypatch):
     monkeypatch.setattr(output, "LOCK_WAIT", 0.3)
     proc = _reader(path, "plain", 30)
     with pytest.raises(BlockingIOError, match="locked by another program"):
-        output.commit(path, [], [], pos + 1.0, _state(pos + 1.0, 9), 0)
+        output.commit(path, [], [], pos + 1.0, NO_TURNS, _state(pos + 1.0, 9), 0)
     proc.kill()
     proc.wait()
     assert output.read_checkpoint(path)["step"] == 0   # the committed state is untouched

@@ -49,6 +49,7 @@ def synthetic_rows(shape_table=SYNTHETIC_SHAPES[:2], rates=(1e-5, 1e-4), n_phi=9
                     "pyy": p, "sigma_d": 0.3 * p, "mu": 0.1 + 0.3 * phi * shape.convexity,
                     "energy": 1e-3 * p, "Z": 6.0 * (phi / (phi_J + 0.01)) ** 3,
                     "rotation": 0.5 * math.sqrt(1 - C * C) + 0.1 * math.sin(4 * phi),
+                    "rotation_net": 0.5 * math.sqrt(1 - C * C) + 0.1 * math.sin(4 * phi),
                     "S2": 0.0 if C < 1e-9 else 0.3 + 0.3 * phi, "theta2": 0.2 * phi,
                     "S4": 0.05 + 0.1 * phi, "theta4": 0.1 * phi,
                 }

@@ -52,7 +52,7 @@ def test_one_long_call_equals_many_short_ones(warm, integrator):
     for k in np.diff(np.concatenate([[0], cuts, [n]])):
         many.run(int(k))
     assert many.step_count == one.step_count == n
-    assert np.array_equal(many.pos, one.pos)
+    assert np.array_equal(many.pos, one.pos) and np.array_equal(many.turns, one.turns)
     if integrator == "adaptive":
         assert one.rejected_steps > 0   # the controller was at work
     # and they go on together: the trajectory, the controller and the lists all agree

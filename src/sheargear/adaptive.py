@@ -80,7 +80,7 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
     """
     nbr_start, rev_start, rev_k = lists[0], lists[2], lists[3]
     pslot = slots[0]
-    vel, pred, world_pred, u, motion, trig = work
+    vel, pred, world_pred, u, motion, trig, turns = work
     R_max = pdata[:, P_R].max()
     spt = gamma_dot * tick
     done = 0
@@ -128,7 +128,7 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             actl[0] = max(1, int(k * fac))
             continue
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
+                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, turns,
                        np.int64(ADAPTIVE), err)
         done += k
         have_v1 = False

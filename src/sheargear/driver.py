@@ -289,7 +289,8 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
                 output.repair(path)
             log(f"resuming {path} at {_clock(sim)} {sim.step_count} ({config.clock} "
                 f"{config.clock_at(sim.step_count):.6g})")
-            if not np.array_equal(sim.pos, ck["pos"]):
+            if not (np.array_equal(sim.pos, ck["pos"])
+                    and np.array_equal(sim.turns, ck["turns"])):
                 log(f"the resumed state differs from the checkpoint's by up to "
                     f"{np.abs(sim.pos - ck['pos']).max():.3g} (another machine or numba "
                     "version?): the run goes on from its stored trajectory, but no longer bit "
@@ -342,7 +343,8 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         def commit():
             nonlocal samples, snaps, last_ckpt_wall, last_ckpt_step
             try:
-                output.commit(path, samples, snaps, sim.pos, sim.state(), sim.rebuilds)
+                output.commit(path, samples, snaps, sim.pos, sim.turns, sim.state(),
+                              sim.rebuilds)
             except BlockingIOError as e:
                 raise RunError(f"{e.strerror}; it keeps its last checkpoint (continue with "
                                "--resume)") from None

@@ -13,6 +13,8 @@ Each particle writes only its own rows, and each gathers its forces in a fixed o
 result is bit-identical for any number of threads.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit, prange
 
@@ -89,10 +91,31 @@ def motion_blocks(n):
     return np.zeros(((n + MOTION_BLOCK - 1) // MOTION_BLOCK, N_MOTION))
 
 
+class Work(NamedTuple):
+    """The step loop's scratch and bookkeeping arrays (float64 unless said), N particles of
+    at most A arms."""
+
+    vel: np.ndarray         # (N, 3) [D/t0, D/t0, 1/t0] velocities at the state
+    pred: np.ndarray        # (N, 3) [D, D, rad] the predictor state (not wrapped)
+    world_pred: np.ndarray  # (N, A, 4) [D] its arms
+    u: np.ndarray           # (N, 3) [D, D, rad] motion relative to the host flow since the
+                            # list build (neighbours.needs_rebuild)
+    motion: np.ndarray      # (n_blocks, N_MOTION) the corrector's per-block maxima
+    trig: np.ndarray        # (N, 4) cos, sin of theta at the state and at the predictor
+    turns: np.ndarray       # (N,) int64 whole turns the wrap of theta into [-pi, pi) removed:
+                            # theta + 2 pi turns is the unwrapped angle
+
+
+def make_work(N, A):
+    """Work for N particles of at most A arms (motion_blocks(N) blocks)."""
+    return Work(np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, A, 4)), np.zeros((N, 3)),
+                motion_blocks(N), np.zeros((N, 4)), np.zeros(N, np.int64))
+
+
 @njit(**PJIT)
 def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                   gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, integrator,
-                   v2):
+                   gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, turns,
+                   integrator, v2):
     # integrator (an int64 from every caller: see ensure_list): EULER; HEUN, whose velocities
     # at the predictor come from the forces in pslot; or ADAPTIVE, the same step with those
     # velocities already in v2[:, :3] (adaptive._stage_error needs them first; gathering
@@ -142,8 +165,11 @@ def _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                 who = i
             x, y = wrap(pos[i, 0] + dx, pos[i, 1] + dy, L, offset_new)
             th = pos[i, 2] + dth
-            # keep theta in [-pi, pi): cos/sin stay accurate over any number of turns
-            th -= 2.0 * np.pi * np.floor(th / (2.0 * np.pi) + 0.5)
+            # keep theta in [-pi, pi): cos/sin stay accurate over any number of turns; the
+            # turns removed are counted, so that the net rotation stays exact
+            n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
+            th -= 2.0 * np.pi * n_turn
+            turns[i] += np.int64(n_turn)
             if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(th)):
                 bad = 1.0
             pos[i, 0] = x
@@ -251,10 +277,7 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     arm_ab (cap_arms,), blk_k, blk_i (neighbours.block_capacity), arm_k (cap_arms,),
     pair_i (cap,)) int64, as in neighbours.
     slots: (pslot (cap, 4), pext (cap, 7)) float64.
-    work: (vel (N, 3), pred (N, 3), world_pred (N, A, 4), u (N, 3), motion (n_blocks, 5),
-    trig (N, 4)) float64; u is the displacement (x, y) relative to the host flow and the
-    rotation since the last build; motion the corrector's per-block maxima (MOTION_BLOCK,
-    motion_blocks); trig holds cos, sin of theta at the state (kept in step with pos by the
+    work: a Work; trig holds cos, sin of theta at the state (kept in step with pos by the
     caller: `contacts.update_world`) and at the predictor.
     ints (5,) int64 bookkeeping, updated in place: [n_pairs (-1: build at the next step),
     build_step, rebuilds, pairs needed on OVERFLOW or the bad particle on UNSTABLE, arm pairs
@@ -267,7 +290,7 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     """
     nbr_start, rev_start, rev_k = lists[0], lists[2], lists[3]
     pslot = slots[0]
-    vel, pred, world_pred, u, motion, trig = work
+    vel, pred, world_pred, u, motion, trig, turns = work
     strain_per_step = gamma_dot * dt
     heun = integrator == HEUN
     R_max = pdata[:, P_R].max()
@@ -287,7 +310,7 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
         else:
             _stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         _stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
+                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, turns,
                        integrator, vel)
         if check_every > 0 and (s + 1) % check_every == 0:
             bad = _check(pos, motion, lim2)

@@ -19,6 +19,9 @@ SAMPLE_FIELDS = (
     "theta_dot",     # (1/N) sum_i theta_dot_i / gamma_dot, Eq. (16) before the ensemble average
     "cos2", "sin2", "S2", "theta2",  # (1/N) sum cos 2 theta_i, sin ..., and this sample's S_2, theta_2
     "cos4", "sin4", "S4", "theta4",
+    "theta_unwrapped",  # (1/N) sum_i of theta_i without wraps [rad]: its change over a stretch
+                        # is the mean net rotation, whose rate gives Eq. (16) without the
+                        # elastic oscillations of theta_dot (summary: rotation_net)
 )
 
 
@@ -38,6 +41,7 @@ def sample(sim):
         "n_side": float(m["n_side"]),
         "Z": m["Z"],
         "theta_dot": float(m["theta_dot"].mean() / gd) if gd != 0 else float("nan"),
+        "theta_unwrapped": float(sim.theta_unwrapped.mean()),
     }
     for mm in (2, 4):
         c, s = order_moments(theta, mm)

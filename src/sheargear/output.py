@@ -11,7 +11,9 @@ Layout (all datasets readable with plain h5py; units in each dataset's "units" a
     /timeseries/<field>  (n_samples,) one per observables.SAMPLE_FIELDS, plus step (int64)
     /snapshots/pos       (n_snapshots, N, 3) [D, D, rad] x, y in [0, L), theta in [-pi, pi)
     /snapshots/strain    (n_snapshots,), /snapshots/step (n_snapshots,) int64
-    /checkpoint/slot0|1  pos (N, 3) the state at the checkpoint's clock; base_pos (N, 3) and
+    /checkpoint/slot0|1  pos (N, 3) the state at the checkpoint's clock, turns (N,) int64 its
+                         whole turns of theta (theta + 2 pi turns: unwrapped); base_pos,
+                         base_turns and
                          meta (8,) int64: step, n_samples, n_snapshots, rebuilds, base_step,
                          controller, force_evaluations, rejected_steps: the integrator's state
                          (simulation.IntegratorState; base_* is its trajectory, from which the
@@ -54,7 +56,7 @@ UNITS = {
     "pyy": "k_e/D^2", "pressure": "k_e/D^2", "energy": "k_e (per particle)",
     "n_contacts": "1", "n_side": "1", "Z": "1", "theta_dot": "1 (theta_dot / gamma_dot)",
     "cos2": "1", "sin2": "1", "S2": "1", "theta2": "rad", "cos4": "1", "sin4": "1",
-    "S4": "1", "theta4": "rad", "pos": "D, D, rad", "D": "D",
+    "S4": "1", "theta4": "rad", "theta_unwrapped": "rad", "pos": "D, D, rad", "D": "D",
 }
 UNIT_SYSTEM = "lengths in D (small particle width), energies in k_e, times in t0 = D^2 k_d/k_e"
 CHUNK = 1024
@@ -121,6 +123,9 @@ def create(path, config_dict, system, n_steps):
             for name in ("pos", "base_pos"):
                 ck.create_dataset(f"{slot}/{name}", shape=(N, 3), dtype="f8", chunks=(N, 3),
                                   fletcher32=True)
+            for name in ("turns", "base_turns"):
+                ck.create_dataset(f"{slot}/{name}", shape=(N,), dtype="i8", chunks=(N,),
+                                  fletcher32=True)
             ck.create_dataset(f"{slot}/meta", shape=(N_META,), dtype="i8", chunks=(N_META,),
                               fletcher32=True)
         ck.create_dataset("current", data=np.array([-1], dtype=np.int64))
@@ -151,10 +156,10 @@ def _append(ds, n0, values):
         ds[n0:] = values
 
 
-def commit(path, samples, snapshots, pos, state, rebuilds):
+def commit(path, samples, snapshots, pos, turns, state, rebuilds):
     """One checkpoint transaction: append samples (list of dicts) and snapshots (list of
-    (step, strain, pos)), then the state (pos at state.shown_step, and the integrator's
-    simulation.IntegratorState), then switch the checkpoint pointer."""
+    (step, strain, pos)), then the state (pos and turns (N,) at state.shown_step, and the
+    integrator's simulation.IntegratorState), then switch the checkpoint pointer."""
     with open_for_writing(path) as f:
         f.swmr_mode = True
         ck = f["checkpoint"]
@@ -177,6 +182,8 @@ def commit(path, samples, snapshots, pos, state, rebuilds):
         new = 1 - cur if cur >= 0 else 0
         ck[f"slot{new}/pos"][...] = pos
         ck[f"slot{new}/base_pos"][...] = state.pos
+        ck[f"slot{new}/turns"][...] = turns
+        ck[f"slot{new}/base_turns"][...] = state.turns
         ck[f"slot{new}/meta"][...] = np.array(
             [state.shown_step, n_s + len(samples), n_p + len(snapshots), rebuilds, state.step,
              state.controller, state.force_evaluations, state.rejected_steps], dtype=np.int64)
@@ -219,11 +226,13 @@ def read_checkpoint(path):
                     f"{path}: its checkpoint is of an older sheargear (no integrator state), "
                     "which cannot be continued exactly")
             pos, base, meta = slot["pos"][...], slot["base_pos"][...], slot["meta"][...]
+            turns, base_turns = slot["turns"][...], slot["base_turns"][...]
             stored = (f["timeseries/step"].shape[0], f["snapshots/step"].shape[0])
     except (OSError, RuntimeError, KeyError, ValueError) as e:
         raise CorruptCheckpoint(f"{path}: cannot read its checkpoint ({e})") from None
     if (pos.ndim != 2 or pos.shape[1:] != (3,) or base.shape != pos.shape
-            or meta.shape != (N_META,)):
+            or meta.shape != (N_META,) or turns.shape != pos.shape[:1]
+            or base_turns.shape != turns.shape):
         raise CorruptCheckpoint(f"{path}: its checkpoint has datasets of the wrong shape")
     step, n_s, n_p, rebuilds, base_step, controller, evals, rejected = (int(v) for v in meta)
     if (not (np.all(np.isfinite(pos)) and np.all(np.isfinite(base)))
@@ -234,8 +243,8 @@ def read_checkpoint(path):
         raise CorruptCheckpoint(f"{path}: its checkpoint counts {n_s} samples and {n_p} "
                                 f"snapshots, the file holds {stored[0]} and {stored[1]}")
     state = IntegratorState(pos=base, step=base_step, shown_step=step, controller=controller,
-                            force_evaluations=evals, rejected_steps=rejected)
-    return {"pos": pos, "step": step, "n_samples": n_s, "n_snapshots": n_p,
+                            force_evaluations=evals, rejected_steps=rejected, turns=base_turns)
+    return {"pos": pos, "turns": turns, "step": step, "n_samples": n_s, "n_snapshots": n_p,
             "rebuilds": rebuilds, "state": state}
 
 

@@ -80,6 +80,7 @@ class IntegratorState:
     controller: int
     force_evaluations: int
     rejected_steps: int
+    turns: np.ndarray = None   # (N,) int64 whole turns of theta (Simulation.theta_unwrapped)
 
 
 @dataclass(frozen=True)
@@ -87,6 +88,7 @@ class _Base:
     """The trajectory's state kept while the shown state is a branch (Simulation._branch)."""
 
     pos: np.ndarray
+    turns: np.ndarray
     step: int
     controller: int
     u: np.ndarray
@@ -144,8 +146,9 @@ class Simulation:
         free = 0.5 * system.L - 2.0 * system.R_max  # the list cut must stay below L/2
         self.skin = float(min(DEFAULT_SKIN if skin is None else skin, 0.999 * free))
         self.step_count = int(step)
+        turns = None
         if state is not None:
-            pos = state.pos
+            pos, turns = state.pos, state.turns
             self.step_count = int(state.step)
             if self.adaptive:
                 self._actl[0] = int(state.controller)
@@ -154,9 +157,10 @@ class Simulation:
         self.pos = np.ascontiguousarray(pos, dtype=np.float64).copy()
         N, A = system.body.shape[:2]
         self.world = np.zeros((N, A, 4))
-        self._work = (np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, A, 4)),
-                      np.zeros((N, 3)), dynamics.motion_blocks(N), np.zeros((N, 4)))
-        update_world(self.pos, system.body, system.n_arms, self.world, self._work[5])
+        self._work = dynamics.make_work(N, A)
+        if turns is not None:
+            self._work.turns[:] = turns
+        update_world(self.pos, system.body, system.n_arms, self.world, self._work.trig)
         self._ints = np.array([-1, 0, 0, 0, 0], dtype=np.int64)
         self._err = np.zeros((N, 4))  # adaptive._stage_error
         # the pair kernel: disks get a specialised path (same results), large systems the
@@ -204,11 +208,24 @@ class Simulation:
         """Neighbour-list builds so far."""
         return int(self._ints[2])
 
+    @property
+    def turns(self):
+        """(N,) int64: whole turns removed from theta by its wrap into [-pi, pi)."""
+        return self._work.turns
+
+    @property
+    def theta_unwrapped(self):
+        """(N,) [rad] each particle's angle without wraps: theta + 2 pi turns. Its change over
+        a stretch of run is the particle's net rotation, exactly."""
+        return self.pos[:, 2] + 2.0 * np.pi * self._work.turns
+
     def set_positions(self, pos):
-        """Replace the state (N, 3); the neighbour list is rebuilt at the next use."""
+        """Replace the state (N, 3); the neighbour list is rebuilt at the next use, the turn
+        counts restart at 0."""
         self._base = None
+        self._work.turns[:] = 0
         self.pos[:] = pos
-        update_world(self.pos, self.system.body, self.system.n_arms, self.world, self._work[5])
+        update_world(self.pos, self.system.body, self.system.n_arms, self.world, self._work.trig)
         self._ints[0] = -1
 
     # -- stepping --------------------------------------------------------------------------
@@ -253,9 +270,10 @@ class Simulation:
 
     def _branch(self, n_ticks, check_every):
         """Leave the trajectory (kept in _base) for an exact advance by n_ticks."""
-        u, motion = self._work[3], self._work[4]
-        self._base = _Base(self.pos.copy(), self.step_count, int(self._actl[0]), u.copy(),
-                           motion.copy(), self._ints[:2].copy(), int(self._ints[2]))
+        u, motion = self._work.u, self._work.motion
+        self._base = _Base(self.pos.copy(), self._work.turns.copy(), self.step_count,
+                           int(self._actl[0]), u.copy(), motion.copy(), self._ints[:2].copy(),
+                           int(self._ints[2]))
         self._steps(n_ticks, check_every, True)
         self._actl[0] = self._base.controller
 
@@ -268,12 +286,13 @@ class Simulation:
             return
         self._base = None
         self.pos[:] = b.pos
+        self._work.turns[:] = b.turns
         self.step_count = b.step
         self._actl[0] = b.controller
-        update_world(self.pos, self.system.body, self.system.n_arms, self.world, self._work[5])
+        update_world(self.pos, self.system.body, self.system.n_arms, self.world, self._work.trig)
         if int(self._ints[2]) == b.rebuilds and self._ints[0] >= 0:
-            self._work[3][:] = b.u
-            self._work[4][:] = b.motion
+            self._work.u[:] = b.u
+            self._work.motion[:] = b.motion
             self._ints[:2] = b.ints
         else:
             self._ints[0] = -1
@@ -287,7 +306,8 @@ class Simulation:
             step=self.step_count if b is None else b.step,
             shown_step=self.step_count,
             controller=int(self._actl[0]) if self.adaptive else 0,
-            force_evaluations=self.force_evaluations, rejected_steps=self.rejected_steps)
+            force_evaluations=self.force_evaluations, rejected_steps=self.rejected_steps,
+            turns=(self._work.turns if b is None else b.turns).copy())
 
     def _advance(self, n_steps, check_every, exact=True):
         """One call of the step loop this simulation uses: (status, steps done)."""
@@ -337,7 +357,7 @@ class Simulation:
 
     def _ensure_list(self):
         s = self.system
-        u, motion = self._work[3], self._work[4]
+        u, motion = self._work.u, self._work.motion
         while not dynamics.ensure_list(self.pos, self.world, s.body, s.pdata, s.n_arms,
                                        self._lists, u, motion, self._ints, s.L, self.offset,
                                        self.skin, self.step_count, self.gamma_dot * self.dt,
@@ -353,7 +373,7 @@ class Simulation:
         theta_dot = np.empty(s.N)
         tot = dynamics.measure(self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
                                self._slots, s.L, self.gamma_dot, self.offset, forces, theta_dot,
-                               self._work[5])
+                               self._work.trig)
         L2 = s.L * s.L
         P = np.array([[tot[1], tot[2]], [tot[3], tot[4]]]) / L2
         return {

@@ -29,6 +29,7 @@ COLUMNS = (
     ("energy", "elastic energy per particle [k_e]"),
     ("Z", "contacts per particle, side-to-side twice"),
     ("rotation", "-<theta_dot>/gamma_dot, Eq. (16)"),
+    ("rotation_net", "the same from net rotations (unwrapped angles)"),
     ("S2", "nematic order, Eq. (18)"),
     ("theta2", "nematic director, Eq. (19) [rad]"),
     ("S4", "tetratic order"),
@@ -116,6 +117,15 @@ def summarize(ts, config, transient):
         plain("rotation", -x["theta_dot"])
     else:
         row["rotation"] = row["rotation_err"] = float("nan")
+    if gd and "theta_unwrapped" in x:
+        # -<theta_dot>/gamma_dot as the rate of the mean net rotation: the sample-to-sample
+        # increments of the unwrapped mean angle per unit strain, whose mean over the window
+        # telescopes to -[Theta(end) - Theta(start)] / (strain span), and whose block means are
+        # the same over each block: the elastic oscillations of theta_dot, which average to
+        # nothing, drop out of the mean and of its error
+        plain("rotation_net", -np.diff(x["theta_unwrapped"]) / sample_strain)
+    else:
+        row["rotation_net"] = row["rotation_net_err"] = float("nan")
     for m in (2, 4):
         S, th = order_parameter_error(x[f"cos{m}"], x[f"sin{m}"], m)
         ok &= _put(row, f"S{m}", S.value, S.stderr, S.reliable, notes, S.note)
