@@ -175,6 +175,21 @@ def test_bad_config_value(tmp_path, changes, key, value, allowed):
     refuse(tmp_path, [write_config(tmp_path, **changes)], key, value, allowed)
 
 
+def test_alias_bomb_in_the_config(tmp_path):
+    # "billion laughs": 10 levels of 10 aliases, 10^10 leaves in < 1 kB of YAML; the error
+    # shows a bounded repr, which the whole repr (~70 GB) would never reach
+    nested = ["&a0 [" + ", ".join(["lol"] * 10) + "]"]
+    nested += [f"&a{k} [" + ", ".join([f"*a{k - 1}"] * 10) + "]" for k in range(1, 10)]
+    text = yaml.safe_dump(dict(TINY, output=str(tmp_path / "run.h5"), N=0)).replace(
+        "N: 0", "N: [" + ", ".join(nested) + "]")
+    path = _yaml_text(tmp_path, text)
+    assert path.stat().st_size < 1000
+    line = refuse(tmp_path, [path], "N", "[['lol', 'lol'", "must be an integer >= 1")
+    assert len(line) < 250
+    res = cli("validate", path)
+    assert res.exit_code == 2 and res.output.strip() == line
+
+
 @pytest.mark.parametrize("text, allowed", [
     pytest.param("shape: {name: cross, beta: 0.5\nN: 16\n", "is not valid YAML", id="syntax"),
     pytest.param("shape: {name: cross, beta: 0.5}\nN: 16\nN: 32\n", "duplicate key 'N'",

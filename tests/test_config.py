@@ -603,3 +603,28 @@ def test_bound_dominates_brute_force_eigenvalues(shape_key):
         worst = max(worst, np.linalg.eigvalsh(S).max())
     assert worst <= lam_bound * (1 + 1e-12)
     assert worst > 0.2 * lam_bound   # and it is not absurdly loose
+
+
+# ----------------------------------------------------------------------------------------------
+# A YAML alias bomb in the error path
+# ----------------------------------------------------------------------------------------------
+
+def alias_bomb(levels=10, width=10):
+    """YAML text whose N is a list of `levels` nested lists of `width` aliases each: the last
+    holds width^levels leaves (10^10: ~70 GB as a repr) in ~700 bytes of text."""
+    nested = ["&a0 [" + ", ".join(["lol"] * width) + "]"]
+    for k in range(1, levels):
+        nested.append(f"&a{k} [" + ", ".join([f"*a{k - 1}"] * width) + "]")
+    return ("shape: {name: cross, beta: 0.5}\nphi: 0.72\ngamma_dot: 1.0e-4\nstrain: 1.0\n"
+            "N: [" + ", ".join(nested) + "]\n")
+
+
+def test_alias_bomb_error_is_short(tmp_path):
+    path = tmp_path / "bomb.yaml"
+    path.write_text(alias_bomb())
+    assert path.stat().st_size < 1000
+    with pytest.raises(ConfigError) as err:
+        load_config(path)
+    message = str(err.value)
+    assert err.value.key == "N" and message.endswith(": must be an integer >= 1")
+    assert message.startswith("N = [['lol', 'lol'") and len(message) < 250

@@ -487,6 +487,35 @@ def test_allowed_degenerate_arms():
     custom([[0, 0, 0, 0], [5, 0, 5, 0]])
 
 
+def test_short_repr_is_repr_while_it_fits():
+    from types import MappingProxyType
+    values = [[], [0.5, 0.4], (2.0, 0.0, 0.0, 0.0), (1,), (), {}, {"a": [1, (2,)]}, set(),
+              {3}, frozenset(), frozenset({3}), MappingProxyType({"x": 1}), "ab'c", b"xy",
+              None, True, 1.5, float("nan"), 2**64, MISSING, [[0, 0, 1]]]
+    for value in values:
+        assert shapes.short_repr(value) == repr(value)
+    long = list(range(1000))
+    assert shapes.short_repr(long) == repr(long)[:157] + "..."
+    assert len(shapes.short_repr("x" * 10**6)) == shapes.REPR_LIMIT
+    # an integer whose repr would be long (and raises past 4300 digits) is named by its size
+    assert shapes.short_repr(10**5000) == "<an integer of 5001 digits>"
+    loop = []
+    loop.append(loop)
+    assert shapes.short_repr(loop).endswith("[[[...")
+
+
+def test_short_repr_of_an_alias_bomb_is_bounded():
+    # 10 levels of 10 references: 10^10 leaves, whose whole repr (~70 GB) could not be built
+    bomb = ["lol"] * 10
+    for _ in range(10):
+        bomb = [bomb] * 10
+    text = shapes.short_repr(bomb)
+    assert len(text) == shapes.REPR_LIMIT and text.startswith("[[[[[[[[[[['lol', 'lol'")
+    with pytest.raises(ShapeError) as info:
+        custom([[0, 0, 1, 0], bomb])
+    assert info.value.key == "arms[1]" and len(str(info.value)) < 400
+
+
 def test_build_shape_dispatch_and_defaults():
     assert build_shape("cross", beta=0.5) == cross(4.0, beta=0.5)
     assert build_shape("rod").params["alpha"] == 4.0  # the paper's α for every arm

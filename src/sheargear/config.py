@@ -60,6 +60,8 @@ Validation
 message is one line ``<key> = <value repr>: <what is allowed>`` with the dotted key of the
 offending entry (``shape.beta``, ``mixture[1].fraction``, ``checkpoint.minutes``; ``<file>``
 for a file that is missing or not YAML, ``<top level>`` when the document is not a mapping).
+The value is shown as a repr of at most 160 characters, built no further than that
+(shapes.short_repr): a YAML alias bomb costs nothing to report.
 Unknown keys at any level get the closest valid key as a suggestion. A RunConfig built
 directly (not through load_config) is not checked.
 
@@ -93,7 +95,7 @@ from . import dynamics, shapes
 from .adaptive import NORMS, TICKS
 from .contacts import PAIR_KERNELS
 from .box import box_length
-from .shapes import MISSING, Shape, ShapeError
+from .shapes import MISSING, Shape, ShapeError, short_repr
 from .system import Species, System, species_counts
 
 __all__ = [
@@ -141,12 +143,6 @@ DEFAULT_REAL_AXIS_LIMIT = 2.0
 # The error
 # ----------------------------------------------------------------------------------------------
 
-def _short_repr(value, limit=160) -> str:
-    text = repr(value)
-    text = " ".join(text.split())  # reprs of exotic objects may span lines
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 class ConfigError(ValueError):
     """A config entry that is not allowed.
 
@@ -160,7 +156,8 @@ class ConfigError(ValueError):
         self.key = str(key)
         self.value = value
         self.allowed = " ".join(str(allowed).split())
-        super().__init__(f"{self.key} = {_short_repr(value)}: {self.allowed}")
+        # short_repr: at most a few hundred characters of the value are ever built
+        super().__init__(f"{self.key} = {short_repr(value)}: {self.allowed}")
 
 
 # ----------------------------------------------------------------------------------------------
