@@ -166,13 +166,34 @@ CONFIG_CASES = [
     ("checkpoint-minutes-zero", {"checkpoint": {"minutes": 0}}, "checkpoint.minutes", "0",
      "a number > 0"),
     ("output-empty", {"output": " "}, "output", "' '", "a non-empty path"),
+    ("custom-arms-overlapping-collinear",
+     {"shape": {"name": "custom", "arms": [[0, 0, 2, 0], [1, 0, 3, 0]]}},
+     "shape.arms[1]", "(1.0, 0.0, 3.0, 0.0)",
+     ["must not overlap arms[0] along one line", "the single arm [0, 0, 3, 0]"]),
 ]
+
+# the cases whose refusal `sheargear validate` must repeat word for word
+VALIDATE_CASES = ("custom-arms-overlapping-collinear", "dt-above-stability-bound",
+                  "box-too-small")
 
 
 @pytest.mark.parametrize("changes, key, value, allowed",
                          [pytest.param(*c[1:], id=c[0]) for c in CONFIG_CASES])
 def test_bad_config_value(tmp_path, changes, key, value, allowed):
     refuse(tmp_path, [write_config(tmp_path, **changes)], key, value, allowed)
+
+
+@pytest.mark.parametrize("changes, key, value, allowed",
+                         [pytest.param(*c[1:], id=c[0]) for c in CONFIG_CASES
+                          if c[0] in VALIDATE_CASES])
+def test_validate_refuses_what_run_refuses(tmp_path, changes, key, value, allowed):
+    cfg = write_config(tmp_path, **changes)
+    line = refuse(tmp_path, [cfg], key, value, allowed)
+    before = snapshot(tmp_path)
+    res = cli("validate", cfg)
+    assert res.exit_code == 2, res.output
+    assert assert_one_line(res.output, key, value, allowed) == line
+    assert snapshot(tmp_path) == before
 
 
 def test_alias_bomb_in_the_config(tmp_path):

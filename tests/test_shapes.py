@@ -479,12 +479,35 @@ def test_error_message_format():
 
 
 def test_allowed_degenerate_arms():
-    # Overlapping but not contained arms, a disk arm off the spine, collinear arms that only
-    # share an end point, and disjoint arms are all legitimate particles.
+    # A disk arm off the spine, collinear arms that only share an end point (no length in
+    # common), parallel arms off each other's line, and disjoint arms are all legitimate
+    # particles.
     custom([[0, 0, 2, 0], [1, 0.3, 1, 0.3]])
     custom([[0, 0, 1, 0], [1, 0, 2, 0]])
-    custom([[0, 0, 1, 0], [0.5, 0, 2, 0]])
+    custom([[0, 0, 2, 0], [1, 1e-6, 3, 1e-6]])
     custom([[0, 0, 0, 0], [5, 0, 5, 0]])
+
+
+@pytest.mark.parametrize("arms, key, merged, others", [
+    ([[0, 0, 2, 0], [1, 0, 3, 0]], "arms[1]", [0, 0, 3, 0], []),
+    ([[0, 0, 1, 0], [0.5, 0, 2, 0]], "arms[1]", [0, 0, 2, 0], []),
+    ([[0, 0, 2, 0], [3, 0, 1, 0]], "arms[1]", [0, 0, 3, 0], []),        # the second reversed
+    ([[0, 0, 1, 1], [2, 2, 0.5, 0.5]], "arms[1]", [0, 0, 2, 2], []),    # along a diagonal
+    ([[0, 0, 0, 2], [5, 5, 6, 5], [0, 1.5, 0, 4]], "arms[2]", [0, 0, 0, 4], [[5, 5, 6, 5]]),
+])
+def test_collinear_overlapping_arms_are_refused_with_the_merged_arm(arms, key, merged, others):
+    # Two collinear arms that share a length are one arm: the union of their capsules is the
+    # capsule of the merged spine (checked on the mass properties, which use the union), yet
+    # Eq. (2) would count each contact on the shared length once per arm.
+    with pytest.raises(ShapeError) as info:
+        custom(arms)
+    err = info.value
+    assert err.key == key and "along one line" in err.allowed
+    assert "the single arm [" + ", ".join(f"{x:g}" for x in merged) + "]" in err.allowed
+    union = shapes._assemble("union", (), tuple(map(tuple, arms)))   # unchecked: the union
+    single = custom([merged, *others])
+    assert single.area == pytest.approx(union.area, rel=1e-9)
+    assert single.inertia == pytest.approx(union.inertia, rel=1e-9)
 
 
 def test_short_repr_is_repr_while_it_fits():

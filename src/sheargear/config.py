@@ -40,7 +40,8 @@ Shapes (parameters and defaults as in shapes.build_shape; every arm has width 1 
 mixture scales it by D): ``{name: disk}``; ``{name: rod, alpha: 4.0}`` (α ≥ 0);
 ``{name: cross, alpha: 4.0, beta: 0.5}`` (α > 0, β in (0, 1], required);
 ``{name: staple, alpha: 4.0}`` (α > 0); ``{name: custom, arms: [[x0, y0, x1, y1], ...]}``
-(spine end points [D], at least one arm, none duplicated or lying on another's spine).
+(spine end points [D], at least one arm, none duplicated, lying on another's spine or
+overlapping another along one line: such arms are one arm whose contacts would count twice).
 
 Defaults that depend on other keys (total = strain, or time when γ̇ = 0; one step = γ̇ dt, or
 dt when γ̇ = 0; each is raised to one step if it would be shorter):

@@ -500,12 +500,18 @@ def _on_spine(point, arm) -> bool:
 def _validate_arms(arms) -> tuple:
     """Arms as a tuple of 4-tuples of floats, or ShapeError.
 
-    Rejected besides malformed input: duplicate arms (the same segment, either direction) and
-    arms whose spine lies on another arm's spine. For equal widths, capsule(a) ⊂ capsule(b)
-    exactly when spine(a) ⊂ spine(b) (if an end of a is off b, stepping 1/2 further away from b
-    leaves b's capsule), so such an arm adds nothing to the particle, yet the contact sum of
-    Eq. (2) would count every contact on it twice. Arms that merely overlap (the two arms of a
-    cross) or are disjoint (a rigid cluster) are fine; Eq. (2) is the paper's model for those.
+    Rejected besides malformed input: duplicate arms (the same segment, either direction),
+    arms whose spine lies on another arm's spine, and collinear arms whose spines share a
+    segment longer than ARM_TOL. For equal widths, capsule(a) ⊂ capsule(b) exactly when
+    spine(a) ⊂ spine(b) (if an end of a is off b, stepping 1/2 further away from b leaves b's
+    capsule), so such an arm adds nothing to the particle, yet the contact sum of Eq. (2) would
+    count every contact on it twice. Two collinear arms that share a length are one arm (the
+    union of their capsules is the capsule of the merged spine), and Eq. (2) would count every
+    contact along the shared length once per arm: four times where two such particles meet
+    there. Arms that cross at an angle (the two arms of a cross), are disjoint (a rigid
+    cluster) or share only an end point (a staple's corners, two collinear arms end to end)
+    are fine; Eq. (2) is the paper's model for those, and counts a contact within reach of a
+    shared end point once on each arm.
     """
     if isinstance(arms, np.ndarray):
         arms = arms.tolist()
@@ -539,7 +545,36 @@ def _validate_arms(arms) -> tuple:
                     raise ShapeError(f"arms[{i}]", rows[i],
                                      f"must not lie on the spine of arms[{j}] "
                                      "(it would add no area but double its contacts)")
+    for i in range(len(table)):
+        for j in range(i):
+            merged = _collinear_union(table[j], table[i])
+            if merged is not None:
+                arm = ", ".join(f"{x:.12g}" for x in merged)
+                raise ShapeError(f"arms[{i}]", rows[i],
+                                 f"must not overlap arms[{j}] along one line (together they "
+                                 f"are the single arm [{arm}], but would count every contact "
+                                 "on their shared length twice); use that arm instead")
     return tuple(rows)
+
+
+def _collinear_union(a, b):
+    """The merged spine (x0, y0, x1, y1) of arms a, b (4,) when their spines lie on one line
+    (b's end points within ARM_TOL of a's line) and share a segment longer than ARM_TOL; else
+    None. The merged spine's end points are the two outermost of the four given ones."""
+    p0, d = a[:2], a[2:] - a[:2]
+    length = float(np.hypot(*d))
+    if length <= ARM_TOL or float(np.hypot(*(b[2:] - b[:2]))) <= ARM_TOL:
+        return None   # a disk arm shares no length with anything
+    u = d / length
+    ends = np.array([a[:2], a[2:], b[:2], b[2:]])
+    rel = ends - p0
+    if np.abs(rel[2:, 0] * u[1] - rel[2:, 1] * u[0]).max() > ARM_TOL:
+        return None
+    t = rel @ u                  # positions along a's line: a at 0 and length
+    shared = min(length, t[2:].max()) - max(0.0, t[2:].min())
+    if shared <= ARM_TOL:
+        return None
+    return (*ends[t.argmin()], *ends[t.argmax()])
 
 
 # ----------------------------------------------------------------------------------------------
