@@ -170,11 +170,14 @@ CONFIG_CASES = [
      {"shape": {"name": "custom", "arms": [[0, 0, 2, 0], [1, 0, 3, 0]]}},
      "shape.arms[1]", "(1.0, 0.0, 3.0, 0.0)",
      ["must not overlap arms[0] along one line", "the single arm [0, 0, 3, 0]"]),
+    # ~1.3 PB of arrays: no machine running these tests holds them
+    ("N-beyond-memory", {"N": 10**12}, "N", "1000000000000",
+     ["PiB for the simulation's arrays", "more than this machine's", "use N <= "]),
 ]
 
 # the cases whose refusal `sheargear validate` must repeat word for word
-VALIDATE_CASES = ("custom-arms-overlapping-collinear", "dt-above-stability-bound",
-                  "box-too-small")
+VALIDATE_CASES = ("custom-arms-overlapping-collinear", "N-beyond-memory",
+                  "dt-above-stability-bound", "box-too-small")
 
 
 @pytest.mark.parametrize("changes, key, value, allowed",

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from sheargear import dynamics, shapes
+from sheargear import config, dynamics, shapes
 from sheargear.config import (
     ConfigError, Z_MAX, load_config, min_particles, parse_set_option,
     stability_bound,
@@ -504,7 +504,9 @@ def test_min_N_is_where_the_engine_box_check_starts_to_pass(shape, mixture, phi)
     assert abs(n_min - estimate) <= len(cfg.mixture)
 
 
-def test_huge_N_is_checked_without_building_it():
+def test_huge_N_is_checked_without_building_it(monkeypatch):
+    # a machine with 2^50 B = 1 PiB, which holds 1e9 crosses (memory_estimate: ~1.2 TiB)
+    monkeypatch.setattr(config, "physical_memory", lambda: 2**50)
     cfg = load_config(with_(N=10**9, strain=1.0))
     start = time.perf_counter()
     d = cfg.derived()
@@ -603,6 +605,102 @@ def test_bound_dominates_brute_force_eigenvalues(shape_key):
         worst = max(worst, np.linalg.eigvalsh(S).max())
     assert worst <= lam_bound * (1 + 1e-12)
     assert worst > 0.2 * lam_bound   # and it is not absurdly loose
+
+
+# ----------------------------------------------------------------------------------------------
+# Memory: N is bounded by what this machine can hold
+# ----------------------------------------------------------------------------------------------
+
+def _held_bytes(sim):
+    """Bytes of every distinct numpy array a Simulation and its System hold."""
+    seen, total = set(), 0
+
+    def walk(x):
+        nonlocal total
+        if id(x) in seen:
+            return
+        seen.add(id(x))
+        if isinstance(x, np.ndarray):
+            total += x.nbytes
+        elif isinstance(x, (tuple, list)):
+            for y in x:
+                walk(y)
+
+    for obj in (sim, sim.system):
+        for value in vars(obj).values():
+            walk(value)
+    return total
+
+
+@pytest.mark.parametrize("shape_key, phi", [("disk", 0.85), ("cross0.5", 0.8), ("staple", 0.7),
+                                            ("star9", 0.6)])
+def test_memory_estimate_against_the_arrays_of_a_simulation(warm, shape_key, phi):
+    # The estimate is the fresh allocation plus a list build's and a measurement's temporary
+    # arrays: at least what a Simulation holds, fresh and after the lists have grown to a
+    # dense sheared state's need (staples and nine-arm stars need more arm pairs than the
+    # starting capacity), and within a factor 1.3 of it.
+    from conftest import make_sim
+    N = 256
+    sim = make_sim(shape_key, N=N, phi=phi, gamma_dot=1e-2)
+    estimate = config.memory_estimate(N, sim.system.body.shape[1])
+    held = [_held_bytes(sim)]
+    sim.run(200)
+    held.append(_held_bytes(sim))
+    for h in held:
+        assert h <= estimate <= 1.3 * h, (h / N, estimate / N)
+
+
+def test_memory_estimate_is_linear_in_N_and_arms():
+    per = [config.memory_estimate(N, 2) / N for N in (1 << 12, 1 << 16, 1 << 20)]
+    assert max(per) - min(per) < 0.01 * min(per)
+    # every arm adds its world (twice: state and predictor) and body frames, 13 words
+    assert config.memory_estimate(1 << 20, 3) - config.memory_estimate(1 << 20, 2) == \
+        13 * 8 * (1 << 20)
+
+
+def test_N_beyond_this_machines_memory_is_refused():
+    with pytest.raises(ConfigError) as err:
+        load_config(with_(N=10**12))
+    e = err.value
+    memory = config.physical_memory()
+    assert e.key == "N" and e.value == 10**12
+    assert "PiB for the simulation's arrays" in str(e)          # ~1.3e15 B
+    assert f"more than this machine's {config._bytes_text(memory)}" in str(e)
+    fits = int(str(e).rsplit("use N <= ", 1)[1])
+    assert config.memory_estimate(fits, 2) <= memory < config.memory_estimate(fits + 1, 2)
+
+
+def test_memory_bound_follows_the_machine(monkeypatch):
+    # a machine of 64 MiB: the suggested N is the largest whose estimate fits, and it passes
+    monkeypatch.setattr(config, "physical_memory", lambda: 64 << 20)
+    with pytest.raises(ConfigError) as err:
+        load_config(with_(N=10**6))
+    message = str(err.value)
+    assert "more than this machine's 64 MiB of memory" in message
+    fits = int(message.rsplit("use N <= ", 1)[1])
+    assert config.memory_estimate(fits, 2) <= 64 << 20 < config.memory_estimate(fits + 1, 2)
+    cfg = load_config(with_(N=fits))
+    assert cfg.derived()["memory_MiB"] <= 64
+    with pytest.raises(ConfigError):
+        load_config(with_(N=fits + 1))
+    # memory that cannot be read: no bound
+    monkeypatch.setattr(config, "physical_memory", lambda: None)
+    assert load_config(with_(N=10**12)).N == 10**12
+
+
+def test_physical_memory_agrees_with_proc_meminfo():
+    try:
+        with open("/proc/meminfo") as fh:
+            kb = next(int(line.split()[1]) for line in fh if line.startswith("MemTotal:"))
+    except OSError:
+        pytest.skip("no /proc/meminfo")
+    # sysconf counts the pages the kernel manages; MemTotal the same, less a reserve
+    assert config.physical_memory() == pytest.approx(kb * 1024, rel=0.05)
+
+
+def test_derived_memory_is_the_estimate_in_MiB():
+    cfg = load_config(BASE)
+    assert cfg.derived()["memory_MiB"] == config.memory_estimate(512, 2) / 2**20
 
 
 # ----------------------------------------------------------------------------------------------

@@ -11,7 +11,8 @@ below is measured in it.
     mixture:                                      # optional; default [{D: 1.0, fraction: 1.0}]
       - {D: 1.0, fraction: 0.5}                   #   D [D] > 0, fraction in (0, 1], sum = 1
       - {D: 1.4, fraction: 0.5}
-    N: 512                  # required; particles, integer >= 1
+    N: 512                  # required; particles, integer >= 1, whose arrays fit in this
+                            # machine's memory (memory_estimate)
     phi: 0.72               # required; packing fraction Eq. (15), in (0, 1)
     gamma_dot: 1.0e-4       # required; strain rate [1/t0], >= 0 (0 = pure relaxation)
     strain: 100.0           # total strain gamma_max; required iff gamma_dot > 0
@@ -69,11 +70,14 @@ directly (not through load_config) is not checked.
 Besides YAML 1.1, the loader reads ``1e-4`` as a number (YAML 1.2; PyYAML alone reads it as
 text) and refuses duplicate keys (PyYAML alone keeps the last one silently).
 
-Two checks are physics rather than syntax: the box must be larger than twice the extent of
-the largest particle of the mixture (L > 4 R_max, as in simulation.min_box_length; the error
-gives the smallest N that works at this φ), and dt must be below the explicit integrator's
-stability bound for the stiffest contact (`stability_bound`). Whether φ can be reached by
-random placement is found out by the placement itself (initial.PlacementError).
+Three checks are physics and machine rather than syntax: the box must be larger than twice
+the extent of the largest particle of the mixture (L > 4 R_max, as in
+simulation.min_box_length; the error gives the smallest N that works at this φ); dt must be
+below the explicit integrator's stability bound for the stiffest contact (`stability_bound`);
+and the run's arrays (`memory_estimate`) must fit in this machine's physical memory (the
+error gives the largest N that fits; a config checked here may still be refused on a machine
+with less memory). Whether φ can be reached by random placement is found out by the
+placement itself (initial.PlacementError).
 """
 
 from __future__ import annotations
@@ -82,6 +86,7 @@ import copy
 import difflib
 import math
 import numbers
+import os
 import re
 from dataclasses import dataclass, fields
 from functools import lru_cache
@@ -94,14 +99,16 @@ import yaml
 
 from . import dynamics, shapes
 from .adaptive import NORMS, TICKS
-from .contacts import PAIR_KERNELS
+from .contacts import N_EXT, N_PDATA, N_SLOT, PAIR_KERNELS
 from .box import box_length
+from .neighbours import block_capacity
 from .shapes import MISSING, Shape, ShapeError, short_repr
 from .system import Species, System, species_counts
 
 __all__ = [
     "ConfigError", "RunConfig", "load_config", "parse_set_option", "stability_bound",
-    "min_particles", "Z_MAX", "REAL_AXIS_LIMIT", "TOP_KEYS", "Loader", "read_yaml", "split_key",
+    "memory_estimate", "physical_memory", "min_particles", "Z_MAX", "REAL_AXIS_LIMIT",
+    "TOP_KEYS", "Loader", "read_yaml", "split_key",
 ]
 
 TOP_KEYS = ("shape", "mixture", "N", "phi", "gamma_dot", "strain", "time", "dt", "integrator",
@@ -128,6 +135,12 @@ STEP_TOL = 1e-9
 EXACT_SUM_LIMIT = 1_000_000
 # Seeds must fit a signed 64-bit integer (stored as an HDF5 attribute beside the data).
 SEED_LIMIT = 2**63
+
+# Neighbour-list capacities a Simulation starts from (Simulation._allocate(4 N, 8 N)): listed
+# particle pairs and arm pairs per particle, and the smallest capacity.
+LIST_PAIRS = 4
+LIST_ARM_PAIRS = 8
+LIST_MIN = 16
 
 # Contacts per particle assumed by the dt bound (see stability_bound).
 Z_MAX = 6
@@ -399,6 +412,62 @@ def stability_bound(shape: Shape, mixture=DEFAULT_MIXTURE, integrator: str = "he
     return c / (2.0 * Z_MAX * lam1)
 
 
+def memory_estimate(N: int, n_arms: int) -> int:
+    """Bytes [B] of the arrays a run of N particles of n_arms arms holds (Python int).
+
+    The Simulation and its System, as Simulation allocates them (8-byte words, A = n_arms):
+    per particle pos 3, arms in the world frame 4A (and 4A at the predictor), velocities,
+    predictor state and displacement 3 each, cos/sin 4, the adaptive error 4, width 1, body
+    frame 5A, arm count 1, per-particle data N_PDATA; per-block motion maxima; the neighbour
+    lists at their starting capacities, LIST_PAIRS pairs and LIST_ARM_PAIRS arm pairs per
+    particle (row starts 2 per particle, 4 words per pair, 2 per arm pair, work items), and
+    the per-pair slots (N_SLOT + N_EXT words per pair). Plus what a list build and a
+    measurement hold for a moment: 6 words per particle and 4 per candidate pair (taken as
+    LIST_PAIRS per particle), and forces and θ̇, 4 per particle. Lists of dense packings grow
+    past the starting capacities (to 1.5 times their need); tests/test_config.py compares the
+    estimate with the arrays of dense states. The interpreter, the compiled kernels and the
+    HDF5 library add a fixed amount that does not grow with N and is left out (a run of 16
+    crosses peaks at 220 MB resident).
+    """
+    N, A = int(N), int(n_arms)
+    pairs = max(LIST_MIN, LIST_PAIRS * N)
+    arm_pairs = max(LIST_MIN, LIST_ARM_PAIRS * N)
+    n_blk = block_capacity(arm_pairs)
+    state = N * (3 + 4 * A + 3 + 3 + 4 * A + 3 + 4 + 4 + 1 + 5 * A + 1 + N_PDATA)
+    motion = dynamics.N_MOTION * (-(-N // dynamics.MOTION_BLOCK))
+    lists = 2 * (N + 1) + 4 * pairs + 2 * arm_pairs + 2 * n_blk
+    slots = (N_SLOT + N_EXT) * pairs
+    passing = 6 * N + 4 * LIST_PAIRS * N + 4 * N
+    return 8 * (state + motion + lists + slots + passing)
+
+
+def physical_memory():
+    """Physical memory of this machine [B] (Python int), or None when it cannot be read:
+    os.sysconf's page count times page size, else /proc/meminfo's MemTotal."""
+    try:
+        total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        if total > 0:
+            return int(total)
+    except (AttributeError, ValueError, OSError):
+        pass
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemTotal:"):
+                    return int(line.split()[1]) * 1024   # the file counts kB
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def _bytes_text(n: int) -> str:
+    """'1.13 PiB' for a count of bytes (binary prefixes), for any size of integer."""
+    for k, unit in enumerate(("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB")):
+        if n < 1024 ** (k + 1):
+            return f"{n / 1024 ** k:.3g} {unit}"
+    return "more than 1 ZiB"
+
+
 def _total_area(shape: Shape, mixture, N: int) -> float:
     """Σ_i 𝒜_i [D²] with the counts and the arithmetic of system.System, so that L agrees to
     the last bit; above EXACT_SUM_LIMIT particles from the counts instead (no O(N) memory;
@@ -544,6 +613,7 @@ def _validate(raw) -> "RunConfig":
     N = _integer("N", raw["N"], "an integer >= 1")
     if N < 1:
         raise ConfigError("N", raw["N"], "must be an integer >= 1")
+    _check_memory(raw["N"], N, shape.n_arms)
     phi = _real("phi", raw["phi"], "a number in (0, 1)")
     if not 0.0 < phi < 1.0:
         raise ConfigError("phi", raw["phi"], "must be a number in (0, 1)")
@@ -692,6 +762,27 @@ def _validate(raw) -> "RunConfig":
         checkpoint_strain=checkpoint_strain,
         checkpoint_minutes=checkpoint_minutes,
     )
+
+
+def _check_memory(value, N: int, n_arms: int) -> None:
+    """ConfigError naming N when memory_estimate exceeds the physical memory."""
+    memory = physical_memory()
+    need = memory_estimate(N, n_arms)
+    if memory is None or need <= memory:
+        return
+    # the estimate is linear in N up to rounding: step from the linear guess to the largest
+    # N that fits (a few calls)
+    slope = memory_estimate(1 << 20, n_arms) / (1 << 20)
+    fits = int(memory // slope)
+    while fits > 0 and memory_estimate(fits, n_arms) > memory:
+        fits -= 1
+    while memory_estimate(fits + 1, n_arms) <= memory:
+        fits += 1
+    raise ConfigError("N", value,
+                      f"needs an estimated {_bytes_text(need)} for the simulation's arrays "
+                      f"({slope:.0f} bytes per particle of {n_arms} arm"
+                      f"{'s' if n_arms > 1 else ''}, config.memory_estimate), more than this "
+                      f"machine's {_bytes_text(memory)} of memory; use N <= {fits}")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -873,7 +964,8 @@ class RunConfig:
         convexity 𝒜/𝒜_env, counts per species, n_steps, particle_steps = N n_steps,
         n_samples (one every sample_steps steps after transient_steps), n_snapshots (over
         the whole run), isolated_rotation -⟨θ̇⟩/γ̇ (Eq. 21), isolated_S2 (Eq. 22),
-        dt_max (stability_bound) and min_N (min_particles at this phi).
+        dt_max (stability_bound), min_N (min_particles at this phi) and memory_MiB, the
+        run's arrays in MiB (memory_estimate).
         """
         shape = self.shape_obj()
         total_area = _total_area(shape, self.mixture, self.N)
@@ -896,6 +988,7 @@ class RunConfig:
             "isolated_S2": float(shapes.isolated_order(C)),
             "dt_max": stability_bound(shape, self.mixture, self.integrator),
             "min_N": min_particles(shape, self.mixture, self.phi),
+            "memory_MiB": memory_estimate(self.N, shape.n_arms) / 2**20,
         }
 
 
