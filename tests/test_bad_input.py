@@ -173,11 +173,13 @@ CONFIG_CASES = [
     # ~1.3 PB of arrays: no machine running these tests holds them
     ("N-beyond-memory", {"N": 10**12}, "N", "1000000000000",
      ["PiB for the simulation's arrays", "more than this machine's", "use N <= "]),
+    ("n-steps-beyond-int64", {"gamma_dot": 1e-18}, "gamma_dot", "1e-18",
+     ["n_steps = strain / (gamma_dot*dt) = 0.2 / 2e-20 = 1e+19", "64-bit step counter"]),
 ]
 
 # the cases whose refusal `sheargear validate` must repeat word for word
 VALIDATE_CASES = ("custom-arms-overlapping-collinear", "N-beyond-memory",
-                  "dt-above-stability-bound", "box-too-small")
+                  "n-steps-beyond-int64", "dt-above-stability-bound", "box-too-small")
 
 
 @pytest.mark.parametrize("changes, key, value, allowed",

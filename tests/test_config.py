@@ -704,6 +704,38 @@ def test_derived_memory_is_the_estimate_in_MiB():
 
 
 # ----------------------------------------------------------------------------------------------
+# Step counts: n_steps fits the int64 step counter
+# ----------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("changes, key, value", [
+    ({"gamma_dot": 1e-18}, "gamma_dot", "1e-18"),          # 100 / 2e-20 = 5e21 steps
+    ({"gamma_dot": 5e-324}, "gamma_dot", "5e-324"),        # gamma_dot*dt underflows to 0
+    ({"dt": 1e-22}, "dt", "1e-22"),
+    ({"strain": 1e20}, "strain", "1e+20"),
+    ({"gamma_dot": 0.0, "strain": DROP, "time": 1e20, "dt": 0.02}, "time", "1e+20"),
+    ({"integrator": "adaptive", "gamma_dot": 1e-14}, "gamma_dot", "1e-14"),   # in ticks
+])
+def test_run_longer_than_an_int64_of_steps_is_refused(changes, key, value):
+    with pytest.raises(ConfigError) as err:
+        load_config(with_(**changes))
+    message = str(err.value)
+    assert err.value.key == key and message.startswith(f"{key} = {value}: gives n_steps = ")
+    assert "more than a 64-bit step counter holds" in message
+
+
+def test_run_just_within_an_int64_of_steps_passes():
+    # 100 / (1.25e-15 * 0.02) = 4e18 steps < 2^63 - 1 = 9.2e18
+    cfg = load_config(with_(gamma_dot=1.25e-15))
+    assert cfg.n_steps == 4 * 10**18 and np.int64(cfg.n_steps) == cfg.n_steps
+
+
+def test_checkpoint_period_beyond_any_float_number_of_steps():
+    # 1e308 / 2e-6 is not a finite float: the period is longer than any run
+    cfg = load_config(with_(checkpoint={"strain": 1e308}))
+    assert cfg.checkpoint_steps == config.STEP_LIMIT > cfg.n_steps
+
+
+# ----------------------------------------------------------------------------------------------
 # A YAML alias bomb in the error path
 # ----------------------------------------------------------------------------------------------
 

@@ -54,7 +54,8 @@ dt when γ̇ = 0; each is raised to one step if it would be shorter):
 
 Intervals are converted to whole steps by rounding to the nearest step (`RunConfig.steps`);
 the run has n_steps = ceil(total / one step) steps, with a relative tolerance of 1e-9 so that
-100 / (1e-4 × 0.02) = 49999999.99999999 gives 5e7 and not 5e7 + 1.
+100 / (1e-4 × 0.02) = 49999999.99999999 gives 5e7 and not 5e7 + 1, and at most 2^63 - 1
+(the step counter is an int64).
 
 Validation
 ----------
@@ -108,7 +109,7 @@ from .system import Species, System, species_counts
 __all__ = [
     "ConfigError", "RunConfig", "load_config", "parse_set_option", "stability_bound",
     "memory_estimate", "physical_memory", "min_particles", "Z_MAX", "REAL_AXIS_LIMIT",
-    "TOP_KEYS", "Loader", "read_yaml", "split_key",
+    "STEP_LIMIT", "TOP_KEYS", "Loader", "read_yaml", "split_key",
 ]
 
 TOP_KEYS = ("shape", "mixture", "N", "phi", "gamma_dot", "strain", "time", "dt", "integrator",
@@ -135,6 +136,12 @@ STEP_TOL = 1e-9
 EXACT_SUM_LIMIT = 1_000_000
 # Seeds must fit a signed 64-bit integer (stored as an HDF5 attribute beside the data).
 SEED_LIMIT = 2**63
+# Largest n_steps: the step counter is an int64 in the kernels and in the HDF5 file.
+STEP_LIMIT = 2**63 - 1
+# The run that n_steps errors measure a config against to name the key that makes it too
+# long: the paper's (Sec. 3), 100 units of the clock at gamma_dot = 1e-5 with the default dt.
+PAPER_TOTAL = 100.0
+PAPER_GAMMA_DOT = 1e-5
 
 # Neighbour-list capacities a Simulation starts from (Simulation._allocate(4 N, 8 N)): listed
 # particle pairs and arm pairs per particle, and the smallest capacity.
@@ -668,6 +675,9 @@ def _validate(raw) -> "RunConfig":
     per_step = gamma_dot * tick if shearing else tick
     step_name = ("gamma_dot*dt" if shearing else "dt") + (
         f"/{TICKS}, the adaptive tick" if integrator == "adaptive" else "")
+    _check_step_count(raw, length_key, total, per_step, gamma_dot, dt,
+                      dt_max if integrator == "adaptive" else DEFAULT_DT,
+                      integrator == "adaptive")
     if "transient" in raw:
         transient = _real("transient", raw["transient"], f"a number in [0, {total:g})")
         if not 0.0 <= transient < total:
@@ -785,6 +795,29 @@ def _check_memory(value, N: int, n_arms: int) -> None:
                       f"machine's {_bytes_text(memory)} of memory; use N <= {fits}")
 
 
+def _check_step_count(raw, length_key, total, per_step, gamma_dot, dt, default_dt, adaptive):
+    """ConfigError unless n_steps = ceil(total / per_step) fits STEP_LIMIT.
+
+    The error names the factor of total / per_step farthest from the paper's run
+    (PAPER_TOTAL at PAPER_GAMMA_DOT with the integrator's default dt): the key that makes the
+    run too long. per_step may have underflowed to 0 (gamma_dot = 1e-320)."""
+    ratio = total / per_step if per_step > 0.0 else math.inf
+    if ratio < 2.0**63:   # the largest float below 2^63 is 2^63 - 1024: its ceil fits
+        return
+    excess = {length_key: total / PAPER_TOTAL, "dt": default_dt / dt}
+    if gamma_dot > 0.0:
+        excess["gamma_dot"] = PAPER_GAMMA_DOT / gamma_dot
+    key = max(excess, key=excess.get)
+    value = raw[key] if raw.get(key) is not None else dt
+    fix = {length_key: f"lower {length_key}", "dt": "raise dt",
+           "gamma_dot": "raise gamma_dot"}[key]
+    step = ("gamma_dot*dt" if gamma_dot > 0.0 else "dt") + (f"/{TICKS}" if adaptive else "")
+    raise ConfigError(key, value,
+                      f"gives n_steps = {length_key} / ({step}) = {total:.4g} / {per_step:.4g} "
+                      f"= {ratio:.4g} steps, more than a 64-bit step counter holds "
+                      f"(2^63 - 1 = {STEP_LIMIT:.4g}); {fix}")
+
+
 # ----------------------------------------------------------------------------------------------
 # The value
 # ----------------------------------------------------------------------------------------------
@@ -899,9 +932,14 @@ class RunConfig:
 
     @property
     def checkpoint_steps(self) -> int:
-        """Steps between clock-triggered checkpoints; 0 = never (checkpoint.strain = inf)."""
+        """Steps between clock-triggered checkpoints; 0 = never (checkpoint.strain = inf).
+
+        checkpoint.strain has no upper bound: a period of 2^63 steps or more (1e308 strain
+        is not even a finite number of steps) is STEP_LIMIT, longer than any run."""
         if math.isinf(self.checkpoint_strain):
             return 0
+        if not self.checkpoint_strain / self.per_step < 2.0**63:
+            return STEP_LIMIT
         return max(1, self.steps(self.checkpoint_strain))
 
     # -- serialisation -------------------------------------------------------------------
