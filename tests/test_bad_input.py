@@ -175,11 +175,14 @@ CONFIG_CASES = [
      ["PiB for the simulation's arrays", "more than this machine's", "use N <= "]),
     ("n-steps-beyond-int64", {"gamma_dot": 1e-18}, "gamma_dot", "1e-18",
      ["n_steps = strain / (gamma_dot*dt) = 0.2 / 2e-20 = 1e+19", "64-bit step counter"]),
+    ("strain-per-step", {"gamma_dot": 1e3}, "dt", "0.02",
+     ["strain per step gamma_dot*dt = 20, more than the 0.04 allowed", "use dt <= 4e-05"]),
 ]
 
 # the cases whose refusal `sheargear validate` must repeat word for word
 VALIDATE_CASES = ("custom-arms-overlapping-collinear", "N-beyond-memory",
-                  "n-steps-beyond-int64", "dt-above-stability-bound", "box-too-small")
+                  "n-steps-beyond-int64", "strain-per-step", "dt-above-stability-bound",
+                  "box-too-small")
 
 
 @pytest.mark.parametrize("changes, key, value, allowed",

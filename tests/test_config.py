@@ -736,6 +736,84 @@ def test_checkpoint_period_beyond_any_float_number_of_steps():
 
 
 # ----------------------------------------------------------------------------------------------
+# Strain per step
+# ----------------------------------------------------------------------------------------------
+
+def test_strain_step_bound_closed_form():
+    # min(0.05, skin / (4 R_max)), R_max = D_max (radius + 1/2): a cross alpha = 4 reaches
+    # 2 + 1/2 from its centre, a disk 1/2
+    cross = shapes.cross(4.0, beta=0.5)
+    assert config.strain_step_bound(cross) == pytest.approx(0.4 / (4 * 2.5), rel=1e-12)
+    assert config.strain_step_bound(cross, skin=0.1) == pytest.approx(0.01, rel=1e-12)
+    big = (Species(1.0, 0.5), Species(1.4, 0.5))
+    assert config.strain_step_bound(cross, big) == pytest.approx(0.4 / (4 * 3.5), rel=1e-12)
+    assert config.strain_step_bound(shapes.disk()) == config.STRAIN_STEP_MAX == 0.05
+    # the shipped scenes' steps are far below it
+    for path in ("configs/demo.yaml", "configs/cross_beta0.5.yaml", "configs/staples.yaml"):
+        cfg = load_config(path)
+        assert cfg.gamma_dot * cfg.dt < 0.1 * cfg.derived()["strain_step_max"]
+
+
+def test_strain_per_step_above_the_bound_is_refused():
+    # the paper's Heun step at gamma_dot = 1e3: 20 strain units per step
+    with pytest.raises(ConfigError) as err:
+        load_config(with_(gamma_dot=1e3))
+    message = str(err.value)
+    assert err.value.key == "dt" and message.startswith("dt = 0.02: with gamma_dot = 1000 ")
+    assert "gamma_dot*dt = 20, more than the 0.04 allowed" in message
+    assert "use dt <= 4e-05" in message
+    assert load_config(with_(gamma_dot=1e3, dt=4e-5)).dt == 4e-5
+    # a relaxation has no strain per step
+    assert load_config(with_(gamma_dot=0.0, strain=DROP, time=10.0, dt=0.3)).dt == 0.3
+
+
+def test_adaptive_default_dt_respects_the_strain_bound():
+    cross = shapes.cross(4.0, beta=0.5)
+    stable = stability_bound(cross, (Species(),), "adaptive")
+    cfg = load_config(with_(integrator="adaptive", gamma_dot=1.0))
+    assert cfg.dt == pytest.approx(0.04, rel=1e-12) and cfg.dt < stable
+    assert load_config(with_(integrator="adaptive")).dt == stable   # gamma_dot = 1e-4
+    with pytest.raises(ConfigError) as err:
+        load_config(with_(integrator="adaptive", gamma_dot=1.0, dt=0.1))
+    assert err.value.key == "dt" and "gamma_dot*dt = 0.1, more than the 0.04" in str(err.value)
+
+
+def _half_turns_rate(h, half_turns):
+    """-<theta_dot>/gamma_dot of one isolated beta = 0.5 cross stepped by Heun at
+    gamma_dot*dt = h: the strain it takes to turn by half_turns * pi (f has period pi),
+    the crossing found by linear interpolation between steps."""
+    from sheargear.simulation import Simulation
+    shape = shapes.cross(4.0, beta=0.5)
+    system = System(shape, (Species(),), N=1, phi=0.01)          # L = 25.6 D: no image
+    sim = Simulation(system, gamma_dot=1.0, dt=h, pos=[[system.L / 2, system.L / 2, 0.3]])
+    target = half_turns * math.pi
+    turned, prev, theta = 0.0, 0.0, sim.pos[0, 2]
+    while True:
+        sim.run(1)
+        # theta may wrap: a step turns by less than pi
+        turned += -((sim.pos[0, 2] - theta + math.pi) % (2 * math.pi) - math.pi)
+        theta = sim.pos[0, 2]
+        if turned >= target:
+            strain = sim.strain - h * (turned - target) / (turned - prev)
+            return target / strain
+        prev = turned
+
+
+def test_isolated_rotation_at_the_strain_bound(warm):
+    # Eq. (21): -<theta_dot>/gamma_dot = sqrt(1 - C^2)/2 = 0.3893 for the beta = 0.5 cross. At
+    # the bound (0.04 for this cross) Heun's error is below the 0.044 h^2 that the
+    # strain_step_bound docstring states for every C (7e-5; interpolating the crossing adds
+    # ~1e-6); at 20 times the bound the rate is off by more than 1 %.
+    shape = shapes.cross(4.0, beta=0.5)
+    exact = float(shapes.isolated_rotation(shape.C))
+    h = config.strain_step_bound(shape)
+    near = _half_turns_rate(h, 10) / exact - 1
+    assert abs(near) <= 0.044 * h**2
+    far = _half_turns_rate(20 * h, 10) / exact - 1
+    assert abs(far) > 1e-2
+
+
+# ----------------------------------------------------------------------------------------------
 # A YAML alias bomb in the error path
 # ----------------------------------------------------------------------------------------------
 

@@ -20,8 +20,10 @@ below is measured in it.
     integrator: adaptive    # one of dynamics.INTEGRATORS (euler, heun, adaptive); default
                             # adaptive (embedded Heun-Euler; README "Performance" has the
                             # evidence); heun with dt 0.02 is the paper's scheme
-    dt: null                # step [t0], in (0, stability_bound]; for adaptive the largest
-                            # step; null = the stability bound (adaptive), 0.02 (heun, euler)
+    dt: null                # step [t0], in (0, stability_bound], and gamma_dot*dt at most
+                            # strain_step_bound (0.04 for crosses); for adaptive the largest
+                            # step; null = 0.02 (heun, euler), or for adaptive the stability
+                            # bound, lowered to strain_step_bound / gamma_dot if above it
     transient: 10.0         # [clock] discarded before sampling, in [0, total); default 10 %
     sample_interval: 0.01   # [clock] between samples, one step .. total; default below
     snapshot_interval: 1.0  # [clock] between configuration snapshots; null or 0 = none
@@ -71,14 +73,15 @@ directly (not through load_config) is not checked.
 Besides YAML 1.1, the loader reads ``1e-4`` as a number (YAML 1.2; PyYAML alone reads it as
 text) and refuses duplicate keys (PyYAML alone keeps the last one silently).
 
-Three checks are physics and machine rather than syntax: the box must be larger than twice
+Four checks are physics and machine rather than syntax: the box must be larger than twice
 the extent of the largest particle of the mixture (L > 4 R_max, as in
 simulation.min_box_length; the error gives the smallest N that works at this φ); dt must be
 below the explicit integrator's stability bound for the stiffest contact (`stability_bound`);
-and the run's arrays (`memory_estimate`) must fit in this machine's physical memory (the
-error gives the largest N that fits; a config checked here may still be refused on a machine
-with less memory). Whether φ can be reached by random placement is found out by the
-placement itself (initial.PlacementError).
+the strain per step γ̇ dt must be below `strain_step_bound` (the accuracy of the isolated
+rotation, Eq. (21), and the neighbour-list skin); and the run's arrays (`memory_estimate`)
+must fit in this machine's physical memory (the error gives the largest N that fits; a
+config checked here may still be refused on a machine with less memory). Whether φ can be
+reached by random placement is found out by the placement itself (initial.PlacementError).
 """
 
 from __future__ import annotations
@@ -104,12 +107,14 @@ from .contacts import N_EXT, N_PDATA, N_SLOT, PAIR_KERNELS
 from .box import box_length
 from .neighbours import block_capacity
 from .shapes import MISSING, Shape, ShapeError, short_repr
+from .simulation import DEFAULT_SKIN
 from .system import Species, System, species_counts
 
 __all__ = [
     "ConfigError", "RunConfig", "load_config", "parse_set_option", "stability_bound",
-    "memory_estimate", "physical_memory", "min_particles", "Z_MAX", "REAL_AXIS_LIMIT",
-    "STEP_LIMIT", "TOP_KEYS", "Loader", "read_yaml", "split_key",
+    "strain_step_bound", "memory_estimate", "physical_memory", "min_particles", "Z_MAX",
+    "REAL_AXIS_LIMIT", "STRAIN_STEP_MAX", "STEP_LIMIT", "TOP_KEYS", "Loader", "read_yaml",
+    "split_key",
 ]
 
 TOP_KEYS = ("shape", "mixture", "N", "phi", "gamma_dot", "strain", "time", "dt", "integrator",
@@ -142,6 +147,9 @@ STEP_LIMIT = 2**63 - 1
 # long: the paper's (Sec. 3), 100 units of the clock at gamma_dot = 1e-5 with the default dt.
 PAPER_TOTAL = 100.0
 PAPER_GAMMA_DOT = 1e-5
+
+# Strain per step gamma_dot*dt allowed at most, for accuracy (see strain_step_bound).
+STRAIN_STEP_MAX = 0.05
 
 # Neighbour-list capacities a Simulation starts from (Simulation._allocate(4 N, 8 N)): listed
 # particle pairs and arm pairs per particle, and the smallest capacity.
@@ -419,6 +427,41 @@ def stability_bound(shape: Shape, mixture=DEFAULT_MIXTURE, integrator: str = "he
     return c / (2.0 * Z_MAX * lam1)
 
 
+def strain_step_bound(shape: Shape, mixture=DEFAULT_MIXTURE, skin=None) -> float:
+    """Largest strain per step gamma_dot*dt: min(STRAIN_STEP_MAX, skin / (4 R_max)).
+
+    Two limits, with Δγ = γ̇ dt the strain of one step (for the adaptive scheme, of its
+    largest step dt_max):
+
+    Accuracy. An isolated particle obeys Eq. (14) with τ_el = 0, dθ/dγ = -f(θ): one step
+    turns it by Δγ f(θ) <= Δγ (1 + C)/2 rad. Heun's local error is O(Δγ³), and over a turn it
+    makes the rotation rate -⟨θ̇⟩/γ̇ of Eq. (21) come out low by less than 0.044 Δγ²
+    relative (the period of the Heun map, computed for C in [0, 0.99]: at most 0.043 Δγ², at
+    C ≈ 0.87): 1.1e-4 at Δγ = 0.05, where a step turns a particle by 2.9° at most; 1.8e-3 at
+    0.2; up to 4 % at 1; and at Δγ = 20 a run of β = 0.5 crosses reported 0.50 for Eq. (21)'s
+    0.389. STRAIN_STEP_MAX = 0.05 keeps this error near 1e-4, below the statistical errors of
+    the paper's rotation rates; the paper's runs (γ̇ <= 1e-4, dt = 0.02) take Δγ <= 2e-6.
+
+    Neighbour list. While two particles can touch, |y_j - y_i| < 2 R_max, so one step's
+    affine flow closes the gap between their arms by at most Δγ 2 R_max (the Lees-Edwards
+    offset moves an image with the same host flow: neighbours.needs_rebuild), and their
+    rotations, of order Δγ per step, by up to 2 ρ Δγ more (ρ < R_max the spine's reach): less
+    than 4 R_max Δγ in all. The lists are rebuilt when the coming step could close the skin,
+    but a list built just before a step misses the arm pairs that this one step brings from
+    beyond the skin into contact; Δγ <= skin / (4 R_max) excludes that. R_max = D_max
+    (shape.radius + 1/2) is the largest bounding radius of the mixture and skin the config's
+    (None: simulation.DEFAULT_SKIN); Simulation lowers the skin further in boxes close to
+    4 R_max, which this bound does not follow. At the default skin 0.4: 0.04 for crosses and
+    rods α = 4 (R_max = 2.5), 0.027 for staples α = 4 (R_max = 3.70), 0.05 for disks.
+
+    Returns:
+        Δγ_max [strain per step].
+    """
+    skin = DEFAULT_SKIN if skin is None else float(skin)
+    R_max = 0.25 * _min_box(shape, mixture)
+    return min(STRAIN_STEP_MAX, skin / (4.0 * R_max))
+
+
 def memory_estimate(N: int, n_arms: int) -> int:
     """Bytes [B] of the arrays a run of N particles of n_arms arms holds (Python int).
 
@@ -650,10 +693,20 @@ def _validate(raw) -> "RunConfig":
     if not isinstance(integrator, str) or integrator not in dynamics.INTEGRATORS:
         raise ConfigError("integrator", integrator,
                           "must be one of " + ", ".join(map(repr, dynamics.INTEGRATORS)))
+    skin = raw.get("skin")   # before dt: the strain per step is bounded by the skin
+    if skin is not None:
+        skin = _real("skin", skin, "a number > 0 [D], or null for the engine default")
+        if not skin > 0.0:
+            raise ConfigError("skin", raw["skin"],
+                              "must be a number > 0 [D], or null for the engine default")
+
     dt_max = stability_bound(shape, mixture, integrator)
+    strain_max = strain_step_bound(shape, mixture, skin)
     dt_raw = raw.get("dt")
-    if dt_raw is None:
-        dt = dt_max if integrator == "adaptive" else DEFAULT_DT
+    if dt_raw is None and integrator == "adaptive":
+        dt = min(dt_max, strain_max / gamma_dot) if shearing else dt_max
+    elif dt_raw is None:
+        dt = DEFAULT_DT
     else:
         dt = _real("dt", dt_raw, "a number > 0 [t0], or null for the default")
     if not dt > 0.0:
@@ -662,6 +715,13 @@ def _validate(raw) -> "RunConfig":
         raise ConfigError("dt", dt if dt_raw is None else dt_raw,
                           f"must be <= {dt_max:.4g} [t0], the {integrator} stability bound "
                           f"for this shape and mixture (config.stability_bound)")
+    if gamma_dot * dt > strain_max * (1.0 + STEP_TOL):
+        raise ConfigError("dt", dt if dt_raw is None else dt_raw,
+                          f"with gamma_dot = {gamma_dot:g} gives a strain per step "
+                          f"gamma_dot*dt = {gamma_dot * dt:.4g}, more than the {strain_max:.4g} "
+                          f"allowed for this shape, mixture and skin (config.strain_step_bound: "
+                          f"the accuracy of the rotation and the neighbour-list skin); use "
+                          f"dt <= {strain_max / gamma_dot:.4g} or a lower gamma_dot")
 
     if not _box_fits(shape, mixture, N, phi):
         L = box_length(_total_area(shape, mixture, N), phi)
@@ -710,13 +770,6 @@ def _validate(raw) -> "RunConfig":
     threads = _integer("threads", raw.get("threads", 0), "an integer >= 0 (0 = all cores)")
     if threads < 0:
         raise ConfigError("threads", raw["threads"], "must be an integer >= 0 (0 = all cores)")
-    skin = raw.get("skin")
-    if skin is not None:
-        skin = _real("skin", skin, "a number > 0 [D], or null for the engine default")
-        if not skin > 0.0:
-            raise ConfigError("skin", raw["skin"],
-                              "must be a number > 0 [D], or null for the engine default")
-
     tol = raw.get("tol")
     if tol is not None:
         tol = _real("tol", tol, "a number > 0 [D] (adaptive local error tolerance), or null")
@@ -1002,8 +1055,8 @@ class RunConfig:
         convexity 𝒜/𝒜_env, counts per species, n_steps, particle_steps = N n_steps,
         n_samples (one every sample_steps steps after transient_steps), n_snapshots (over
         the whole run), isolated_rotation -⟨θ̇⟩/γ̇ (Eq. 21), isolated_S2 (Eq. 22),
-        dt_max (stability_bound), min_N (min_particles at this phi) and memory_MiB, the
-        run's arrays in MiB (memory_estimate).
+        dt_max (stability_bound), strain_step_max (strain_step_bound), min_N (min_particles
+        at this phi) and memory_MiB, the run's arrays in MiB (memory_estimate).
         """
         shape = self.shape_obj()
         total_area = _total_area(shape, self.mixture, self.N)
@@ -1025,6 +1078,7 @@ class RunConfig:
             "isolated_rotation": float(shapes.isolated_rotation(C)),
             "isolated_S2": float(shapes.isolated_order(C)),
             "dt_max": stability_bound(shape, self.mixture, self.integrator),
+            "strain_step_max": strain_step_bound(shape, self.mixture, self.skin),
             "min_N": min_particles(shape, self.mixture, self.phi),
             "memory_MiB": memory_estimate(self.N, shape.n_arms) / 2**20,
         }
