@@ -369,6 +369,16 @@ def test_output_exists_interrupted(tmp_path, interrupted):
     refuse(tmp_path, [cfg], "output", str(path), ["unfinished run", "--resume", "--force"])
 
 
+def test_resume_and_force_together(tmp_path, interrupted):
+    # --force would discard the checkpoint that --resume asks to continue: neither happens
+    cfg, path = interrupted
+    refuse(tmp_path, [cfg, "--resume", "--force"], "--force", "given with --resume",
+           ["use one of them", "--resume continues", "--force discards"])
+    refuse(tmp_path, [cfg, "--force", "--resume"], "--force", "given with --resume",
+           "use one of them")
+    assert output.read_checkpoint(path)["step"] > 0
+
+
 def test_resume_with_another_config(tmp_path, interrupted):
     cfg, path = interrupted
     refuse(tmp_path, [cfg, "--resume", "--phi", "0.51"], "output", str(path),

@@ -95,8 +95,10 @@ def main():
 @main.command()
 @click.argument("config", required=False, type=click.Path(dir_okay=False))
 @_overrides
-@click.option("--resume", is_flag=True, help="Continue the interrupted run found at the output.")
-@click.option("--force", is_flag=True, help="Overwrite a sheargear output that exists.")
+@click.option("--resume", is_flag=True,
+              help="Continue the interrupted run found at the output (not with --force).")
+@click.option("--force", is_flag=True,
+              help="Overwrite a sheargear output that exists (not with --resume).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar, no summary table.")
 def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quiet):
     """Run the strain ramp of CONFIG (default: the embedded demo) to HDF5 and a summary CSV.
@@ -106,6 +108,9 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quie
       sheargear run configs/cross_beta0.5.yaml --phi 0.74 -o cross_0.74.h5
       sheargear run run.yaml --resume
     """
+    if resume and force:   # before anything is read: --force would discard the checkpoint
+        _fail("--force = given with --resume: use one of them (--resume continues the run at "
+              "the output from its checkpoint; --force discards the output and starts over)")
     from .config import ConfigError
     from .driver import INTERRUPTED, RunError
     from .driver import run as run_config
