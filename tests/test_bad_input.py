@@ -166,13 +166,57 @@ CONFIG_CASES = [
     ("checkpoint-minutes-zero", {"checkpoint": {"minutes": 0}}, "checkpoint.minutes", "0",
      "a number > 0"),
     ("output-empty", {"output": " "}, "output", "' '", "a non-empty path"),
+    ("custom-arms-overlapping-collinear",
+     {"shape": {"name": "custom", "arms": [[0, 0, 2, 0], [1, 0, 3, 0]]}},
+     "shape.arms[1]", "(1.0, 0.0, 3.0, 0.0)",
+     ["must not overlap arms[0] along one line", "the single arm [0, 0, 3, 0]"]),
+    # ~1.3 PB of arrays: no machine running these tests holds them
+    ("N-beyond-memory", {"N": 10**12}, "N", "1000000000000",
+     ["PiB for the simulation's arrays", "more than this machine's", "use N <= "]),
+    ("n-steps-beyond-int64", {"gamma_dot": 1e-18}, "gamma_dot", "1e-18",
+     ["n_steps = strain / (gamma_dot*dt) = 0.2 / 2e-20 = 1e+19", "64-bit step counter"]),
+    ("strain-per-step", {"gamma_dot": 1e3}, "dt", "0.02",
+     ["strain per step gamma_dot*dt = 20, more than the 0.04 allowed", "use dt <= 4e-05"]),
 ]
+
+# the cases whose refusal `sheargear validate` must repeat word for word
+VALIDATE_CASES = ("custom-arms-overlapping-collinear", "N-beyond-memory",
+                  "n-steps-beyond-int64", "strain-per-step", "dt-above-stability-bound",
+                  "box-too-small")
 
 
 @pytest.mark.parametrize("changes, key, value, allowed",
                          [pytest.param(*c[1:], id=c[0]) for c in CONFIG_CASES])
 def test_bad_config_value(tmp_path, changes, key, value, allowed):
     refuse(tmp_path, [write_config(tmp_path, **changes)], key, value, allowed)
+
+
+@pytest.mark.parametrize("changes, key, value, allowed",
+                         [pytest.param(*c[1:], id=c[0]) for c in CONFIG_CASES
+                          if c[0] in VALIDATE_CASES])
+def test_validate_refuses_what_run_refuses(tmp_path, changes, key, value, allowed):
+    cfg = write_config(tmp_path, **changes)
+    line = refuse(tmp_path, [cfg], key, value, allowed)
+    before = snapshot(tmp_path)
+    res = cli("validate", cfg)
+    assert res.exit_code == 2, res.output
+    assert assert_one_line(res.output, key, value, allowed) == line
+    assert snapshot(tmp_path) == before
+
+
+def test_alias_bomb_in_the_config(tmp_path):
+    # "billion laughs": 10 levels of 10 aliases, 10^10 leaves in < 1 kB of YAML; the error
+    # shows a bounded repr, which the whole repr (~70 GB) would never reach
+    nested = ["&a0 [" + ", ".join(["lol"] * 10) + "]"]
+    nested += [f"&a{k} [" + ", ".join([f"*a{k - 1}"] * 10) + "]" for k in range(1, 10)]
+    text = yaml.safe_dump(dict(TINY, output=str(tmp_path / "run.h5"), N=0)).replace(
+        "N: 0", "N: [" + ", ".join(nested) + "]")
+    path = _yaml_text(tmp_path, text)
+    assert path.stat().st_size < 1000
+    line = refuse(tmp_path, [path], "N", "[['lol', 'lol'", "must be an integer >= 1")
+    assert len(line) < 250
+    res = cli("validate", path)
+    assert res.exit_code == 2 and res.output.strip() == line
 
 
 @pytest.mark.parametrize("text, allowed", [
@@ -323,6 +367,16 @@ def test_output_exists_complete(tmp_path, finished):
 def test_output_exists_interrupted(tmp_path, interrupted):
     cfg, path = interrupted
     refuse(tmp_path, [cfg], "output", str(path), ["unfinished run", "--resume", "--force"])
+
+
+def test_resume_and_force_together(tmp_path, interrupted):
+    # --force would discard the checkpoint that --resume asks to continue: neither happens
+    cfg, path = interrupted
+    refuse(tmp_path, [cfg, "--resume", "--force"], "--force", "given with --resume",
+           ["use one of them", "--resume continues", "--force discards"])
+    refuse(tmp_path, [cfg, "--force", "--resume"], "--force", "given with --resume",
+           "use one of them")
+    assert output.read_checkpoint(path)["step"] > 0
 
 
 def test_resume_with_another_config(tmp_path, interrupted):

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from sheargear import dynamics, shapes
+from sheargear import config, dynamics, shapes
 from sheargear.config import (
     ConfigError, Z_MAX, load_config, min_particles, parse_set_option,
     stability_bound,
@@ -504,7 +504,9 @@ def test_min_N_is_where_the_engine_box_check_starts_to_pass(shape, mixture, phi)
     assert abs(n_min - estimate) <= len(cfg.mixture)
 
 
-def test_huge_N_is_checked_without_building_it():
+def test_huge_N_is_checked_without_building_it(monkeypatch):
+    # a machine with 2^50 B = 1 PiB, which holds 1e9 crosses (memory_estimate: ~1.2 TiB)
+    monkeypatch.setattr(config, "physical_memory", lambda: 2**50)
     cfg = load_config(with_(N=10**9, strain=1.0))
     start = time.perf_counter()
     d = cfg.derived()
@@ -603,3 +605,234 @@ def test_bound_dominates_brute_force_eigenvalues(shape_key):
         worst = max(worst, np.linalg.eigvalsh(S).max())
     assert worst <= lam_bound * (1 + 1e-12)
     assert worst > 0.2 * lam_bound   # and it is not absurdly loose
+
+
+# ----------------------------------------------------------------------------------------------
+# Memory: N is bounded by what this machine can hold
+# ----------------------------------------------------------------------------------------------
+
+def _held_bytes(sim):
+    """Bytes of every distinct numpy array a Simulation and its System hold."""
+    seen, total = set(), 0
+
+    def walk(x):
+        nonlocal total
+        if id(x) in seen:
+            return
+        seen.add(id(x))
+        if isinstance(x, np.ndarray):
+            total += x.nbytes
+        elif isinstance(x, (tuple, list)):
+            for y in x:
+                walk(y)
+
+    for obj in (sim, sim.system):
+        for value in vars(obj).values():
+            walk(value)
+    return total
+
+
+@pytest.mark.parametrize("shape_key, phi", [("disk", 0.85), ("cross0.5", 0.8), ("staple", 0.7),
+                                            ("star9", 0.6)])
+def test_memory_estimate_against_the_arrays_of_a_simulation(warm, shape_key, phi):
+    # The estimate is the fresh allocation plus a list build's and a measurement's temporary
+    # arrays: at least what a Simulation holds, fresh and after the lists have grown to a
+    # dense sheared state's need (staples and nine-arm stars need more arm pairs than the
+    # starting capacity), and within a factor 1.3 of it.
+    from conftest import make_sim
+    N = 256
+    sim = make_sim(shape_key, N=N, phi=phi, gamma_dot=1e-2)
+    estimate = config.memory_estimate(N, sim.system.body.shape[1])
+    held = [_held_bytes(sim)]
+    sim.run(200)
+    held.append(_held_bytes(sim))
+    for h in held:
+        assert h <= estimate <= 1.3 * h, (h / N, estimate / N)
+
+
+def test_memory_estimate_is_linear_in_N_and_arms():
+    per = [config.memory_estimate(N, 2) / N for N in (1 << 12, 1 << 16, 1 << 20)]
+    assert max(per) - min(per) < 0.01 * min(per)
+    # every arm adds its world (twice: state and predictor) and body frames, 13 words
+    assert config.memory_estimate(1 << 20, 3) - config.memory_estimate(1 << 20, 2) == \
+        13 * 8 * (1 << 20)
+
+
+def test_N_beyond_this_machines_memory_is_refused():
+    with pytest.raises(ConfigError) as err:
+        load_config(with_(N=10**12))
+    e = err.value
+    memory = config.physical_memory()
+    assert e.key == "N" and e.value == 10**12
+    assert "PiB for the simulation's arrays" in str(e)          # ~1.3e15 B
+    assert f"more than this machine's {config._bytes_text(memory)}" in str(e)
+    fits = int(str(e).rsplit("use N <= ", 1)[1])
+    assert config.memory_estimate(fits, 2) <= memory < config.memory_estimate(fits + 1, 2)
+
+
+def test_memory_bound_follows_the_machine(monkeypatch):
+    # a machine of 64 MiB: the suggested N is the largest whose estimate fits, and it passes
+    monkeypatch.setattr(config, "physical_memory", lambda: 64 << 20)
+    with pytest.raises(ConfigError) as err:
+        load_config(with_(N=10**6))
+    message = str(err.value)
+    assert "more than this machine's 64 MiB of memory" in message
+    fits = int(message.rsplit("use N <= ", 1)[1])
+    assert config.memory_estimate(fits, 2) <= 64 << 20 < config.memory_estimate(fits + 1, 2)
+    cfg = load_config(with_(N=fits))
+    assert cfg.derived()["memory_MiB"] <= 64
+    with pytest.raises(ConfigError):
+        load_config(with_(N=fits + 1))
+    # memory that cannot be read: no bound
+    monkeypatch.setattr(config, "physical_memory", lambda: None)
+    assert load_config(with_(N=10**12)).N == 10**12
+
+
+def test_physical_memory_agrees_with_proc_meminfo():
+    try:
+        with open("/proc/meminfo") as fh:
+            kb = next(int(line.split()[1]) for line in fh if line.startswith("MemTotal:"))
+    except OSError:
+        pytest.skip("no /proc/meminfo")
+    # sysconf counts the pages the kernel manages; MemTotal the same, less a reserve
+    assert config.physical_memory() == pytest.approx(kb * 1024, rel=0.05)
+
+
+def test_derived_memory_is_the_estimate_in_MiB():
+    cfg = load_config(BASE)
+    assert cfg.derived()["memory_MiB"] == config.memory_estimate(512, 2) / 2**20
+
+
+# ----------------------------------------------------------------------------------------------
+# Step counts: n_steps fits the int64 step counter
+# ----------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("changes, key, value", [
+    ({"gamma_dot": 1e-18}, "gamma_dot", "1e-18"),          # 100 / 2e-20 = 5e21 steps
+    ({"gamma_dot": 5e-324}, "gamma_dot", "5e-324"),        # gamma_dot*dt underflows to 0
+    ({"dt": 1e-22}, "dt", "1e-22"),
+    ({"strain": 1e20}, "strain", "1e+20"),
+    ({"gamma_dot": 0.0, "strain": DROP, "time": 1e20, "dt": 0.02}, "time", "1e+20"),
+    ({"integrator": "adaptive", "gamma_dot": 1e-14}, "gamma_dot", "1e-14"),   # in ticks
+])
+def test_run_longer_than_an_int64_of_steps_is_refused(changes, key, value):
+    with pytest.raises(ConfigError) as err:
+        load_config(with_(**changes))
+    message = str(err.value)
+    assert err.value.key == key and message.startswith(f"{key} = {value}: gives n_steps = ")
+    assert "more than a 64-bit step counter holds" in message
+
+
+def test_run_just_within_an_int64_of_steps_passes():
+    # 100 / (1.25e-15 * 0.02) = 4e18 steps < 2^63 - 1 = 9.2e18
+    cfg = load_config(with_(gamma_dot=1.25e-15))
+    assert cfg.n_steps == 4 * 10**18 and np.int64(cfg.n_steps) == cfg.n_steps
+
+
+def test_checkpoint_period_beyond_any_float_number_of_steps():
+    # 1e308 / 2e-6 is not a finite float: the period is longer than any run
+    cfg = load_config(with_(checkpoint={"strain": 1e308}))
+    assert cfg.checkpoint_steps == config.STEP_LIMIT > cfg.n_steps
+
+
+# ----------------------------------------------------------------------------------------------
+# Strain per step
+# ----------------------------------------------------------------------------------------------
+
+def test_strain_step_bound_closed_form():
+    # min(0.05, skin / (4 R_max)), R_max = D_max (radius + 1/2): a cross alpha = 4 reaches
+    # 2 + 1/2 from its centre, a disk 1/2
+    cross = shapes.cross(4.0, beta=0.5)
+    assert config.strain_step_bound(cross) == pytest.approx(0.4 / (4 * 2.5), rel=1e-12)
+    assert config.strain_step_bound(cross, skin=0.1) == pytest.approx(0.01, rel=1e-12)
+    big = (Species(1.0, 0.5), Species(1.4, 0.5))
+    assert config.strain_step_bound(cross, big) == pytest.approx(0.4 / (4 * 3.5), rel=1e-12)
+    assert config.strain_step_bound(shapes.disk()) == config.STRAIN_STEP_MAX == 0.05
+    # the shipped scenes' steps are far below it
+    for path in ("configs/demo.yaml", "configs/cross_beta0.5.yaml", "configs/staples.yaml"):
+        cfg = load_config(path)
+        assert cfg.gamma_dot * cfg.dt < 0.1 * cfg.derived()["strain_step_max"]
+
+
+def test_strain_per_step_above_the_bound_is_refused():
+    # the paper's Heun step at gamma_dot = 1e3: 20 strain units per step
+    with pytest.raises(ConfigError) as err:
+        load_config(with_(gamma_dot=1e3))
+    message = str(err.value)
+    assert err.value.key == "dt" and message.startswith("dt = 0.02: with gamma_dot = 1000 ")
+    assert "gamma_dot*dt = 20, more than the 0.04 allowed" in message
+    assert "use dt <= 4e-05" in message
+    assert load_config(with_(gamma_dot=1e3, dt=4e-5)).dt == 4e-5
+    # a relaxation has no strain per step
+    assert load_config(with_(gamma_dot=0.0, strain=DROP, time=10.0, dt=0.3)).dt == 0.3
+
+
+def test_adaptive_default_dt_respects_the_strain_bound():
+    cross = shapes.cross(4.0, beta=0.5)
+    stable = stability_bound(cross, (Species(),), "adaptive")
+    cfg = load_config(with_(integrator="adaptive", gamma_dot=1.0))
+    assert cfg.dt == pytest.approx(0.04, rel=1e-12) and cfg.dt < stable
+    assert load_config(with_(integrator="adaptive")).dt == stable   # gamma_dot = 1e-4
+    with pytest.raises(ConfigError) as err:
+        load_config(with_(integrator="adaptive", gamma_dot=1.0, dt=0.1))
+    assert err.value.key == "dt" and "gamma_dot*dt = 0.1, more than the 0.04" in str(err.value)
+
+
+def _half_turns_rate(h, half_turns):
+    """-<theta_dot>/gamma_dot of one isolated beta = 0.5 cross stepped by Heun at
+    gamma_dot*dt = h: the strain it takes to turn by half_turns * pi (f has period pi),
+    the crossing found by linear interpolation between steps."""
+    from sheargear.simulation import Simulation
+    shape = shapes.cross(4.0, beta=0.5)
+    system = System(shape, (Species(),), N=1, phi=0.01)          # L = 25.6 D: no image
+    sim = Simulation(system, gamma_dot=1.0, dt=h, pos=[[system.L / 2, system.L / 2, 0.3]])
+    target = half_turns * math.pi
+    turned, prev, theta = 0.0, 0.0, sim.pos[0, 2]
+    while True:
+        sim.run(1)
+        # theta may wrap: a step turns by less than pi
+        turned += -((sim.pos[0, 2] - theta + math.pi) % (2 * math.pi) - math.pi)
+        theta = sim.pos[0, 2]
+        if turned >= target:
+            strain = sim.strain - h * (turned - target) / (turned - prev)
+            return target / strain
+        prev = turned
+
+
+def test_isolated_rotation_at_the_strain_bound(warm):
+    # Eq. (21): -<theta_dot>/gamma_dot = sqrt(1 - C^2)/2 = 0.3893 for the beta = 0.5 cross. At
+    # the bound (0.04 for this cross) Heun's error is below the 0.044 h^2 that the
+    # strain_step_bound docstring states for every C (7e-5; interpolating the crossing adds
+    # ~1e-6); at 20 times the bound the rate is off by more than 1 %.
+    shape = shapes.cross(4.0, beta=0.5)
+    exact = float(shapes.isolated_rotation(shape.C))
+    h = config.strain_step_bound(shape)
+    near = _half_turns_rate(h, 10) / exact - 1
+    assert abs(near) <= 0.044 * h**2
+    far = _half_turns_rate(20 * h, 10) / exact - 1
+    assert abs(far) > 1e-2
+
+
+# ----------------------------------------------------------------------------------------------
+# A YAML alias bomb in the error path
+# ----------------------------------------------------------------------------------------------
+
+def alias_bomb(levels=10, width=10):
+    """YAML text whose N is a list of `levels` nested lists of `width` aliases each: the last
+    holds width^levels leaves (10^10: ~70 GB as a repr) in ~700 bytes of text."""
+    nested = ["&a0 [" + ", ".join(["lol"] * width) + "]"]
+    for k in range(1, levels):
+        nested.append(f"&a{k} [" + ", ".join([f"*a{k - 1}"] * width) + "]")
+    return ("shape: {name: cross, beta: 0.5}\nphi: 0.72\ngamma_dot: 1.0e-4\nstrain: 1.0\n"
+            "N: [" + ", ".join(nested) + "]\n")
+
+
+def test_alias_bomb_error_is_short(tmp_path):
+    path = tmp_path / "bomb.yaml"
+    path.write_text(alias_bomb())
+    assert path.stat().st_size < 1000
+    with pytest.raises(ConfigError) as err:
+        load_config(path)
+    message = str(err.value)
+    assert err.value.key == "N" and message.endswith(": must be an integer >= 1")
+    assert message.startswith("N = [['lol', 'lol'") and len(message) < 250

@@ -479,12 +479,64 @@ def test_error_message_format():
 
 
 def test_allowed_degenerate_arms():
-    # Overlapping but not contained arms, a disk arm off the spine, collinear arms that only
-    # share an end point, and disjoint arms are all legitimate particles.
+    # A disk arm off the spine, collinear arms that only share an end point (no length in
+    # common), parallel arms off each other's line, and disjoint arms are all legitimate
+    # particles.
     custom([[0, 0, 2, 0], [1, 0.3, 1, 0.3]])
     custom([[0, 0, 1, 0], [1, 0, 2, 0]])
-    custom([[0, 0, 1, 0], [0.5, 0, 2, 0]])
+    custom([[0, 0, 2, 0], [1, 1e-6, 3, 1e-6]])
     custom([[0, 0, 0, 0], [5, 0, 5, 0]])
+
+
+@pytest.mark.parametrize("arms, key, merged, others", [
+    ([[0, 0, 2, 0], [1, 0, 3, 0]], "arms[1]", [0, 0, 3, 0], []),
+    ([[0, 0, 1, 0], [0.5, 0, 2, 0]], "arms[1]", [0, 0, 2, 0], []),
+    ([[0, 0, 2, 0], [3, 0, 1, 0]], "arms[1]", [0, 0, 3, 0], []),        # the second reversed
+    ([[0, 0, 1, 1], [2, 2, 0.5, 0.5]], "arms[1]", [0, 0, 2, 2], []),    # along a diagonal
+    ([[0, 0, 0, 2], [5, 5, 6, 5], [0, 1.5, 0, 4]], "arms[2]", [0, 0, 0, 4], [[5, 5, 6, 5]]),
+])
+def test_collinear_overlapping_arms_are_refused_with_the_merged_arm(arms, key, merged, others):
+    # Two collinear arms that share a length are one arm: the union of their capsules is the
+    # capsule of the merged spine (checked on the mass properties, which use the union), yet
+    # Eq. (2) would count each contact on the shared length once per arm.
+    with pytest.raises(ShapeError) as info:
+        custom(arms)
+    err = info.value
+    assert err.key == key and "along one line" in err.allowed
+    assert "the single arm [" + ", ".join(f"{x:g}" for x in merged) + "]" in err.allowed
+    union = shapes._assemble("union", (), tuple(map(tuple, arms)))   # unchecked: the union
+    single = custom([merged, *others])
+    assert single.area == pytest.approx(union.area, rel=1e-9)
+    assert single.inertia == pytest.approx(union.inertia, rel=1e-9)
+
+
+def test_short_repr_is_repr_while_it_fits():
+    from types import MappingProxyType
+    values = [[], [0.5, 0.4], (2.0, 0.0, 0.0, 0.0), (1,), (), {}, {"a": [1, (2,)]}, set(),
+              {3}, frozenset(), frozenset({3}), MappingProxyType({"x": 1}), "ab'c", b"xy",
+              None, True, 1.5, float("nan"), 2**64, MISSING, [[0, 0, 1]]]
+    for value in values:
+        assert shapes.short_repr(value) == repr(value)
+    long = list(range(1000))
+    assert shapes.short_repr(long) == repr(long)[:157] + "..."
+    assert len(shapes.short_repr("x" * 10**6)) == shapes.REPR_LIMIT
+    # an integer whose repr would be long (and raises past 4300 digits) is named by its size
+    assert shapes.short_repr(10**5000) == "<an integer of 5001 digits>"
+    loop = []
+    loop.append(loop)
+    assert shapes.short_repr(loop).endswith("[[[...")
+
+
+def test_short_repr_of_an_alias_bomb_is_bounded():
+    # 10 levels of 10 references: 10^10 leaves, whose whole repr (~70 GB) could not be built
+    bomb = ["lol"] * 10
+    for _ in range(10):
+        bomb = [bomb] * 10
+    text = shapes.short_repr(bomb)
+    assert len(text) == shapes.REPR_LIMIT and text.startswith("[[[[[[[[[[['lol', 'lol'")
+    with pytest.raises(ShapeError) as info:
+        custom([[0, 0, 1, 0], bomb])
+    assert info.value.key == "arms[1]" and len(str(info.value)) < 400
 
 
 def test_build_shape_dispatch_and_defaults():

@@ -11,7 +11,8 @@ below is measured in it.
     mixture:                                      # optional; default [{D: 1.0, fraction: 1.0}]
       - {D: 1.0, fraction: 0.5}                   #   D [D] > 0, fraction in (0, 1], sum = 1
       - {D: 1.4, fraction: 0.5}
-    N: 512                  # required; particles, integer >= 1
+    N: 512                  # required; particles, integer >= 1, whose arrays fit in this
+                            # machine's memory (memory_estimate)
     phi: 0.72               # required; packing fraction Eq. (15), in (0, 1)
     gamma_dot: 1.0e-4       # required; strain rate [1/t0], >= 0 (0 = pure relaxation)
     strain: 100.0           # total strain gamma_max; required iff gamma_dot > 0
@@ -19,8 +20,10 @@ below is measured in it.
     integrator: adaptive    # one of dynamics.INTEGRATORS (euler, heun, adaptive); default
                             # adaptive (embedded Heun-Euler; README "Performance" has the
                             # evidence); heun with dt 0.02 is the paper's scheme
-    dt: null                # step [t0], in (0, stability_bound]; for adaptive the largest
-                            # step; null = the stability bound (adaptive), 0.02 (heun, euler)
+    dt: null                # step [t0], in (0, stability_bound], and gamma_dot*dt at most
+                            # strain_step_bound (0.04 for crosses); for adaptive the largest
+                            # step; null = 0.02 (heun, euler), or for adaptive the stability
+                            # bound, lowered to strain_step_bound / gamma_dot if above it
     transient: 10.0         # [clock] discarded before sampling, in [0, total); default 10 %
     sample_interval: 0.01   # [clock] between samples, one step .. total; default below
     snapshot_interval: 1.0  # [clock] between configuration snapshots; null or 0 = none
@@ -40,7 +43,8 @@ Shapes (parameters and defaults as in shapes.build_shape; every arm has width 1 
 mixture scales it by D): ``{name: disk}``; ``{name: rod, alpha: 4.0}`` (α ≥ 0);
 ``{name: cross, alpha: 4.0, beta: 0.5}`` (α > 0, β in (0, 1], required);
 ``{name: staple, alpha: 4.0}`` (α > 0); ``{name: custom, arms: [[x0, y0, x1, y1], ...]}``
-(spine end points [D], at least one arm, none duplicated or lying on another's spine).
+(spine end points [D], at least one arm, none duplicated, lying on another's spine or
+overlapping another along one line: such arms are one arm whose contacts would count twice).
 
 Defaults that depend on other keys (total = strain, or time when γ̇ = 0; one step = γ̇ dt, or
 dt when γ̇ = 0; each is raised to one step if it would be shorter):
@@ -58,7 +62,7 @@ strains asked for. Intervals are converted to whole ticks by rounding to the nea
 (`RunConfig.steps`) and the run has n_steps = ceil(total / one tick) ticks, both computed with
 the decimal values of the keys (exact rational arithmetic: 100 / (1e-4 × 0.02) is 5e7, not
 49999999.99999999); the clock values stored with samples and snapshots are those decimals
-(`RunConfig.clock_at`).
+(`RunConfig.clock_at`). The run has at most 2^63 - 1 ticks (the clock is an int64).
 
 Validation
 ----------
@@ -66,17 +70,23 @@ Validation
 message is one line ``<key> = <value repr>: <what is allowed>`` with the dotted key of the
 offending entry (``shape.beta``, ``mixture[1].fraction``, ``checkpoint.minutes``; ``<file>``
 for a file that is missing or not YAML, ``<top level>`` when the document is not a mapping).
+The value is shown as a repr of at most 160 characters, built no further than that
+(shapes.short_repr): a YAML alias bomb costs nothing to report.
 Unknown keys at any level get the closest valid key as a suggestion. A RunConfig built
 directly (not through load_config) is not checked.
 
 Besides YAML 1.1, the loader reads ``1e-4`` as a number (YAML 1.2; PyYAML alone reads it as
 text) and refuses duplicate keys (PyYAML alone keeps the last one silently).
 
-Two checks are physics rather than syntax: the box must be larger than twice the extent of
-the largest particle of the mixture (L > 4 R_max, as in simulation.min_box_length; the error
-gives the smallest N that works at this φ), and dt must be below the explicit integrator's
-stability bound for the stiffest contact (`stability_bound`). Whether φ can be reached by
-random placement is found out by the placement itself (initial.PlacementError).
+Four checks are physics and machine rather than syntax: the box must be larger than twice
+the extent of the largest particle of the mixture (L > 4 R_max, as in
+simulation.min_box_length; the error gives the smallest N that works at this φ); dt must be
+below the explicit integrator's stability bound for the stiffest contact (`stability_bound`);
+the strain per step γ̇ dt must be below `strain_step_bound` (the accuracy of the isolated
+rotation, Eq. (21), and the neighbour-list skin); and the run's arrays (`memory_estimate`)
+must fit in this machine's physical memory (the error gives the largest N that fits; a
+config checked here may still be refused on a machine with less memory). Whether φ can be
+reached by random placement is found out by the placement itself (initial.PlacementError).
 """
 
 from __future__ import annotations
@@ -86,6 +96,7 @@ import difflib
 import math
 from fractions import Fraction
 import numbers
+import os
 import re
 from dataclasses import dataclass, fields
 from functools import lru_cache
@@ -98,14 +109,18 @@ import yaml
 
 from . import dynamics, shapes
 from .adaptive import NORMS, TICKS
-from .contacts import PAIR_KERNELS
+from .contacts import N_EXT, N_PDATA, N_SLOT, PAIR_KERNELS
 from .box import box_length
-from .shapes import MISSING, Shape, ShapeError
+from .neighbours import block_capacity
+from .shapes import MISSING, Shape, ShapeError, short_repr
+from .simulation import DEFAULT_SKIN
 from .system import Species, System, species_counts
 
 __all__ = [
     "ConfigError", "RunConfig", "load_config", "parse_set_option", "stability_bound",
-    "min_particles", "Z_MAX", "REAL_AXIS_LIMIT", "TOP_KEYS", "Loader", "read_yaml", "split_key",
+    "strain_step_bound", "memory_estimate", "physical_memory", "min_particles", "Z_MAX",
+    "REAL_AXIS_LIMIT", "STRAIN_STEP_MAX", "STEP_LIMIT", "TOP_KEYS", "Loader", "read_yaml",
+    "split_key",
 ]
 
 TOP_KEYS = ("shape", "mixture", "N", "phi", "gamma_dot", "strain", "time", "dt", "integrator",
@@ -132,6 +147,21 @@ STEP_TOL = 1e-9
 EXACT_SUM_LIMIT = 1_000_000
 # Seeds must fit a signed 64-bit integer (stored as an HDF5 attribute beside the data).
 SEED_LIMIT = 2**63
+# Largest n_steps: the step counter is an int64 in the kernels and in the HDF5 file.
+STEP_LIMIT = 2**63 - 1
+# The run that n_steps errors measure a config against to name the key that makes it too
+# long: the paper's (Sec. 3), 100 units of the clock at gamma_dot = 1e-5 with the default dt.
+PAPER_TOTAL = 100.0
+PAPER_GAMMA_DOT = 1e-5
+
+# Strain per step gamma_dot*dt allowed at most, for accuracy (see strain_step_bound).
+STRAIN_STEP_MAX = 0.05
+
+# Neighbour-list capacities a Simulation starts from (Simulation._allocate(4 N, 8 N)): listed
+# particle pairs and arm pairs per particle, and the smallest capacity.
+LIST_PAIRS = 4
+LIST_ARM_PAIRS = 8
+LIST_MIN = 16
 
 # Contacts per particle assumed by the dt bound (see stability_bound).
 Z_MAX = 6
@@ -148,12 +178,6 @@ DEFAULT_REAL_AXIS_LIMIT = 2.0
 # The error
 # ----------------------------------------------------------------------------------------------
 
-def _short_repr(value, limit=160) -> str:
-    text = repr(value)
-    text = " ".join(text.split())  # reprs of exotic objects may span lines
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 class ConfigError(ValueError):
     """A config entry that is not allowed.
 
@@ -167,7 +191,8 @@ class ConfigError(ValueError):
         self.key = str(key)
         self.value = value
         self.allowed = " ".join(str(allowed).split())
-        super().__init__(f"{self.key} = {_short_repr(value)}: {self.allowed}")
+        # short_repr: at most a few hundred characters of the value are ever built
+        super().__init__(f"{self.key} = {short_repr(value)}: {self.allowed}")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -408,6 +433,97 @@ def stability_bound(shape: Shape, mixture=DEFAULT_MIXTURE, integrator: str = "he
     return c / (2.0 * Z_MAX * lam1)
 
 
+def strain_step_bound(shape: Shape, mixture=DEFAULT_MIXTURE, skin=None) -> float:
+    """Largest strain per step gamma_dot*dt: min(STRAIN_STEP_MAX, skin / (4 R_max)).
+
+    Two limits, with Δγ = γ̇ dt the strain of one step (for the adaptive scheme, of its
+    largest step dt_max):
+
+    Accuracy. An isolated particle obeys Eq. (14) with τ_el = 0, dθ/dγ = -f(θ): one step
+    turns it by Δγ f(θ) <= Δγ (1 + C)/2 rad. Heun's local error is O(Δγ³), and over a turn it
+    makes the rotation rate -⟨θ̇⟩/γ̇ of Eq. (21) come out low by less than 0.044 Δγ²
+    relative (the period of the Heun map, computed for C in [0, 0.99]: at most 0.043 Δγ², at
+    C ≈ 0.87): 1.1e-4 at Δγ = 0.05, where a step turns a particle by 2.9° at most; 1.8e-3 at
+    0.2; up to 4 % at 1; and at Δγ = 20 a run of β = 0.5 crosses reported 0.50 for Eq. (21)'s
+    0.389. STRAIN_STEP_MAX = 0.05 keeps this error near 1e-4, below the statistical errors of
+    the paper's rotation rates; the paper's runs (γ̇ <= 1e-4, dt = 0.02) take Δγ <= 2e-6.
+
+    Neighbour list. While two particles can touch, |y_j - y_i| < 2 R_max, so one step's
+    affine flow closes the gap between their arms by at most Δγ 2 R_max (the Lees-Edwards
+    offset moves an image with the same host flow: neighbours.needs_rebuild), and their
+    rotations, of order Δγ per step, by up to 2 ρ Δγ more (ρ < R_max the spine's reach): less
+    than 4 R_max Δγ in all. The lists are rebuilt when the coming step could close the skin,
+    but a list built just before a step misses the arm pairs that this one step brings from
+    beyond the skin into contact; Δγ <= skin / (4 R_max) excludes that. R_max = D_max
+    (shape.radius + 1/2) is the largest bounding radius of the mixture and skin the config's
+    (None: simulation.DEFAULT_SKIN); Simulation lowers the skin further in boxes close to
+    4 R_max, which this bound does not follow. At the default skin 0.4: 0.04 for crosses and
+    rods α = 4 (R_max = 2.5), 0.027 for staples α = 4 (R_max = 3.70), 0.05 for disks.
+
+    Returns:
+        Δγ_max [strain per step].
+    """
+    skin = DEFAULT_SKIN if skin is None else float(skin)
+    R_max = 0.25 * _min_box(shape, mixture)
+    return min(STRAIN_STEP_MAX, skin / (4.0 * R_max))
+
+
+def memory_estimate(N: int, n_arms: int) -> int:
+    """Bytes [B] of the arrays a run of N particles of n_arms arms holds (Python int).
+
+    The Simulation and its System, as Simulation allocates them (8-byte words, A = n_arms):
+    per particle pos 3, arms in the world frame 4A (and 4A at the predictor), velocities,
+    predictor state and displacement 3 each, cos/sin 4, the adaptive error 4, width 1, body
+    frame 5A, arm count 1, per-particle data N_PDATA; per-block motion maxima; the neighbour
+    lists at their starting capacities, LIST_PAIRS pairs and LIST_ARM_PAIRS arm pairs per
+    particle (row starts 2 per particle, 4 words per pair, 2 per arm pair, work items), and
+    the per-pair slots (N_SLOT + N_EXT words per pair). Plus what a list build and a
+    measurement hold for a moment: 6 words per particle and 4 per candidate pair (taken as
+    LIST_PAIRS per particle), and forces and θ̇, 4 per particle. Lists of dense packings grow
+    past the starting capacities (to 1.5 times their need); tests/test_config.py compares the
+    estimate with the arrays of dense states. The interpreter, the compiled kernels and the
+    HDF5 library add a fixed amount that does not grow with N and is left out (a run of 16
+    crosses peaks at 220 MB resident).
+    """
+    N, A = int(N), int(n_arms)
+    pairs = max(LIST_MIN, LIST_PAIRS * N)
+    arm_pairs = max(LIST_MIN, LIST_ARM_PAIRS * N)
+    n_blk = block_capacity(arm_pairs)
+    state = N * (3 + 4 * A + 3 + 3 + 4 * A + 3 + 4 + 4 + 1 + 5 * A + 1 + N_PDATA)
+    motion = dynamics.N_MOTION * (-(-N // dynamics.MOTION_BLOCK))
+    lists = 2 * (N + 1) + 4 * pairs + 2 * arm_pairs + 2 * n_blk
+    slots = (N_SLOT + N_EXT) * pairs
+    passing = 6 * N + 4 * LIST_PAIRS * N + 4 * N
+    return 8 * (state + motion + lists + slots + passing)
+
+
+def physical_memory():
+    """Physical memory of this machine [B] (Python int), or None when it cannot be read:
+    os.sysconf's page count times page size, else /proc/meminfo's MemTotal."""
+    try:
+        total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        if total > 0:
+            return int(total)
+    except (AttributeError, ValueError, OSError):
+        pass
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemTotal:"):
+                    return int(line.split()[1]) * 1024   # the file counts kB
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def _bytes_text(n: int) -> str:
+    """'1.13 PiB' for a count of bytes (binary prefixes), for any size of integer."""
+    for k, unit in enumerate(("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB")):
+        if n < 1024 ** (k + 1):
+            return f"{n / 1024 ** k:.3g} {unit}"
+    return "more than 1 ZiB"
+
+
 def _total_area(shape: Shape, mixture, N: int) -> float:
     """Σ_i 𝒜_i [D²] with the counts and the arithmetic of system.System, so that L agrees to
     the last bit; above EXACT_SUM_LIMIT particles from the counts instead (no O(N) memory;
@@ -572,6 +688,7 @@ def _validate(raw) -> "RunConfig":
     N = _integer("N", raw["N"], "an integer >= 1")
     if N < 1:
         raise ConfigError("N", raw["N"], "must be an integer >= 1")
+    _check_memory(raw["N"], N, shape.n_arms)
     phi = _real("phi", raw["phi"], "a number in (0, 1)")
     if not 0.0 < phi < 1.0:
         raise ConfigError("phi", raw["phi"], "must be a number in (0, 1)")
@@ -601,10 +718,20 @@ def _validate(raw) -> "RunConfig":
     if not isinstance(integrator, str) or integrator not in dynamics.INTEGRATORS:
         raise ConfigError("integrator", integrator,
                           "must be one of " + ", ".join(map(repr, dynamics.INTEGRATORS)))
+    skin = raw.get("skin")   # before dt: the strain per step is bounded by the skin
+    if skin is not None:
+        skin = _real("skin", skin, "a number > 0 [D], or null for the engine default")
+        if not skin > 0.0:
+            raise ConfigError("skin", raw["skin"],
+                              "must be a number > 0 [D], or null for the engine default")
+
     dt_max = stability_bound(shape, mixture, integrator)
+    strain_max = strain_step_bound(shape, mixture, skin)
     dt_raw = raw.get("dt")
-    if dt_raw is None:
-        dt = dt_max if integrator == "adaptive" else DEFAULT_DT
+    if dt_raw is None and integrator == "adaptive":
+        dt = min(dt_max, strain_max / gamma_dot) if shearing else dt_max
+    elif dt_raw is None:
+        dt = DEFAULT_DT
     else:
         dt = _real("dt", dt_raw, "a number > 0 [t0], or null for the default")
     if not dt > 0.0:
@@ -613,6 +740,13 @@ def _validate(raw) -> "RunConfig":
         raise ConfigError("dt", dt if dt_raw is None else dt_raw,
                           f"must be <= {dt_max:.4g} [t0], the {integrator} stability bound "
                           f"for this shape and mixture (config.stability_bound)")
+    if gamma_dot * dt > strain_max * (1.0 + STEP_TOL):
+        raise ConfigError("dt", dt if dt_raw is None else dt_raw,
+                          f"with gamma_dot = {gamma_dot:g} gives a strain per step "
+                          f"gamma_dot*dt = {gamma_dot * dt:.4g}, more than the {strain_max:.4g} "
+                          f"allowed for this shape, mixture and skin (config.strain_step_bound: "
+                          f"the accuracy of the rotation and the neighbour-list skin); use "
+                          f"dt <= {strain_max / gamma_dot:.4g} or a lower gamma_dot")
 
     if not _box_fits(shape, mixture, N, phi):
         L = box_length(_total_area(shape, mixture, N), phi)
@@ -625,6 +759,9 @@ def _validate(raw) -> "RunConfig":
     per_step = float(clock_quantum(gamma_dot, dt, integrator))
     step_name = ("the adaptive tick" if integrator == "adaptive" else
                  "gamma_dot*dt" if shearing else "dt")
+    _check_step_count(raw, length_key, total, per_step, gamma_dot, dt,
+                      dt_max if integrator == "adaptive" else DEFAULT_DT,
+                      integrator == "adaptive")
     if "transient" in raw:
         transient = _real("transient", raw["transient"], f"a number in [0, {total:g})")
         if not 0.0 <= transient < total:
@@ -657,13 +794,6 @@ def _validate(raw) -> "RunConfig":
     threads = _integer("threads", raw.get("threads", 0), "an integer >= 0 (0 = all cores)")
     if threads < 0:
         raise ConfigError("threads", raw["threads"], "must be an integer >= 0 (0 = all cores)")
-    skin = raw.get("skin")
-    if skin is not None:
-        skin = _real("skin", skin, "a number > 0 [D], or null for the engine default")
-        if not skin > 0.0:
-            raise ConfigError("skin", raw["skin"],
-                              "must be a number > 0 [D], or null for the engine default")
-
     tol = raw.get("tol")
     if tol is not None:
         tol = _real("tol", tol, "a number > 0 [D] (adaptive local error tolerance), or null")
@@ -719,6 +849,50 @@ def _validate(raw) -> "RunConfig":
         checkpoint_strain=checkpoint_strain,
         checkpoint_minutes=checkpoint_minutes,
     )
+
+
+def _check_memory(value, N: int, n_arms: int) -> None:
+    """ConfigError naming N when memory_estimate exceeds the physical memory."""
+    memory = physical_memory()
+    need = memory_estimate(N, n_arms)
+    if memory is None or need <= memory:
+        return
+    # the estimate is linear in N up to rounding: step from the linear guess to the largest
+    # N that fits (a few calls)
+    slope = memory_estimate(1 << 20, n_arms) / (1 << 20)
+    fits = int(memory // slope)
+    while fits > 0 and memory_estimate(fits, n_arms) > memory:
+        fits -= 1
+    while memory_estimate(fits + 1, n_arms) <= memory:
+        fits += 1
+    raise ConfigError("N", value,
+                      f"needs an estimated {_bytes_text(need)} for the simulation's arrays "
+                      f"({slope:.0f} bytes per particle of {n_arms} arm"
+                      f"{'s' if n_arms > 1 else ''}, config.memory_estimate), more than this "
+                      f"machine's {_bytes_text(memory)} of memory; use N <= {fits}")
+
+
+def _check_step_count(raw, length_key, total, per_step, gamma_dot, dt, default_dt, adaptive):
+    """ConfigError unless n_steps = ceil(total / per_step) fits STEP_LIMIT.
+
+    The error names the factor of total / per_step farthest from the paper's run
+    (PAPER_TOTAL at PAPER_GAMMA_DOT with the integrator's default dt): the key that makes the
+    run too long. per_step may have underflowed to 0 (gamma_dot = 1e-320)."""
+    ratio = total / per_step if per_step > 0.0 else math.inf
+    if ratio < 2.0**63:   # the largest float below 2^63 is 2^63 - 1024: its ceil fits
+        return
+    excess = {length_key: total / PAPER_TOTAL, "dt": default_dt / dt}
+    if gamma_dot > 0.0:
+        excess["gamma_dot"] = PAPER_GAMMA_DOT / gamma_dot
+    key = max(excess, key=excess.get)
+    value = raw[key] if raw.get(key) is not None else dt
+    fix = {length_key: f"lower {length_key}", "dt": "raise dt",
+           "gamma_dot": "raise gamma_dot"}[key]
+    step = "the adaptive tick" if adaptive else "gamma_dot*dt" if gamma_dot > 0.0 else "dt"
+    raise ConfigError(key, value,
+                      f"gives n_steps = {length_key} / ({step}) = {total:.4g} / {per_step:.4g} "
+                      f"= {ratio:.4g} steps, more than a 64-bit step counter holds "
+                      f"(2^63 - 1 = {STEP_LIMIT:.4g}); {fix}")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -856,9 +1030,14 @@ class RunConfig:
 
     @property
     def checkpoint_steps(self) -> int:
-        """Steps between clock-triggered checkpoints; 0 = never (checkpoint.strain = inf)."""
+        """Steps between clock-triggered checkpoints; 0 = never (checkpoint.strain = inf).
+
+        checkpoint.strain has no upper bound: a period of 2^63 steps or more (1e308 strain
+        is not even a finite number of steps) is STEP_LIMIT, longer than any run."""
         if math.isinf(self.checkpoint_strain):
             return 0
+        if not self.checkpoint_strain / self.per_step < 2.0**63:
+            return STEP_LIMIT
         return max(1, self.steps(self.checkpoint_strain))
 
     # -- serialisation -------------------------------------------------------------------
@@ -921,7 +1100,8 @@ class RunConfig:
         convexity 𝒜/𝒜_env, counts per species, n_steps, particle_steps = N n_steps,
         n_samples (one every sample_steps steps after transient_steps), n_snapshots (over
         the whole run), isolated_rotation -⟨θ̇⟩/γ̇ (Eq. 21), isolated_S2 (Eq. 22),
-        dt_max (stability_bound) and min_N (min_particles at this phi).
+        dt_max (stability_bound), strain_step_max (strain_step_bound), min_N (min_particles
+        at this phi) and memory_MiB, the run's arrays in MiB (memory_estimate).
         """
         shape = self.shape_obj()
         total_area = _total_area(shape, self.mixture, self.N)
@@ -943,7 +1123,9 @@ class RunConfig:
             "isolated_rotation": float(shapes.isolated_rotation(C)),
             "isolated_S2": float(shapes.isolated_order(C)),
             "dt_max": stability_bound(shape, self.mixture, self.integrator),
+            "strain_step_max": strain_step_bound(shape, self.mixture, self.skin),
             "min_N": min_particles(shape, self.mixture, self.phi),
+            "memory_MiB": memory_estimate(self.N, shape.n_arms) / 2**20,
         }
 
 

@@ -28,6 +28,7 @@ area is given exactly by Steiner's formula 𝒜_env = A_hull + P_hull/2 + π/4.
 
 from __future__ import annotations
 
+import itertools
 import math
 import numbers
 from dataclasses import dataclass
@@ -44,8 +45,9 @@ from shapely.ops import unary_union
 from .neighbours import MAX_ARMS
 
 __all__ = [
-    "Shape", "ShapeError", "SHAPE_NAMES", "MISSING", "disk", "rod", "cross", "staple", "custom",
-    "build_shape", "f_theta", "isolated_rotation", "isolated_order", "cross_C_eq23",
+    "Shape", "ShapeError", "SHAPE_NAMES", "MISSING", "short_repr", "disk", "rod", "cross",
+    "staple", "custom", "build_shape", "f_theta", "isolated_rotation", "isolated_order",
+    "cross_C_eq23",
 ]
 
 # Arm half-width [D]: every arm has width D = 1.
@@ -85,6 +87,76 @@ class _Missing:
 
 MISSING = _Missing()
 
+# Characters of a value that an error message shows (ShapeError here, config.ConfigError).
+REPR_LIMIT = 160
+
+
+def short_repr(value, limit: int = REPR_LIMIT) -> str:
+    """repr(value) on one line, cut to at most `limit` characters with "...".
+
+    Built piece by piece and stopped once past the limit, so the cost is O(limit) whatever
+    the value: a YAML alias bomb (10 levels of 10 aliases: 10^10 leaves in ~500 bytes of file)
+    would never finish a whole repr. Lists, tuples, dicts, sets and read-only mappings are
+    walked (their output equals repr's while it fits); strings and bytes are cut before their
+    repr; an integer too long to print is named by its number of digits; any other object is
+    repr'd whole (numpy arrays summarise themselves) with its whitespace runs made one space.
+    """
+    parts = []
+    room = limit + 1          # one character past the limit tells "cut" from "fits exactly"
+
+    def emit(text):
+        nonlocal room
+        parts.append(text[:room])
+        room -= len(parts[-1])
+
+    def items(open_, close, values, one=None):
+        emit(open_)
+        for k, v in enumerate(values):
+            if room <= 0:
+                return
+            if k:
+                emit(", ")
+            walk(v)
+        emit(one if one is not None and len(values) == 1 else close)
+
+    def walk(x):
+        if room <= 0:
+            return
+        kind = type(x)
+        if kind is list:
+            items("[", "]", x)
+        elif kind is tuple:
+            items("(", ")", x, one=",)")
+        elif kind in (set, frozenset):
+            if not x:
+                emit(f"{kind.__name__}()")
+                return
+            pre = "frozenset(" if kind is frozenset else ""
+            items(pre + "{", "}" + (")" if pre else ""), list(itertools.islice(x, room)))
+        elif kind is dict or kind is MappingProxyType:
+            pre = "mappingproxy(" if kind is MappingProxyType else ""
+            emit(pre + "{")
+            for k, (key, v) in enumerate(x.items()):
+                if room <= 0:
+                    return
+                if k:
+                    emit(", ")
+                walk(key)
+                emit(": ")
+                walk(v)
+            emit("}" + (")" if pre else ""))
+        elif kind in (str, bytes):
+            emit(repr(x[:room]) if len(x) > room else repr(x))
+        elif kind is int and x.bit_length() > 4 * limit:
+            # over 1.2 limit digits: its repr costs O(digits^2) (and raises past 4300 digits)
+            emit(f"<an integer of {int(x.bit_length() * math.log10(2)) + 1} digits>")
+        else:
+            emit(" ".join(repr(x).split()))   # reprs of exotic objects may span lines
+
+    walk(value)
+    text = "".join(parts)
+    return text if room > 0 else text[: limit - 3] + "..."
+
 
 class ShapeError(ValueError):
     """A shape parameter that is not allowed.
@@ -98,7 +170,7 @@ class ShapeError(ValueError):
         self.key = key
         self.value = value
         self.allowed = allowed
-        super().__init__(f"shape.{key} = {value!r}: {allowed}")
+        super().__init__(f"shape.{key} = {short_repr(value)}: {allowed}")
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -428,12 +500,18 @@ def _on_spine(point, arm) -> bool:
 def _validate_arms(arms) -> tuple:
     """Arms as a tuple of 4-tuples of floats, or ShapeError.
 
-    Rejected besides malformed input: duplicate arms (the same segment, either direction) and
-    arms whose spine lies on another arm's spine. For equal widths, capsule(a) ⊂ capsule(b)
-    exactly when spine(a) ⊂ spine(b) (if an end of a is off b, stepping 1/2 further away from b
-    leaves b's capsule), so such an arm adds nothing to the particle, yet the contact sum of
-    Eq. (2) would count every contact on it twice. Arms that merely overlap (the two arms of a
-    cross) or are disjoint (a rigid cluster) are fine; Eq. (2) is the paper's model for those.
+    Rejected besides malformed input: duplicate arms (the same segment, either direction),
+    arms whose spine lies on another arm's spine, and collinear arms whose spines share a
+    segment longer than ARM_TOL. For equal widths, capsule(a) ⊂ capsule(b) exactly when
+    spine(a) ⊂ spine(b) (if an end of a is off b, stepping 1/2 further away from b leaves b's
+    capsule), so such an arm adds nothing to the particle, yet the contact sum of Eq. (2) would
+    count every contact on it twice. Two collinear arms that share a length are one arm (the
+    union of their capsules is the capsule of the merged spine), and Eq. (2) would count every
+    contact along the shared length once per arm: four times where two such particles meet
+    there. Arms that cross at an angle (the two arms of a cross), are disjoint (a rigid
+    cluster) or share only an end point (a staple's corners, two collinear arms end to end)
+    are fine; Eq. (2) is the paper's model for those, and counts a contact within reach of a
+    shared end point once on each arm.
     """
     if isinstance(arms, np.ndarray):
         arms = arms.tolist()
@@ -467,7 +545,36 @@ def _validate_arms(arms) -> tuple:
                     raise ShapeError(f"arms[{i}]", rows[i],
                                      f"must not lie on the spine of arms[{j}] "
                                      "(it would add no area but double its contacts)")
+    for i in range(len(table)):
+        for j in range(i):
+            merged = _collinear_union(table[j], table[i])
+            if merged is not None:
+                arm = ", ".join(f"{x:.12g}" for x in merged)
+                raise ShapeError(f"arms[{i}]", rows[i],
+                                 f"must not overlap arms[{j}] along one line (together they "
+                                 f"are the single arm [{arm}], but would count every contact "
+                                 "on their shared length twice); use that arm instead")
     return tuple(rows)
+
+
+def _collinear_union(a, b):
+    """The merged spine (x0, y0, x1, y1) of arms a, b (4,) when their spines lie on one line
+    (b's end points within ARM_TOL of a's line) and share a segment longer than ARM_TOL; else
+    None. The merged spine's end points are the two outermost of the four given ones."""
+    p0, d = a[:2], a[2:] - a[:2]
+    length = float(np.hypot(*d))
+    if length <= ARM_TOL or float(np.hypot(*(b[2:] - b[:2]))) <= ARM_TOL:
+        return None   # a disk arm shares no length with anything
+    u = d / length
+    ends = np.array([a[:2], a[2:], b[:2], b[2:]])
+    rel = ends - p0
+    if np.abs(rel[2:, 0] * u[1] - rel[2:, 1] * u[0]).max() > ARM_TOL:
+        return None
+    t = rel @ u                  # positions along a's line: a at 0 and length
+    shared = min(length, t[2:].max()) - max(0.0, t[2:].min())
+    if shared <= ARM_TOL:
+        return None
+    return (*ends[t.argmin()], *ends[t.argmax()])
 
 
 # ----------------------------------------------------------------------------------------------
