@@ -149,3 +149,27 @@ def arm_pairs_within(system, pos, box_strain, skin):
                 if segment_distance(p0, p1, q0, q1) < cut:
                     out.add((i, j, a, b))
     return out
+
+
+def spine_distances(system, pos, box_strain, cut):
+    """Every arm pair (i, j, a, b, r), i < j, whose spines are closer than cut [D] over all
+    Lees-Edwards images, with r the exact segment distance (0 if the spines cross), O(N^2 x
+    images); the centre distance only skips pairs that cannot come within cut."""
+    L = system.L
+    reach = 2.0 * float(np.max(system.pdata[:, 1] - 0.5 * system.D)) + cut
+    shifts = np.array(images(L, box_strain, reach))
+    arms = [world_arms(system, pos, i) for i in range(system.N)]
+    out = []
+    for i in range(system.N - 1):
+        # (N - i - 1, images, 2) separations r_j + shift - r_i
+        d = pos[i + 1:, None, :2] + shifts[None, :, :] - pos[i, :2]
+        near = np.argwhere(np.hypot(d[..., 0], d[..., 1]) < reach)
+        for k, s in near:
+            j = i + 1 + k
+            for a, b in itertools.product(range(len(arms[i])), range(len(arms[j]))):
+                p0, p1 = arms[i][a]
+                q0, q1 = arms[j][b] + d[k, s]
+                r = segment_distance(p0, p1, q0, q1)
+                if r < cut:
+                    out.append((i, j, a, b, r))
+    return out

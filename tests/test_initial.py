@@ -43,3 +43,17 @@ def test_numbering_does_not_change_the_physics(warm):
     np.testing.assert_allclose(b["forces"], a["forces"][perm], rtol=1e-12, atol=1e-13)
     assert b["energy"] == pytest.approx(a["energy"], rel=1e-12)
     np.testing.assert_allclose(b["stress"], a["stress"], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("shape", ["staple", "disk"])
+def test_clearance_one_places_without_any_overlap(shape):
+    # Brute force over all pairs, arm pairs and Lees-Edwards images: with clearance 1 no two
+    # spines come closer than D_ij (no overlap at all), also across the sheared boundary; the
+    # default clearance 0 at the same phi does leave overlaps, so the check can fail.
+    import reference as ref
+    system = System(SHAPES[shape](), BIDISPERSE, N=48, phi=0.3)
+    for clearance, overlapping in ((1.0, False), (0.0, True)):
+        pos = initial.random_state(system, seed=2, box_strain=0.25, clearance=clearance)
+        close = ref.spine_distances(system, pos, 0.25, cut=1.4)
+        found = any(r < 0.5 * (system.D[i] + system.D[j]) for i, j, a, b, r in close)
+        assert found == overlapping

@@ -34,8 +34,9 @@ class PlacementError(ValueError):
 
 
 @njit(**JIT)
-def _crosses(i, pos, world, body, n_arms, L, offset, nc, head, nxt, reach):
-    """Does particle i's spine cross any already placed particle's (in the cells around it)?"""
+def _crosses(i, pos, world, body, n_arms, D, clearance, L, offset, nc, head, nxt, reach):
+    """Does particle i's spine come closer than CROSS_TOL + clearance D_ij to any already
+    placed particle's (in the cells around it)? clearance = 0: do the spines cross?"""
     w = L / nc
     cy = int(pos[i, 1] / w) % nc
     span = 1 if nc >= 3 else 0
@@ -48,6 +49,7 @@ def _crosses(i, pos, world, body, n_arms, L, offset, nc, head, nxt, reach):
             while j >= 0:
                 dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, offset)
                 if dx * dx + dy * dy < reach * reach:
+                    lim = CROSS_TOL + clearance * 0.5 * (D[i] + D[j])
                     for a in range(n_arms[i]):
                         ax = world[i, a, 0] - world[i, a, 2]
                         ay = world[i, a, 1] - world[i, a, 3]
@@ -58,14 +60,15 @@ def _crosses(i, pos, world, body, n_arms, L, offset, nc, head, nxt, reach):
                                                        bx, by, 2 * world[j, b, 2], 2 * world[j, b, 3])
                             ex = ax + 2 * s * world[i, a, 2] - bx - 2 * t * world[j, b, 2]
                             ey = ay + 2 * s * world[i, a, 3] - by - 2 * t * world[j, b, 3]
-                            if ex * ex + ey * ey < CROSS_TOL * CROSS_TOL:
+                            if ex * ex + ey * ey < lim * lim:
                                 return True
                 j = nxt[j]
     return False
 
 
 @njit(**JIT)
-def _place(candidates, used, placed, pos, world, body, n_arms, L, offset, nc, head, nxt, reach):
+def _place(candidates, used, placed, pos, world, body, n_arms, D, clearance, L, offset, nc, head,
+           nxt, reach):
     """Place particles from `placed` on, consuming candidates (M, 3) of uniform [0, 1)^3.
 
     Returns (placed, used). A particle that takes more than TRIALS_PER_PARTICLE candidates
@@ -82,7 +85,7 @@ def _place(candidates, used, placed, pos, world, body, n_arms, L, offset, nc, he
         used += 1
         tries += 1
         arm_world(body[i], n_arms[i], np.cos(pos[i, 2]), np.sin(pos[i, 2]), world[i])
-        if _crosses(i, pos, world, body, n_arms, L, offset, nc, head, nxt, reach):
+        if _crosses(i, pos, world, body, n_arms, D, clearance, L, offset, nc, head, nxt, reach):
             if tries >= TRIALS_PER_PARTICLE:
                 return placed, used
             continue
@@ -94,19 +97,26 @@ def _place(candidates, used, placed, pos, world, body, n_arms, L, offset, nc, he
     return placed, used
 
 
-def random_state(system, seed, box_strain=0.0):
+def random_state(system, seed, box_strain=0.0, clearance=0.0):
     """(N, 3) [D, D, rad] positions in [0, L)^2 and angles in [-pi, pi), spines not crossing
-    (also across the Lees-Edwards boundary at the given box strain)."""
+    (also across the Lees-Edwards boundary at the given box strain).
+
+    clearance > 0 keeps the spines of particles i and j at least clearance x D_ij apart:
+    1 places particles that do not overlap at all (preparation.prepare_state compresses such
+    a state). The default 0 is the paper's rule: only crossing spines are excluded.
+    """
     N, L = system.N, system.L
     body, n_arms = system.body, system.n_arms
     spine_reach = 2.0 * float((system.pdata[:, 1] - 0.5 * system.D).max())
+    # centres farther apart than this have spines farther apart than clearance D_ij
+    reach = spine_reach + clearance * float(system.D.max())
     rng = np.random.Generator(np.random.PCG64(seed))
-    if spine_reach == 0.0:  # point-like spines (disks) cannot cross
+    if reach == 0.0:  # point-like spines (disks) cannot cross
         pos = rng.random((N, 3))
         pos[:, :2] *= L
         pos[:, 2] = (2.0 * pos[:, 2] - 1.0) * np.pi
         return pos[spatial_order(pos, system.D, 2.0 * system.R_max)]
-    nc = int(L / spine_reach)
+    nc = int(L / reach)
     if nc < 3:  # one cell: every placed particle is checked
         nc = 1
     head = -np.ones(nc * nc, np.int64)
@@ -118,9 +128,8 @@ def random_state(system, seed, box_strain=0.0):
     spent = 0
     while placed < N:
         candidates = rng.random((batch, 3))
-        placed, used = _place(candidates, 0, placed, pos, world, body, n_arms, L,
-                              box_strain * L, nc,
-                              head, nxt, spine_reach)
+        placed, used = _place(candidates, 0, placed, pos, world, body, n_arms, system.D,
+                              float(clearance), L, box_strain * L, nc, head, nxt, reach)
         spent += used
         if placed < N and (used < len(candidates) or spent > budget):
             raise PlacementError(system.phi, placed, N, spent)
