@@ -58,7 +58,7 @@ overlap 1 - r/D_ij (mean over contacts in brackets), seed 1: at phi = 0.95, N = 
 phi leaves spines down to CROSS_TOL apart (largest overlap 1.0, mean 0.45-0.5). Staples that
 dense are past what the soft force can hold: from every uncrossed dense staple state tried,
 the full-width dynamics crossed spines at once (this compression, N = 64 at phi = 0.9: 44
-crossed arm pairs after 40 steps; N = 128 at 0.8 and 0.85: 23-61 after 200 sheared steps;
+crossed arm pairs after 40 steps; N = 128 at 0.8 and 0.85: 23-57 after 200 sheared steps;
 random placement at phi = 0.7, N = 512: 46 after 200 sheared steps). Rods and crosses did
 not (N = 128, rods at 0.92 and crosses beta = 1 at 0.85, random or compressed: none in 1000
 sheared steps).
