@@ -23,7 +23,7 @@ from click.testing import CliRunner
 
 from sheargear import output, shapes
 from sheargear.cli import main
-from sheargear.config import min_particles, stability_bound
+from sheargear.config import load_config, min_particles, stability_bound
 from sheargear.system import Species
 
 TINY = dict(
@@ -266,13 +266,29 @@ def test_threads_above_the_core_count(tmp_path):
            f"at most {n} on this machine")
 
 
-def test_phi_beyond_random_placement(tmp_path):
-    # Staples at phi = 0.99: random sequential addition without crossing spines stalls
-    # (initial.random_state places ~48 of 64). Rods alpha = 4 at 0.99 and crosses beta = 1 at
-    # 0.95 are still placed (thin spines rarely cross), so they are not refused.
-    cfg = write_config(tmp_path, shape={"name": "staple", "alpha": 4.0}, N=64, phi=0.99)
-    line = refuse(tmp_path, [cfg], "phi", "0.99", ["without crossing spines", "of 64 placed", "lower it"])
-    assert line.count("phi = 0.99") == 1
+def test_phi_beyond_random_placement_is_reached_by_compression(warm, tmp_path):
+    # Staples at phi = 0.85: random sequential addition without crossing spines stalls near
+    # 0.8 (N = 64); the run starts instead from a placement at low phi compressed to 0.85
+    # (preparation.prepare_state), whose spines a brute-force search finds uncrossed
+    from reference import spine_distances
+    cfg = write_config(tmp_path, shape={"name": "staple", "alpha": 4.0}, N=64, phi=0.85,
+                       strain=0.002, transient=0.0, sample_interval=0.001,
+                       snapshot_interval=0.001)
+    res = cli("run", cfg, "-q")
+    assert res.exit_code == 0, res.output
+    pos = output.read_snapshots(tmp_path / "run.h5")[0][0]
+    system = load_config(str(cfg)).system()
+    assert not [p for p in spine_distances(system, pos, 0.0, 1e-9) if p[4] == 0.0]
+
+
+def test_phi_that_cannot_be_reached_is_refused(warm, tmp_path, monkeypatch):
+    # a compression that runs out of box steps stops with its reason; nothing is written
+    from sheargear import preparation
+    monkeypatch.setattr(preparation, "MAX_STEPS", 2)
+    cfg = write_config(tmp_path, shape={"name": "staple", "alpha": 4.0}, N=64, phi=0.9)
+    line = refuse(tmp_path, [cfg], "phi", "0.9", ["cannot be reached without crossing spines",
+                                                  "compression from phi", "lower it"])
+    assert line.count("phi = 0.9") == 1
 
 
 # ----------------------------------------------------------------------------------------------

@@ -417,9 +417,9 @@ def test_adding_a_ladder_to_done_points_is_refused(tmp_path, warm):
 def test_calibration_rate_is_in_the_clock_of_the_point(warm, tmp_path, integrator):
     """The dry run divides a point's clock (n_steps: steps, or adaptive ticks) by the
     calibration's rate: that rate must count the same clock. An adaptive step covers between
-    one tick and dt_max = TICKS ticks, so the clock rate is 1 to TICKS times the step rate (the
-    calibration once timed 300 ticks, a step or two, and overestimated an adaptive sweep 30x)."""
-    from sheargear.adaptive import TICKS
+    one tick and dt_max (int(dt // tick) ticks), so the clock rate is 1 to that many times the
+    step rate (the calibration once timed 300 ticks, a step or two, and overestimated an
+    adaptive sweep 30x)."""
     cfg = config.load_config({"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 32,
                               "phi": 0.6, "gamma_dot": 1e-3, "strain": 0.1,
                               "integrator": integrator, "output": str(tmp_path / "c.h5")})
@@ -427,7 +427,7 @@ def test_calibration_rate_is_in_the_clock_of_the_point(warm, tmp_path, integrato
     if integrator == "heun":
         assert clock == steps
     else:
-        assert steps < clock <= TICKS * steps
+        assert steps < clock <= int(cfg.dt // cfg.tick) * steps
 
 
 def test_dry_run_prints_points_cost_and_estimate(local_sweep, tmp_path):

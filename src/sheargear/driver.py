@@ -30,6 +30,7 @@ import numpy as np
 from . import output
 from .config import ConfigError
 from .initial import PlacementError
+from .preparation import prepare_state
 from .observables import sample
 from .simulation import BoxTooSmall, Simulation, Unstable
 from .summary import format_table, summarize, write_csv
@@ -279,7 +280,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
             if ck is None and initial_pos is not None:
                 sim = Simulation(system, pos=_start_state(initial_pos, system), step=0, **kw)
             elif ck is None:
-                sim = Simulation(system, seed=config.seed, **kw)
+                sim = Simulation(system, pos=prepare_state(system, config.seed), **kw)
             else:
                 sim = Simulation(system, state=ck["state"], **kw)
             sim.compile()
@@ -296,8 +297,8 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
                     "version?): the run goes on from its stored trajectory, but no longer bit "
                     "for bit as an uninterrupted run here")
     except PlacementError as e:
-        raise ConfigError("phi", config.phi, f"must be low enough to place the particles at "
-                          f"random without crossing spines ({e.reason}); lower it") from None
+        raise ConfigError("phi", config.phi, f"cannot be reached without crossing spines "
+                          f"({e.reason}); lower it") from None
     except BoxTooSmall as e:
         raise ConfigError("N", config.N, str(e)) from None
     except output.CorruptCheckpoint as e:

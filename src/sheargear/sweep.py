@@ -1453,25 +1453,27 @@ def _duration(seconds):
 def calibrate(cfg, steps=300, threads=1):
     """(particle clock units per second, particle-steps per second) of cfg's system at
     `threads` numba threads: a warm-up call (compilation or cache load), then `steps` timed
-    integration steps from the random placement. The clock unit is a step for fixed-step
-    schemes and a tick (dt_max / adaptive.TICKS) for the adaptive one, whose steps grow from
+    integration steps from the point's initial state. The clock unit is a step for fixed-step
+    schemes and a tick (config.clock_quantum) for the adaptive one, whose steps grow from
     dt_max / 16 and cover many ticks each: the first rate is what a point's clock (its
     n_steps) costs, the second what its steps do."""
     import numba
-    from .adaptive import TICKS
+    from .preparation import prepare_state
     from .simulation import Simulation
     before = numba.get_num_threads()
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     try:
-        sim = Simulation(cfg.system(), gamma_dot=cfg.gamma_dot, dt=cfg.dt,
-                         integrator=cfg.integrator, seed=cfg.seed, skin=cfg.skin,
-                         pair_kernel=cfg.pair_kernel)
+        system = cfg.system()
+        sim = Simulation(system, gamma_dot=cfg.gamma_dot, dt=cfg.dt,
+                         integrator=cfg.integrator, pos=prepare_state(system, cfg.seed),
+                         skin=cfg.skin, pair_kernel=cfg.pair_kernel,
+                         tick=cfg.tick if cfg.integrator == "adaptive" else None)
         sim.run(5)
         clock0, steps0 = sim.step_count, sim.steps_taken
         tic = time.perf_counter()
         if sim.adaptive:
             while sim.steps_taken - steps0 < steps:
-                sim.run(TICKS)   # at most dt_max of clock: a step or more per call
+                sim.run(sim.max_ticks)   # at most dt_max of clock: a step or more per call
         else:
             sim.run(steps)
         wall = max(time.perf_counter() - tic, 1e-9)
