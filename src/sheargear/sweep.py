@@ -1083,28 +1083,24 @@ class _Signals:
 
 
 class _Lock:
-    """An exclusive lock on output_dir/.sweep.lock, so that two sweeps never share a directory
-    (released by the kernel if this process dies)."""
+    """An exclusive lock on output_dir/.sweep.lock (lock.PathLock, as every run file has), so
+    that two sweeps never share a directory (free again when this process dies)."""
 
     def __init__(self, output_dir):
-        self.path = os.path.join(output_dir, LOCK)
-        self.fh = None
+        from .lock import PathLock
+        self.lock = PathLock(os.path.join(output_dir, LOCK))
 
     def __enter__(self):
-        import fcntl
-        self.fh = open(self.path, "a+")
+        from .lock import Busy, describe
         try:
-            fcntl.lockf(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            self.fh.close()
-            raise _error("output_dir", os.path.dirname(self.path),
-                         "is in use by another running sweep") from None
+            self.lock.acquire()
+        except Busy as e:
+            raise _error("output_dir", os.path.dirname(self.lock.path),
+                         f"is in use by another running sweep ({describe(e.owner)})") from None
         return self
 
     def __exit__(self, *exc):
-        import fcntl
-        fcntl.lockf(self.fh, fcntl.LOCK_UN)
-        self.fh.close()
+        self.lock.release()
 
 
 def _check_base(sw: Sweep, points, manifest):
