@@ -77,3 +77,25 @@ def wait_for_checkpoint(path, min_step, proc, timeout=120):
             pass
         time.sleep(0.02)
     raise AssertionError(f"no checkpoint at step >= {min_step} after {timeout} s")
+
+
+def assert_same_run(a, b):
+    """Two run files hold the same run bit for bit: every committed sample and snapshot, and
+    the checkpoint with the integrator's state."""
+    from sheargear import output
+
+    def contents(path):
+        ts = output.read_timeseries(path)
+        snaps, strain, step = output.read_snapshots(path)
+        return ts, snaps, strain, step, output.read_checkpoint(path)
+
+    ts_a, snaps_a, strain_a, step_a, ck_a = contents(a)
+    ts_b, snaps_b, strain_b, step_b, ck_b = contents(b)
+    assert set(ts_a) == set(ts_b)
+    for k in ts_a:
+        assert np.array_equal(ts_a[k], ts_b[k], equal_nan=True), k
+    assert np.array_equal(snaps_a, snaps_b)
+    assert np.array_equal(strain_a, strain_b) and np.array_equal(step_a, step_b)
+    assert ck_a["step"] == ck_b["step"] and np.array_equal(ck_a["pos"], ck_b["pos"])
+    assert ck_a["state"].step == ck_b["state"].step
+    assert np.array_equal(ck_a["state"].pos, ck_b["state"].pos)

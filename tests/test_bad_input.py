@@ -249,9 +249,9 @@ def test_output_is_a_directory(tmp_path):
 
 def test_summary_path_is_a_directory(tmp_path):
     # the CSV beside the file is written at the very end: refuse before running, not after
-    (tmp_path / "run.summary.csv").mkdir()
+    (tmp_path / "run.h5.summary.csv").mkdir()
     refuse(tmp_path, [write_config(tmp_path)], "output", str(tmp_path / "run.h5"),
-           "run.summary.csv")
+           "run.h5.summary.csv")
 
 
 def _make_unwritable(d):

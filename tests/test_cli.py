@@ -68,7 +68,7 @@ def test_run_writes_documented_file_and_summary(warm, tmp_path):
         strain = f["timeseries/strain"][...]
         assert np.allclose(strain, np.arange(101) * 0.002)
         ts = {k: f[f"timeseries/{k}"][...] for k in f["timeseries"]}
-    rows = list(csv.DictReader(open(tmp_path / "run.summary.csv")))
+    rows = list(csv.DictReader(open(tmp_path / "run.h5.summary.csv")))
     assert len(rows) == 1
     row = rows[0]
     keep = ts["strain"] >= 0.05 - 1e-12
@@ -125,7 +125,7 @@ def test_a_config_without_a_scheme_runs_the_recommended_default(warm, tmp_path):
     stored = yaml.safe_load(output.read_attrs(tmp_path / "run.h5")["config"])
     assert stored["integrator"] == "adaptive"
     assert stored["dt"] == stability_bound(shapes.cross(4.0, beta=0.5), (Species(),), "adaptive")
-    with open(tmp_path / "run.summary.csv") as f:
+    with open(tmp_path / "run.h5.summary.csv") as f:
         assert next(csv.DictReader(f))["integrator"] == "adaptive"
 
 
@@ -240,7 +240,7 @@ def test_ctrl_c_before_the_first_step_leaves_the_output_as_it_was(warm, tmp_path
     assert res.exit_code == 130, res.output
     assert "stopped before the first step" in res.output
     if mode == "new":
-        assert not path.exists() and not (tmp_path / "run.summary.csv").exists()
+        assert not path.exists() and not (tmp_path / "run.h5.summary.csv").exists()
         assert "not created" in res.output
     else:
         assert path.read_bytes() == before and "unchanged" in res.output
@@ -325,7 +325,7 @@ def test_analyze_writes_group_and_summary_columns(warm, tmp_path):
             assert k in g
         assert g.attrs["n_frames"] == 4  # snapshots at strain 0.05 ... 0.2
         assert "analysis_contact_z" in f["summary"].attrs
-    row = list(csv.DictReader(open(tmp_path / "run.summary.csv")))[0]
+    row = list(csv.DictReader(open(tmp_path / "run.h5.summary.csv")))[0]
     assert "analysis_contact_z" in row and float(row["analysis_n_frames"]) == 4
     # analysing twice replaces the group rather than failing
     assert cli("analyze", tmp_path / "run.h5").exit_code == 0

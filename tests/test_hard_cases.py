@@ -288,7 +288,7 @@ def test_pure_relaxation_through_the_cli(warm, one_thread, tmp_path):
     # gradient flow: the energy falls (Heun far below its bound keeps it monotone)
     assert ts["energy"][-1] < 0.5 * ts["energy"][0]
     assert np.all(np.diff(ts["energy"]) <= 1e-12 * ts["energy"][0])
-    assert (tmp_path / "run.summary.csv").exists()
+    assert (tmp_path / "run.h5.summary.csv").exists()
 
 
 TINY_RUN = dict(shape={"name": "cross", "beta": 0.5}, gamma_dot=0.01, dt=0.02, integrator="heun",

@@ -16,7 +16,7 @@ import time
 import numba
 import numpy as np
 import pytest
-from conftest import make_sim, wait_for_checkpoint
+from conftest import assert_same_run, make_sim, wait_for_checkpoint
 
 from sheargear import driver, output
 from sheargear.config import load_config, stability_bound
@@ -109,26 +109,6 @@ def _config(tmp_path, integrator, name, **changes):
     return load_config(raw)
 
 
-def _contents(path):
-    ts = output.read_timeseries(path)
-    snaps, strain, step = output.read_snapshots(path)
-    ck = output.read_checkpoint(path)
-    return ts, snaps, strain, step, ck
-
-
-def _assert_same_run(a, b):
-    ts_a, snaps_a, strain_a, step_a, ck_a = _contents(a)
-    ts_b, snaps_b, strain_b, step_b, ck_b = _contents(b)
-    assert set(ts_a) == set(ts_b)
-    for k in ts_a:
-        assert np.array_equal(ts_a[k], ts_b[k], equal_nan=True), k
-    assert np.array_equal(snaps_a, snaps_b)
-    assert np.array_equal(strain_a, strain_b) and np.array_equal(step_a, step_b)
-    assert ck_a["step"] == ck_b["step"] and np.array_equal(ck_a["pos"], ck_b["pos"])
-    assert ck_a["state"].step == ck_b["state"].step
-    assert np.array_equal(ck_a["state"].pos, ck_b["state"].pos)
-
-
 class _JitteryClock:
     """A wall clock whose every reading jumps by 0.001-1 s: the driver's chunks (sized to a
     quarter second of work) and its wall-time checkpoints then fall at random ticks."""
@@ -156,7 +136,7 @@ def test_wall_time_and_threads_do_not_change_a_run(warm, tmp_path, monkeypatch, 
         driver.run(cfg, quiet=True)
     finally:
         numba.set_num_threads(threads)
-    _assert_same_run(tmp_path / "a.h5", tmp_path / "b.h5")
+    assert_same_run(tmp_path / "a.h5", tmp_path / "b.h5")
 
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
@@ -166,7 +146,8 @@ def test_stored_strains_are_the_ones_asked_for(warm, tmp_path, integrator):
     from decimal import Decimal
     cfg = _config(tmp_path, integrator, "a")
     driver.run(cfg, quiet=True)
-    ts, _, strain, _, _ = _contents(tmp_path / "a.h5")
+    ts = output.read_timeseries(tmp_path / "a.h5")
+    _, strain, _ = output.read_snapshots(tmp_path / "a.h5")
     assert ts["strain"].tolist() == [float(Decimal("0.01") * k) for k in range(61)]
     assert strain.tolist() == [float(Decimal("0.1") * k) for k in range(7)]
     assert 0.3 in ts["strain"] and 0.6 in strain
@@ -221,7 +202,14 @@ def test_killed_at_random_moments_resumes_bit_identically(uninterrupted, tmp_pat
     path = _write(tmp_path, cfg, "run")
     rng = np.random.default_rng({"adaptive": 1, "heun": 2, "euler": 3}[integrator])
     last = -1
+
+    def complete():
+        return os.path.exists(driver.summary_path(tmp_path / "run.h5")) and \
+            output.read_attrs(tmp_path / "run.h5")["status"] == "complete"
+
     for attempt in range(3):
+        if attempt and complete():    # killed after its end: nothing more to resume
+            break
         proc = _spawn(path, *(("--resume",) if attempt else ()))
         ck = wait_for_checkpoint(tmp_path / "run.h5", last + 1, proc)
         time.sleep(rng.uniform(0.0, 0.4))
@@ -232,10 +220,11 @@ def test_killed_at_random_moments_resumes_bit_identically(uninterrupted, tmp_pat
         assert proc.returncode == -signal.SIGKILL
         last = output.read_checkpoint(tmp_path / "run.h5")["step"]
         assert last >= ck["step"]
-    res = _spawn(path, "--resume")
-    out, err = res.communicate(timeout=300)
-    assert res.returncode == 0, err
-    _assert_same_run(tmp_path / "run.h5", uninterrupted(integrator))
+    if not complete():
+        res = _spawn(path, "--resume")
+        out, err = res.communicate(timeout=300)
+        assert res.returncode == 0, err
+    assert_same_run(tmp_path / "run.h5", uninterrupted(integrator))
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
@@ -257,5 +246,5 @@ def test_stopped_by_a_signal_resumes_bit_identically(uninterrupted, tmp_path, in
     res = _spawn(path, "--resume", threads=2)
     out, err = res.communicate(timeout=300)
     assert res.returncode == 0, err
-    _assert_same_run(tmp_path / "run.h5", uninterrupted(integrator))
+    assert_same_run(tmp_path / "run.h5", uninterrupted(integrator))
 

@@ -1,17 +1,21 @@
 """the `sheargear` command line.
 
 Exit codes: 0 success (also a run stopped by SIGTERM after writing its checkpoint), 1 a run
-that failed (unstable integration), 2 bad input (one line on stderr naming the key, the value
-and what is allowed; nothing written), 130 a run stopped by Ctrl-C after its checkpoint
-(or before its first step, its output not created or changed).
+that failed: unstable integration, or its file could not be written (disk full, the file moved
+or deleted; one line; the file keeps its last checkpoint), 2 bad input (one line on stderr
+naming the key, the value and what is allowed; nothing written; also an output that another
+sheargear process is writing), 130 stopped by Ctrl-C at any moment (after the run's checkpoint,
+or before its first step, its output not created or changed).
 """
 
+import os
+import signal
 import sys
 from importlib import resources
 
 import click
 
-from . import __version__
+from . import __version__, _stop_at_once
 
 DEMO = "demo.yaml"
 
@@ -65,6 +69,20 @@ class _OneLineErrors(click.Group):
         if not standalone_mode:
             return super().main(*args, standalone_mode=False, **kwargs)
         try:
+            self._main(*args, **kwargs)
+        except SystemExit as e:
+            if signal.getsignal(signal.SIGINT) is _stop_at_once:
+                # the command line's own process, its work done: ended here, since Ctrl-C
+                # during the interpreter's shutdown (tens of ms: numba, h5py) would end it by
+                # the signal instead of its exit code
+                code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os._exit(code)
+            raise
+
+    def _main(self, *args, **kwargs):
+        try:
             rv = super().main(*args, standalone_mode=False, **kwargs)
         except _NO_ARGS_IS_HELP as e:  # bare `sheargear`: keep the help text
             e.show()
@@ -74,7 +92,10 @@ class _OneLineErrors(click.Group):
         except click.ClickException as e:
             e.show()
             sys.exit(e.exit_code)
-        except click.Abort:
+        except click.Abort as e:
+            if isinstance(e.__context__, KeyboardInterrupt):   # click's word for Ctrl-C
+                click.echo("SIGINT: stopped", err=True)
+                sys.exit(130)
             click.echo("Aborted!", err=True)
             sys.exit(1)
         sys.exit(rv if isinstance(rv, int) else 0)
@@ -82,7 +103,8 @@ class _OneLineErrors(click.Group):
 
 @click.group(cls=_OneLineErrors, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="sheargear")
-def main():
+@click.pass_context
+def main(ctx):
     """sheargear: athermal, overdamped 2D rods, crosses and staples in steady shear.
 
     \b
@@ -90,6 +112,9 @@ def main():
       sheargear run configs/demo.yaml
       sheargear validate configs/cross_beta0.5.yaml --set phi=0.74
     """
+    if (ctx.invoked_subcommand != "run"
+            and signal.getsignal(signal.SIGINT) is _stop_at_once):
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @main.command()
@@ -107,7 +132,7 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quie
       sheargear run run.yaml --resume
     """
     from .config import ConfigError
-    from .driver import INTERRUPTED, RunError
+    from .driver import RunError
     from .driver import run as run_config
     cfg = _load(config, _common_overrides(phi, gamma_dot, seed, output, threads, sets))
     if config is None and not quiet:
@@ -119,9 +144,8 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quie
         _fail(str(e))
     except RunError as e:
         _fail(str(e), code=1)
-    if result.status == INTERRUPTED:
-        import signal
-        sys.exit(130 if result.signal == signal.SIGINT else 0)
+    if result.signal == signal.SIGINT:   # also one that came after the last step
+        sys.exit(130)
 
 
 @main.command()

@@ -9,7 +9,11 @@ then is a plain loop. In this order, until the planned number of steps is done:
   3. on a snapshot step, keep a copy of (x, y, theta);
   4. every checkpoint_strain of strain or checkpoint_minutes of wall time, and on SIGINT or
      SIGTERM, commit the buffered rows and the state to the file (output.commit);
-  5. at the end, commit, summarise the steady state, mark the file complete, write the CSV.
+  5. at the end, commit, summarise the steady state, write the CSV, then mark the file
+     complete (so that a complete file always has its CSV).
+The whole run holds the output's lock (output.lock): one writer per file. A transaction that
+cannot be written (disk full, the file moved or deleted) stops the run with RunError, the file
+keeping its last checkpoint.
 The run's clock is the integer tick counter (config.RunConfig.per_step); the strain (time for
 gamma_dot = 0, a pure relaxation) stored with each sample and snapshot is the exact decimal
 value of its tick (RunConfig.clock_at). A checkpoint holds the integrator's whole state
@@ -17,6 +21,7 @@ value of its tick (RunConfig.clock_at). A checkpoint holds the integrator's whol
 """
 
 import contextlib
+import errno
 import os
 import signal
 import sys
@@ -59,9 +64,9 @@ class RunResult:
 
 
 def summary_path(path):
-    """The CSV beside the HDF5 file: run.h5 -> run.summary.csv."""
-    root, _ = os.path.splitext(str(path))
-    return root + ".summary.csv"
+    """The CSV beside the HDF5 file: run.h5 -> run.h5.summary.csv (the whole file name, so
+    that run.h5 and run.hdf5 never share one)."""
+    return f"{path}.summary.csv"
 
 
 def _can_create_in(d):
@@ -78,9 +83,8 @@ def _can_create_in(d):
     return True
 
 
-def _check_output(config, resume, force):
-    """What to do with the output path: 'new' or 'resume'; raise ConfigError otherwise."""
-    path = str(config.output)
+def _check_dir(path):
+    """ConfigError unless a run file can be written at path (checked before its lock is taken)."""
     d = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(d):
         raise ConfigError("output", path, f"the directory {d} does not exist")
@@ -91,21 +95,59 @@ def _check_output(config, resume, force):
     if os.path.isdir(summary_path(path)):
         raise ConfigError("output", path, f"its summary CSV {summary_path(path)} would "
                           "overwrite a directory; choose another output")
+
+
+def _take_lock(path):
+    """The output's lock (output.lock), or ConfigError naming the process that holds it."""
+    from .lock import Busy, describe
+    try:
+        held = output.lock(path).acquire()
+    except Busy as e:
+        raise ConfigError("output", path, f"is being written by another sheargear process "
+                          f"({describe(e.owner)}); wait for it to end or stop it (two writers "
+                          "would mix their samples)") from None
+    except OSError as e:
+        raise ConfigError("output", path, f"its lock file {output.lock_path(path)} cannot be "
+                          f"created ({e.strerror}); remove what is there") from None
+    return held
+
+
+def _check_output(config, resume, force):
+    """What to do with the output path (its lock held): 'new', 'resume', or 'csv' (a complete
+    run whose summary CSV is missing: write it); raise ConfigError otherwise."""
+    path = str(config.output)
     if not os.path.exists(path):
+        if resume:
+            raise ConfigError("output", path, "nothing to resume there (no such file); check "
+                              "the path, or leave out --resume to start a new run")
         return "new"
     try:
         attrs = output.read_attrs(path)
+    except OSError as e:
+        if e.errno == errno.EBUSY:   # another program writes it (output.open_run)
+            raise ConfigError("output", path, f"{e.strerror}; close it there first") from None
+        attrs = None
     except _UNREADABLE:
+        attrs = None
+    if attrs is None:
         raise ConfigError("output", path, "exists and cannot be read as a sheargear HDF5 file "
                           "(another file, or a corrupted one); choose another output (it is "
-                          "never overwritten)") from None
+                          "never overwritten)")
     if "sheargear_version" not in attrs:
         raise ConfigError("output", path, "exists and is not a sheargear run file; "
                           "choose another output (it is never overwritten)")
     status = attrs.get("status", "")
     if force:
         return "new"
+    if resume and status == COMPLETE and not os.path.exists(summary_path(path)):
+        _check_same_config(config, attrs, path)
+        return "csv"
     if resume and status != COMPLETE:
+        try:   # tried, not asked: root passes os.access on an immutable file
+            open(path, "r+b").close()
+        except OSError as e:
+            raise ConfigError("output", path, f"cannot be written ({e.strerror}); make it "
+                              "writable to resume it (it is left as it is)") from None
         _check_same_config(config, attrs, path)
         return "resume"
     if status == COMPLETE:
@@ -239,18 +281,65 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         exit_at_start=False):
     """Run the config's strain ramp to its output file; see the module docstring for the order.
 
-    Raises ConfigError for anything wrong with the input or the output path (nothing written),
-    RunError when the integration goes unstable (the file keeps its last checkpoint).
+    Raises ConfigError for anything wrong with the input or the output path (nothing written;
+    also when another process writes the output: its lock, output.lock, is held for the whole
+    run), RunError when the integration goes unstable or the file cannot be written (disk
+    full, moved or deleted: it keeps its last checkpoint).
     initial_pos: (N, 3) [D, D, rad] state inside the box that a new run starts from at step 0
     instead of a random placement (sweep ladders); a resumed run continues its checkpoint.
     exit_at_start: SIGINT before the first step ends the process (exit 130) instead of raising
     KeyboardInterrupt (the command line; see _exit_on_sigint).
     """
-    from tqdm import tqdm
-
     log = log or (lambda msg: print(msg, file=sys.stderr))
     path = str(config.output)
+    _check_dir(path)
+    held = _take_lock(path)
+    try:
+        return _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held)
+    finally:
+        held.release()
+
+
+def _stored_row(config, path):
+    """The summary row of a complete run file, as the run wrote it into its CSV: recomputed
+    from the time series, with the run's wall time and any analysis_* values from /summary."""
+    ts = output.read_timeseries(path)
+    row = summarize(ts, config.to_dict(), config.transient if config.gamma_dot > 0 else 0.0)
+    with output.open_run(path) as f:
+        stored = dict(f["summary"].attrs)
+    row["wall_seconds"] = float(stored.get("wall_seconds", float("nan")))
+    row.update({k: repr(float(v)) for k, v in stored.items() if k.startswith("analysis_")})
+    return row
+
+
+def _write_summary(row, path):
+    """The summary CSV, written whole (summary.write_csv: a temporary file, then a rename);
+    RunError when it cannot be written."""
+    try:
+        write_csv([row], summary_path(path))
+    except OSError as e:
+        raise RunError(f"cannot write the summary {summary_path(path)} ({e.strerror}); {path} "
+                       "holds the whole run: run again with --resume to write it") from None
+
+
+def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held):
+    from tqdm import tqdm
+
+    from .lock import describe
+    path = str(config.output)
     mode = _check_output(config, resume, force)
+    if held.previous and held.previous.get("pid") != os.getpid():
+        log(f"{path}: took over the lock left by {describe(held.previous)}, no longer running")
+    if mode == "csv":
+        try:
+            row = _stored_row(config, path)
+        except output.CorruptCheckpoint as e:
+            raise ConfigError("output", path, f"corrupted: {e}; use --force to start "
+                              "over") from None
+        _write_summary(row, path)
+        log(f"{path} holds a complete run whose summary CSV was missing: wrote "
+            f"{summary_path(path)}")
+        return RunResult(COMPLETE, path, row, 0, 0.0)
     if config.threads:
         import numba
         if config.threads > numba.config.NUMBA_NUM_THREADS:
@@ -264,8 +353,9 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
               skin=config.skin, tol=config.tol, error_norm=config.error_norm,
               pair_kernel=config.pair_kernel,
               tick=config.tick if config.integrator == "adaptive" else None)
-    # read and checked before the file is touched (a repair below rewrites it)
+    # read and checked before the file is touched
     ck = _checkpoint_to_resume(config, system, path) if mode == "resume" else None
+    ident = output.identity(path) if mode == "resume" else None
     # kernels compile (or load from the cache) here, before anything is written: Ctrl-C during
     # a first run's minute of compilation stops at once, the file not yet created or changed
     note = threading.Timer(COMPILE_NOTE_S, log, (
@@ -274,8 +364,13 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     note.daemon = True
     if not quiet:
         note.start()
+
+    def stopped_at_start():
+        log(_not_started(path))
+        held.release()   # exits at once next: no lock file is left behind
+
     try:
-        with _exit_on_sigint(exit_at_start, lambda: log(_not_started(path))):
+        with _exit_on_sigint(exit_at_start, stopped_at_start):
             if ck is None and initial_pos is not None:
                 sim = Simulation(system, pos=_start_state(initial_pos, system), step=0, **kw)
             elif ck is None:
@@ -284,9 +379,44 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
                 sim = Simulation(system, state=ck["state"], **kw)
             sim.compile()
         note.cancel()
-        if mode == "resume":   # the repair rewrites the file: after the window that exits
-            if not output.is_writable(path):
-                output.repair(path)
+    except PlacementError as e:
+        raise ConfigError("phi", config.phi, f"must be low enough to place the particles at "
+                          f"random without crossing spines ({e.reason}); lower it") from None
+    except BoxTooSmall as e:
+        raise ConfigError("N", config.N, str(e)) from None
+    except KeyboardInterrupt:
+        log(_not_started(path))
+        return RunResult(INTERRUPTED, path, None, 0, 0.0, signal.SIGINT)
+    finally:
+        note.cancel()
+
+    def failed(e):
+        """RunError for a transaction that did not happen (output.WriteFailed)."""
+        return RunError(f"{e} (stopped at {_clock(sim)} {sim.step_count})")
+
+    # from here on SIGINT and SIGTERM are flags that the loop checks (the kernels are compiled:
+    # no step is long), so the file is never left half-made, up to the summary and its CSV
+    with _Signals() as sigs:
+        if mode == "new":
+            tmp = f"{path}.creating"
+            try:
+                output.create(tmp, config.to_dict(), system, total)
+                os.replace(tmp, path)
+            except output.WriteFailed as e:
+                raise RunError(f"{e}; nothing was run") from None
+            finally:
+                if os.path.exists(tmp):
+                    os.remove(tmp)
+            ident = output.identity(path)
+        else:
+            try:
+                if output.begin_resume(path, ident, log):
+                    log(f"{path}: dropped the analysis of the partial run (run sheargear "
+                        "analyze again when it is complete)")
+            except output.WriteFailed as e:
+                raise failed(e) from None
+            except BlockingIOError as e:
+                raise RunError(f"{e.strerror}; nothing was run") from None
             log(f"resuming {path} at {_clock(sim)} {sim.step_count} ({config.clock} "
                 f"{config.clock_at(sim.step_count):.6g})")
             if not np.array_equal(sim.pos, ck["pos"]):
@@ -294,29 +424,6 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
                     f"{np.abs(sim.pos - ck['pos']).max():.3g} (another machine or numba "
                     "version?): the run goes on from its stored trajectory, but no longer bit "
                     "for bit as an uninterrupted run here")
-    except PlacementError as e:
-        raise ConfigError("phi", config.phi, f"must be low enough to place the particles at "
-                          f"random without crossing spines ({e.reason}); lower it") from None
-    except BoxTooSmall as e:
-        raise ConfigError("N", config.N, str(e)) from None
-    except output.CorruptCheckpoint as e:
-        raise ConfigError("output", path, f"corrupted checkpoint: {e}") from None
-    except KeyboardInterrupt:
-        log(_not_started(path))
-        return RunResult(INTERRUPTED, path, None, 0, 0.0, signal.SIGINT)
-    finally:
-        note.cancel()
-    # from here on SIGINT and SIGTERM are flags that the loop checks (the kernels are compiled:
-    # no step is long), so the file is never left half-made
-    with _Signals() as sigs:
-        if mode == "new":
-            tmp = f"{path}.creating"
-            try:
-                output.create(tmp, config.to_dict(), system, total)
-                os.replace(tmp, path)
-            finally:
-                if os.path.exists(tmp):
-                    os.remove(tmp)
 
         samples, snaps = [], []
         t0 = time.monotonic()
@@ -342,68 +449,88 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         def commit():
             nonlocal samples, snaps, last_ckpt_wall, last_ckpt_step
             try:
-                output.commit(path, samples, snaps, sim.pos, sim.state(), sim.rebuilds)
+                output.commit(path, samples, snaps, sim.pos, sim.state(), sim.rebuilds,
+                              ident=ident, say=log)
             except BlockingIOError as e:
                 raise RunError(f"{e.strerror}; it keeps its last checkpoint (continue with "
                                "--resume)") from None
+            except output.WriteFailed as e:
+                raise failed(e) from None
             samples, snaps = [], []
             last_ckpt_wall = time.monotonic()
             last_ckpt_step = sim.step_count
 
-        if ck is None:
-            # the first checkpoint holds the step-0 sample and snapshot: a checkpoint at step s
-            # then always holds those of steps 0..s, so a resume never records one twice or never
-            record()
-            commit()
+        def mark(status, summary=None):
+            try:
+                output.set_status(path, status, summary, ident=ident, say=log)
+            except output.WriteFailed as e:
+                raise failed(e) from None
 
-        status, caught = COMPLETE, None
         try:
-            while sim.step_count < total:
-                s = sim.step_count
-                nxt = min(total, (s // every_sample + 1) * every_sample, s + chunk)
-                if every_snap:
-                    nxt = min(nxt, (s // every_snap + 1) * every_snap)
-                nxt = min(nxt, last_ckpt_step + every_ckpt)
-                tic = time.monotonic()
-                # checked every step: a non-finite coordinate carried into the next step's
-                # neighbour-list build would index its cells out of bounds
-                sim.run(nxt - s, check_every=1)
-                elapsed = time.monotonic() - tic
-                # aim at ~0.25 s per chunk: responsive to signals, negligible call overhead
-                if elapsed > 0:
-                    chunk = int(min(max(16, chunk * 0.25 / elapsed), 1 << 20))
+            if ck is None:
+                # the first checkpoint holds the step-0 sample and snapshot: a checkpoint at
+                # step s then always holds those of steps 0..s, so a resume never records one
+                # twice or never
                 record()
-                bar.update(sim.step_count - s)
-                bar.set_postfix_str(f"strain {sim.strain:.4g}", refresh=False)
-                if sigs.caught is not None:
-                    status, caught = INTERRUPTED, sigs.caught
-                    break
-                if (sim.step_count - last_ckpt_step >= every_ckpt
-                        or time.monotonic() - last_ckpt_wall >= ckpt_seconds):
-                    commit()
-        except Unstable as e:
+                commit()
+
+            status, caught = COMPLETE, None
+            try:
+                while sim.step_count < total:
+                    s = sim.step_count
+                    nxt = min(total, (s // every_sample + 1) * every_sample, s + chunk)
+                    if every_snap:
+                        nxt = min(nxt, (s // every_snap + 1) * every_snap)
+                    nxt = min(nxt, last_ckpt_step + every_ckpt)
+                    tic = time.monotonic()
+                    # checked every step: a non-finite coordinate carried into the next step's
+                    # neighbour-list build would index its cells out of bounds
+                    sim.run(nxt - s, check_every=1)
+                    elapsed = time.monotonic() - tic
+                    # aim at ~0.25 s per chunk: responsive to signals, negligible call overhead
+                    if elapsed > 0:
+                        chunk = int(min(max(16, chunk * 0.25 / elapsed), 1 << 20))
+                    record()
+                    bar.update(sim.step_count - s)
+                    bar.set_postfix_str(f"strain {sim.strain:.4g}", refresh=False)
+                    if sigs.caught is not None:
+                        status, caught = INTERRUPTED, sigs.caught
+                        break
+                    if (sim.step_count - last_ckpt_step >= every_ckpt
+                            or time.monotonic() - last_ckpt_wall >= ckpt_seconds):
+                        commit()
+            except Unstable as e:
+                bar.close()
+                samples, snaps = [], []
+                mark(FAILED)
+                raise RunError(f"{e}; {path} keeps its last checkpoint") from None
             bar.close()
-            samples, snaps = [], []
-            output.set_status(path, FAILED)
-            raise RunError(f"{e}; {path} keeps its last checkpoint") from None
-        bar.close()
-        commit()
-    wall = time.monotonic() - t0
+            commit()
+            wall = time.monotonic() - t0
+            if status == INTERRUPTED:
+                mark(INTERRUPTED)
+            else:
+                ts = output.read_timeseries(path)
+                transient = config.transient if config.gamma_dot > 0 else 0.0
+                row = summarize(ts, config.to_dict(), transient)
+                row["wall_seconds"] = wall
+                # the CSV first: a file marked complete always has its CSV beside it (killed
+                # in between, the file is still "running" at its last step: --resume ends it)
+                _write_summary(row, path)
+                mark(COMPLETE, {k: v for k, v in row.items() if v is not None})
+        finally:
+            bar.close()
+        late = sigs.caught   # a signal after the last step: the run is whole, say so
     if status == INTERRUPTED:
-        output.set_status(path, INTERRUPTED)
         name = signal.Signals(caught).name
         log(f"{name}: stopped at {_clock(sim)} {sim.step_count} (strain {sim.strain:.6g}); "
             f"checkpoint written to {path}; continue with --resume")
         return RunResult(INTERRUPTED, path, None, sim.steps_taken - taken0, wall, caught)
-    ts = output.read_timeseries(path)
-    cfg = config.to_dict()
-    transient = config.transient if config.gamma_dot > 0 else 0.0
-    row = summarize(ts, cfg, transient)
-    row["wall_seconds"] = wall
-    output.set_status(path, COMPLETE, {k: v for k, v in row.items() if v is not None})
-    write_csv([row], summary_path(path))
     done = sim.steps_taken - taken0
-    if not quiet:
+    if late is not None:
+        log(f"{signal.Signals(late).name}: the run had ended; wrote {path} and "
+            f"{summary_path(path)}")
+    elif not quiet:
         how = (f" (adaptive; {sim.step_count - step0} ticks of {config.per_step:g} "
                f"{config.clock})"
                if sim.adaptive else "")
@@ -411,4 +538,4 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
             f"particle-steps/s); neighbour-list builds: {sim.rebuilds}")
         print(format_table(row))
         print(f"wrote {path} and {summary_path(path)}")
-    return RunResult(COMPLETE, path, row, done, wall)
+    return RunResult(COMPLETE, path, row, done, wall, late)

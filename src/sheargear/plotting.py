@@ -7,7 +7,7 @@ solid lines for the smaller rate gamma_dot_1, open symbols and dashed lines for 
 Repeated runs of one state point are combined as jamming.estimate_jamming combines them.
 Run figures read one or more run files (output.py layout). `isolated` needs no input.
 
-    >>> fig = make_figure("rheology", ["sweep/a.summary.csv", "sweep/b.summary.csv"])
+    >>> fig = make_figure("rheology", ["sweep/a.h5.summary.csv", "sweep/b.h5.summary.csv"])
     >>> save_figure(fig, "fig4.pdf")
     >>> isolated_curves()["rotation"]          # Eq. (21) on a grid of C
 

@@ -35,11 +35,32 @@ def steady_frames(path, transient=None):
 
 
 def analyze_run(path, transient=None, **kw):
-    """Analyse the run file at path in place; returns the analyze_frames dict."""
+    """Analyse the run file at path in place; returns the analyze_frames dict.
+
+    Holds the file's lock (output.lock) from the first read to the last write: ConfigError
+    while a run writes the file. The write creates groups, which HDF5's SWMR mode forbids, so
+    it runs outside it: killed then, the file keeps HDF5's 'open for writing' flag, which
+    readers see through and the next writer clears (output.open_run, clear_stale_flags)."""
     from .driver import summary_path
+    from .lock import Busy, describe
+    try:
+        held = output.lock(path).acquire()
+    except Busy as e:
+        raise ConfigError("RUN", str(path), f"is being written by another sheargear process "
+                          f"({describe(e.owner)}); analyse it when that is done") from None
+    except OSError as e:
+        raise ConfigError("RUN", str(path), f"its lock file {output.lock_path(path)} cannot be "
+                          f"created ({e.strerror})") from None
+    try:
+        return _analyze_locked(path, transient, summary_path(path), **kw)
+    finally:
+        held.release()
+
+
+def _analyze_locked(path, transient, csv_path, **kw):
     try:
         cfg, frames = steady_frames(path, transient)
-    except (OSError, KeyError) as e:
+    except (OSError, KeyError, ValueError) as e:
         raise ConfigError("RUN", str(path), f"not a readable sheargear run file ({e})") from None
     if not frames:
         raise ConfigError("RUN", str(path), "holds no snapshots after the transient; run with "
@@ -47,22 +68,26 @@ def analyze_run(path, transient=None, **kw):
     res = analyze_frames(cfg.system(), frames, **kw)
     scalars = {f"analysis_{k}": float(v) for k, v in res.items() if np.ndim(v) == 0}
     scalars["analysis_n_frames"] = float(len(frames))
-    with output.open_for_writing(path) as f:
-        if "analysis" in f:
-            del f["analysis"]
-        g = f.create_group("analysis")
-        g.attrs["n_frames"] = len(frames)
-        g.attrs["transient"] = cfg.transient if transient is None else transient
-        for k, v in res.items():
-            if np.ndim(v) == 0:
-                g.attrs[k] = v
-            else:
-                g.create_dataset(k, data=np.asarray(v))
-        for k, v in scalars.items():
-            f["summary"].attrs[k] = v
-    csv_path = summary_path(path)
+    need = sum(np.asarray(v).nbytes for v in res.values())
+    try:
+        with output.transaction(path, need, "the analysis", swmr=False) as f:
+            if "analysis" in f:
+                del f["analysis"]
+            g = f.create_group("analysis")
+            g.attrs["n_frames"] = len(frames)
+            g.attrs["transient"] = cfg.transient if transient is None else transient
+            for k, v in res.items():
+                if np.ndim(v) == 0:
+                    g.attrs[k] = v
+                else:
+                    g.create_dataset(k, data=np.asarray(v))
+            for k, v in scalars.items():
+                f["summary"].attrs[k] = v
+    except (output.WriteFailed, OSError) as e:
+        raise ConfigError("RUN", str(path), f"cannot write its analysis ({e})") from None
     if os.path.exists(csv_path):
-        rows = list(csv.DictReader(open(csv_path)))
+        with open(csv_path, newline="") as fh:
+            rows = list(csv.DictReader(fh))
         for r in rows:
             r.update({k: repr(v) for k, v in scalars.items()})
         from .summary import write_csv
