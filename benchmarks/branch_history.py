@@ -14,7 +14,7 @@ If the cost per pair grows with C but not with K, the step is the branch predict
 learns the outcome sequence of the segment geometry (contact or not, end clamps) by heart for a
 few thousand particles; in a run the state changes little between steps, so small systems
 profit from that in production too. Both experiments also time the unbranched kernel that
-large systems get (contacts.KIND_LARGE): it should not care about C. Writes
+large systems get (layout.KIND_LARGE): it should not care about C. Writes
 results/branch_history.json.
 
     python benchmarks/branch_history.py [--N 65536]
@@ -29,12 +29,12 @@ import numba
 import numpy as np
 from numba import njit
 
-from sheargear import shapes
-from sheargear.contacts import (KIND_GENERAL, N_GATHER, N_TERMS, branched_item, unbranched_item,
-                                unbranched_rows)
-from sheargear.neighbours import ARM_BLOCK
-from sheargear.simulation import Simulation
-from sheargear.system import Species, System
+from sheargear.model import shapes
+from sheargear.kernels.layout import KIND_GENERAL
+from sheargear.kernels.contacts import N_GATHER, N_TERMS, branched_item, unbranched_item, unbranched_rows
+from sheargear.kernels.layout import ARM_BLOCK
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import Species, System
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ITEMS = 16  # work items of ARM_BLOCK arm pairs per chunk
@@ -43,7 +43,7 @@ ITEMS = 16  # work items of ARM_BLOCK arm pairs per chunk
 @njit(error_model="numpy")
 def forces_over_items(pos, world, pdata, lists, L, offset, pslot, b0, b1, large):
     """contacts.pair_forces over work items b0:b1 only (serial): the general kernel's items,
-    or with large the unbranched ones (contacts.KIND_LARGE)."""
+    or with large the unbranched ones (layout.KIND_LARGE)."""
     rows = unbranched_rows(world.shape[1])
     g = np.empty((N_GATHER, rows))
     terms = np.empty((N_TERMS, rows))

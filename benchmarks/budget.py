@@ -21,8 +21,10 @@ import time
 
 import numba
 
-from sheargear.config import load_config, stability_bound
-from sheargear.simulation import Simulation
+from sheargear.run.config import load_config
+
+from sheargear.model.limits import stability_bound
+from sheargear.model.simulation import Simulation
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)

@@ -4,7 +4,7 @@ Every measurement runs in a fresh subprocess with NUMBA_CACHE_DIR pointing at a 
 directory, so the user's cache is neither used nor touched:
   - cold: an empty cache; the first Simulation.run compiles every kernel it uses (and fills
     the cache); once with the small-system kernels, once more with the large-system one
-    (contacts.KIND_LARGE, which small runs never compile);
+    (layout.KIND_LARGE, which small runs never compile);
   - warm: the same cache again; start-up is loading the kernels;
   - speed: Heun particle-steps/s (N = 512 beta = 0.5 crosses, phi = 0.75, sheared) of the code
     compiled in that process (cold) and of the code loaded from the cache (warm), alternated;
@@ -30,9 +30,10 @@ CHILD = r"""
 import json, sys, time
 t0 = time.perf_counter()
 import numpy as np, numba
-from sheargear import shapes
-from sheargear.simulation import Simulation
-from sheargear.system import Species, System
+from sheargear.model import shapes
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import Species, System
+from sheargear.kernels import layout
 t_import = time.perf_counter() - t0
 steps, reps, kernel = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 t1 = time.perf_counter()

@@ -26,6 +26,7 @@ import sys
 import time
 
 import numpy as np
+from sheargear.kernels import layout
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
@@ -34,11 +35,10 @@ OBSERVABLES = ("p_over_gamma_dot", "Z", "rotation")  # and S2 or S4, by the shap
 
 
 def settings(system):
-    from sheargear import adaptive
     from speed_vs_error import resolve
     paper = dict(integrator="heun", dt=0.02)
-    default = dict(integrator="adaptive", dt="bound", tol=adaptive.DEFAULT_TOL,
-                   norm=adaptive.DEFAULT_NORM)
+    default = dict(integrator="adaptive", dt="bound", tol=layout.DEFAULT_TOL,
+                   norm=layout.DEFAULT_NORM)
     return resolve([paper, default], system)
 
 

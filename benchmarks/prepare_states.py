@@ -18,9 +18,9 @@ import time
 
 import numba
 
-from sheargear import initial, preparation, shapes
-from sheargear.simulation import Simulation
-from sheargear.system import Species, System
+from sheargear.model import initial, preparation, shapes
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import Species, System
 
 MONO = (Species(),)
 BIDISPERSE = (Species(1.0, 0.5), Species(1.4, 0.5))

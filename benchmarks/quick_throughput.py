@@ -15,10 +15,12 @@ import time
 
 import numba
 
-from sheargear import adaptive, shapes
-from sheargear.config import stability_bound
-from sheargear.simulation import Simulation
-from sheargear.system import Species, System
+
+from sheargear.model import shapes
+from sheargear.model.limits import stability_bound
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import Species, System
+from sheargear.kernels import layout
 
 
 def main():
@@ -37,7 +39,7 @@ def main():
     clock = args.steps  # clock units per repetition
     if args.integrator == "adaptive":
         kw = dict(integrator="adaptive", dt=stability_bound(shape, integrator="adaptive"))
-        clock = args.steps * adaptive.TICKS
+        clock = args.steps * layout.TICKS
     sim = Simulation(system, gamma_dot=1e-4, pos=prep.pos, step=0, skin=args.skin, **kw)
     sim.run(clock // 5)
     print(f"machine: {platform.processor() or platform.machine()}, "

@@ -26,9 +26,11 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 CHILD = r"""
 import json, resource, sys, time
 import numba
-from sheargear import contacts, shapes
-from sheargear.simulation import Simulation
-from sheargear.system import Species, System
+from sheargear.kernels import contacts
+from sheargear.model import shapes
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import Species, System
+from sheargear.kernels import layout
 N, reps, time_it = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == "1"
 sys.path.insert(0, sys.argv[4])
 from throughput import Steal
@@ -40,14 +42,14 @@ sim.run(20)
 # every process loads both kernels' compiled code (each has its own entries), so that the
 # memory baseline at N = 512 carries the same fixed cost as every measured N
 default = sim._kind
-for kind in (contacts.KIND_GENERAL, contacts.KIND_LARGE, default):
+for kind in (layout.KIND_GENERAL, layout.KIND_LARGE, default):
     sim._kind = kind
     sim.run(1)
 out = {"N": N, "pairs": int(sim._lists[0][-1])}
 if time_it:
     steps = max(50, int(1e7 / N))
     # the default kernel and the other of general / large, each on 1 and 2 threads
-    other = contacts.KIND_GENERAL if default == contacts.KIND_LARGE else contacts.KIND_LARGE
+    other = layout.KIND_GENERAL if default == layout.KIND_LARGE else layout.KIND_LARGE
     runs = {1: (1, default), 2: (2, default), "other1": (1, other), "other2": (2, other)}
     best = dict.fromkeys(runs, 0.0)
     b0, done = sim.rebuilds, 0
@@ -60,7 +62,7 @@ if time_it:
                 sim.run(steps)
                 best[key] = max(best[key], steps * N / (time.perf_counter() - t0))
                 done += steps
-    names = {contacts.KIND_GENERAL: "general", contacts.KIND_LARGE: "large"}
+    names = {layout.KIND_GENERAL: "general", layout.KIND_LARGE: "large"}
     out.update(steps=steps, s_per_particle_step_1=1 / best[1], s_per_particle_step_2=1 / best[2],
                rebuild_fraction=(sim.rebuilds - b0) / done, kernel=names[default],
                other_kernel=names[other], s_per_particle_step_1_other=1 / best["other1"],

@@ -22,12 +22,12 @@ import time
 
 import numpy as np
 
-from sheargear import shapes
-from sheargear.observables import sample
-from sheargear.config import stability_bound
-from sheargear.simulation import Simulation, Unstable
-from sheargear.statistics import block_average, jackknife_blocks
-from sheargear.system import Species, System
+from sheargear.model import shapes
+from sheargear.analysis.observables import sample
+from sheargear.model.limits import stability_bound
+from sheargear.model.simulation import Simulation, Unstable
+from sheargear.analysis.statistics import block_average, jackknife_blocks
+from sheargear.model.system import Species, System
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")

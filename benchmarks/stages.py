@@ -17,9 +17,12 @@ import time
 import numba
 import numpy as np
 
-from sheargear import contacts, dynamics, neighbours, shapes
-from sheargear.simulation import Simulation
-from sheargear.system import Species, System
+from sheargear.kernels import contacts, dynamics, neighbours
+
+from sheargear.model import shapes
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import Species, System
+from sheargear.kernels import layout
 
 
 def best_ns(f, N, reps=7):
@@ -51,26 +54,26 @@ def stages(N):
     vel, pred, world_pred, u, motion, trig, turns = (w.copy() for w in sim._work)
     pos, world = sim.pos.copy(), sim.world.copy()
     pos_c, world_c = pos.copy(), world.copy()
-    D, R = s.pdata[:, contacts.P_D].copy(), s.pdata[:, contacts.P_R].copy()
+    D, R = s.pdata[:, layout.P_D].copy(), s.pdata[:, layout.P_R].copy()
     built = tuple(a.copy() for a in lists)
 
     def forces():
         contacts.pair_forces(pos, world, s.pdata, lists, L, sim.offset, pslot, sim._kind)
 
     def predict():
-        dynamics._stage_predict(pos, s.pdata, s.body, s.n_arms, pslot, nbr_start, rev_start,
+        dynamics.stage_predict(pos, s.pdata, s.body, s.n_arms, pslot, nbr_start, rev_start,
                                 rev_k, gd, L, dt, vel, pred, world_pred, trig)
 
     def correct(rk):
         pos_c[:] = pos
-        dynamics._stage_correct(pos_c, s.pdata, s.body, s.n_arms, pslot, nbr_start, rev_start,
+        dynamics.stage_correct(pos_c, s.pdata, s.body, s.n_arms, pslot, nbr_start, rev_start,
                                 rk, gd, L, dt, sim.offset, vel, pred, world_c, u, motion, trig,
-                                turns, dynamics.HEUN, vel)
+                                turns, layout.HEUN, vel)
 
     def build():
         neighbours.build(pos, world, s.body, s.n_arms, D, R, sim.skin, L, sim.offset, built)
 
-    names = {contacts.KIND_GENERAL: "general", contacts.KIND_LARGE: "large"}
+    names = {layout.KIND_GENERAL: "general", layout.KIND_LARGE: "large"}
     return {"kernel": names.get(sim._kind, str(sim._kind)),
             "forces": best_ns(forces, N), "predict": best_ns(predict, N),
             "correct": best_ns(lambda: correct(rev_k), N),

@@ -29,9 +29,12 @@ import time
 import numba
 import numpy as np
 
-from sheargear import contacts, shapes
-from sheargear.simulation import DEFAULT_SKIN, Simulation
-from sheargear.system import Species, System
+from sheargear.kernels import contacts
+
+from sheargear.model import shapes
+from sheargear.model.simulation import DEFAULT_SKIN, Simulation
+from sheargear.model.system import Species, System
+from sheargear.kernels import layout
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 MONO = (Species(1.0, 1.0),)
@@ -160,7 +163,7 @@ def two_cores(rounds, reps, steps, prep_steps):
     rates = {k: [] for k in LAYOUTS}
     steal = {k: [] for k in LAYOUTS}
     for _ in range(rounds):
-        for name, layout in LAYOUTS.items():
+        for name, arrangement in LAYOUTS.items():
             start_at = time.time() + 15.0  # preparation and kernel load take a few seconds
             procs = [subprocess.Popen(
                 [sys.executable, os.path.abspath(__file__), "--worker", str(t), str(start_at),
@@ -238,7 +241,7 @@ def main():
     system = System(shapes.disk(), BIDISPERSE, N=N, phi=0.84)
     spec = sheared(system, prep_steps)
     gen = Simulation(system, gamma_dot=1e-4, pos=spec.pos, step=spec.step_count)
-    gen._kind = contacts.KIND_GENERAL
+    gen._kind = layout.KIND_GENERAL
     gen.run(50)
     best, _, _ = time_runs([("disk", spec), ("general", gen)], steps, reps)
     special = [{"scene": "disks, D 1:1.4", "phi": 0.84, "specialised": "disk",

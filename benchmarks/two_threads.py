@@ -30,8 +30,11 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from sheargear import contacts, dynamics, shapes
-from sheargear.system import Species, System
+from sheargear.kernels import contacts, dynamics
+
+from sheargear.model import shapes
+from sheargear.model.system import Species, System
+from sheargear.kernels import layout
 from throughput import HERE, Steal, machine, sheared
 
 TARGET = 1.7
@@ -62,13 +65,13 @@ def _stage(which, reps, pos, world, pos_c, world_c, body, pdata, n_arms, lists, 
         if which == 0:
             contacts.pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
         elif which == 1:
-            dynamics._stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start,
+            dynamics.stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start,
                                     rev_k, gamma_dot, L, dt, vel, pred, world_pred, trig)
         else:
             pos_c[:] = pos
-            dynamics._stage_correct(pos_c, pdata, body, n_arms, pslot, nbr_start, rev_start,
+            dynamics.stage_correct(pos_c, pdata, body, n_arms, pslot, nbr_start, rev_start,
                                     rev_k, gamma_dot, L, dt, offset, vel, pred, world_c, u,
-                                    motion, trig, turns, np.int64(dynamics.HEUN), vel)
+                                    motion, trig, turns, np.int64(layout.HEUN), vel)
 
 
 def timed(f, threads):

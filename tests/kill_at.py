@@ -20,7 +20,7 @@ import signal
 import sys
 import time
 
-from sheargear import output
+from sheargear.run import output
 
 WHAT = {"checkpoint": "a checkpoint", "status": "the run's status", "analysis": "the analysis"}
 point, n = sys.argv[1], int(sys.argv[2])

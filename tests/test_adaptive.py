@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from conftest import make_sim
 
-from sheargear import adaptive
-from sheargear.simulation import Simulation
+from sheargear.model.simulation import Simulation
+from sheargear.kernels import layout
 
 
 @pytest.fixture(scope="module")
@@ -18,15 +18,15 @@ def dense_state(warm):
 def test_clock_is_exact_integer_ticks(dense_state):
     system, pos = dense_state
     sim = Simulation(system, gamma_dot=1e-3, dt=0.3, integrator="adaptive", pos=pos, tol=1e-3)
-    assert sim.dt == 0.3 / adaptive.TICKS
+    assert sim.dt == 0.3 / layout.TICKS
     sim.run(12345)
     sim.run(1)
     assert sim.step_count == 12346
-    assert sim.strain == 12346 * 1e-3 * (0.3 / adaptive.TICKS)
+    assert sim.strain == 12346 * 1e-3 * (0.3 / layout.TICKS)
     assert sim.force_evaluations >= 2
 
 
-@pytest.mark.parametrize("norm", list(adaptive.NORMS))
+@pytest.mark.parametrize("norm", list(layout.NORMS))
 def test_error_falls_with_tolerance_and_matches_heun(dense_state, norm):
     system, pos = dense_state
     T = 2.0  # [t0]
@@ -57,9 +57,9 @@ def test_an_accepted_step_of_dt_max_is_the_heun_step(dense_state):
     dt = 0.02
     heun = Simulation(system, gamma_dot=1e-2, dt=dt, pos=pos)
     ada = Simulation(system, gamma_dot=1e-2, dt=dt, integrator="adaptive", pos=pos, tol=1e9)
-    ada._actl[0] = adaptive.TICKS  # start at dt_max: never rejected, never grown beyond
+    ada._actl[0] = layout.TICKS  # start at dt_max: never rejected, never grown beyond
     heun.run(20)
-    ada.run(20 * adaptive.TICKS)
+    ada.run(20 * layout.TICKS)
     assert ada.steps_taken == 20 and ada.rejected_steps == 0
     assert np.array_equal(ada.pos, heun.pos)
     assert ada.strain == heun.strain
@@ -68,7 +68,7 @@ def test_an_accepted_step_of_dt_max_is_the_heun_step(dense_state):
 def test_loose_tolerance_reaches_the_stability_limit_without_blowing_up(dense_state):
     system, pos = dense_state
     sim = Simulation(system, gamma_dot=1e-4, dt=0.5, integrator="adaptive", pos=pos, tol=1e-1)
-    sim.run(50 * adaptive.TICKS)  # 50 largest steps worth of time
+    sim.run(50 * layout.TICKS)  # 50 largest steps worth of time
     m = sim.measure()
     assert np.all(np.isfinite(sim.pos)) and np.isfinite(m["energy"])
     assert np.abs(m["forces"][:, :2].sum(0)).max() < 1e-10
@@ -78,7 +78,7 @@ def test_adaptive_run_through_the_cli(warm, tmp_path):
     import yaml
     from click.testing import CliRunner
 
-    from sheargear import output
+    from sheargear.run import output
     from sheargear.cli import main
     cfg = dict(shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5,
                gamma_dot=0.01, dt=0.2, integrator="adaptive", tol=1e-3, strain=0.2,
@@ -98,7 +98,7 @@ def test_rms_norm_takes_longer_steps_than_max_at_the_same_tol(dense_state):
     # unequal errors it needs fewer force evaluations
     system, pos = dense_state
     evals = {}
-    for norm in adaptive.NORMS:
+    for norm in layout.NORMS:
         sim = Simulation(system, gamma_dot=1e-2, dt=0.25, integrator="adaptive", pos=pos,
                          tol=1e-4, error_norm=norm)
         sim.run(int(round(2.0 / sim.dt)))

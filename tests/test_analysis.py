@@ -8,11 +8,11 @@ import pytest
 from conftest import BIDISPERSE, MONO, SHAPES
 from reference import images
 
-from sheargear import shapes
-from sheargear.analysis import (ContactMap, OrientationalCorrelation, PairCorrelation,
+from sheargear.model import shapes
+from sheargear.analysis.correlations import (ContactMap, OrientationalCorrelation, PairCorrelation,
                                 analyze_frames, director, frame_contacts, scalar_features)
-from sheargear.simulation import Simulation
-from sheargear.system import Species, System
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import Species, System
 
 # ----------------------------------------------------------------------------------------------
 # configurations

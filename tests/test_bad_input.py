@@ -21,10 +21,13 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
-from sheargear import output, shapes
+from sheargear.run import output
+
+from sheargear.model import shapes
 from sheargear.cli import main
-from sheargear.config import load_config, min_particles, stability_bound
-from sheargear.system import Species
+from sheargear.run.config import load_config
+from sheargear.model.limits import min_particles, stability_bound
+from sheargear.model.system import Species
 
 TINY = dict(
     shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,
@@ -283,7 +286,7 @@ def test_phi_beyond_random_placement_is_reached_by_compression(warm, tmp_path):
 
 def test_phi_that_cannot_be_reached_is_refused(warm, tmp_path, monkeypatch):
     # a compression that runs out of box steps stops with its reason; nothing is written
-    from sheargear import preparation
+    from sheargear.model import preparation
     monkeypatch.setattr(preparation, "MAX_STEPS", 2)
     cfg = write_config(tmp_path, shape={"name": "staple", "alpha": 4.0}, N=64, phi=0.9)
     line = refuse(tmp_path, [cfg], "phi", "0.9", ["cannot be reached without crossing spines",

@@ -16,10 +16,10 @@ import yaml
 from click.testing import CliRunner
 from conftest import wait_for_checkpoint
 
-from sheargear import output
+from sheargear.run import output
 from sheargear.cli import main
-from sheargear.config import load_config
-from sheargear.observables import SAMPLE_FIELDS
+from sheargear.run.config import load_config
+from sheargear.analysis.observables import SAMPLE_FIELDS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -113,9 +113,9 @@ def test_overrides_reach_the_run(warm, tmp_path):
 
 def test_a_config_without_a_scheme_runs_the_recommended_default(warm, tmp_path):
     # no integrator, no dt: adaptive with its largest step at the stability bound
-    from sheargear import shapes
-    from sheargear.config import stability_bound
-    from sheargear.system import Species
+    from sheargear.model import shapes
+    from sheargear.model.limits import stability_bound
+    from sheargear.model.system import Species
     cfg = write_config(tmp_path)
     raw = yaml.safe_load(cfg.read_text())
     del raw["integrator"], raw["dt"]
@@ -218,7 +218,7 @@ def test_resume_refuses_another_config(warm, tmp_path):
 
 def _interrupt_compile(monkeypatch):
     """Simulation.compile raises what Ctrl-C raises while the kernels compile."""
-    from sheargear.simulation import Simulation
+    from sheargear.model.simulation import Simulation
 
     def interrupted(self):
         raise KeyboardInterrupt
@@ -248,8 +248,8 @@ def test_ctrl_c_before_the_first_step_leaves_the_output_as_it_was(warm, tmp_path
 
 
 def test_a_slow_start_says_that_it_compiles(warm, tmp_path, monkeypatch):
-    from sheargear import driver
-    from sheargear.simulation import Simulation
+    from sheargear.run import driver
+    from sheargear.model.simulation import Simulation
     cfg = write_config(tmp_path)
     res = cli("run", cfg)   # warm kernels: a start far below COMPILE_NOTE_S, no note
     assert res.exit_code == 0 and "compiling the kernels" not in res.output
@@ -272,7 +272,7 @@ def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypa
     """SIGINT that lands while the file is being made (after compilation) is a flag like any
     later one: the run stops after its first chunk with a checkpoint, and resumes. The message
     names the run's clock (an adaptive run counts ticks of dt_max / TICKS, not steps)."""
-    from sheargear import driver
+    from sheargear.run import driver
     create = driver.output.create
 
     def create_then_sigint(*args, **kw):

@@ -18,9 +18,10 @@ import sys
 CHILD = r"""
 import json
 import numba
-from sheargear import adaptive, box, contacts, dynamics, geometry, neighbours, shapes
-from sheargear.simulation import Simulation
-from sheargear.system import Species, System
+from sheargear.kernels import adaptive, box, contacts, dynamics, geometry, neighbours
+from sheargear.model import shapes
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import Species, System
 system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=32, phi=0.5)
 for kernel in ("branched", "unbranched"):
     for integrator in ("heun", "euler", "adaptive"):

@@ -14,14 +14,17 @@ import numpy as np
 import pytest
 import yaml
 
-from sheargear import config, dynamics, shapes
-from sheargear.config import (
-    ConfigError, Z_MAX, load_config, min_particles, parse_set_option,
-    stability_bound,
-)
-from sheargear.shapes import MISSING
-from sheargear.simulation import min_box_length
-from sheargear.system import Species, System
+from sheargear.run import config
+
+
+from sheargear.model import shapes
+from sheargear.run.config import ConfigError, load_config, parse_set_option
+from sheargear.model.limits import Z_MAX, min_particles, stability_bound
+from sheargear.model.shapes import MISSING
+from sheargear.model.simulation import min_box_length
+from sheargear.model.system import Species, System
+from sheargear.kernels import layout
+from sheargear.model import limits
 
 FULL_YAML = """\
 shape: {name: cross, alpha: 4.0, beta: 0.5}
@@ -250,7 +253,7 @@ def test_relaxation_uses_time():
 
 
 def test_new_integrators_are_allowed_automatically(monkeypatch):
-    monkeypatch.setitem(dynamics.INTEGRATORS, "rk9", 99)
+    monkeypatch.setitem(layout.INTEGRATORS, "rk9", 99)
     cfg = load_config(with_(integrator="rk9"))
     assert cfg.integrator == "rk9"
     assert stability_bound(cfg.shape_obj(), cfg.mixture, "rk9") == \
@@ -642,7 +645,7 @@ def test_memory_estimate_against_the_arrays_of_a_simulation(warm, shape_key, phi
     from conftest import make_sim
     N = 256
     sim = make_sim(shape_key, N=N, phi=phi, gamma_dot=1e-2)
-    estimate = config.memory_estimate(N, sim.system.body.shape[1])
+    estimate = limits.memory_estimate(N, sim.system.body.shape[1])
     held = [_held_bytes(sim)]
     sim.run(200)
     held.append(_held_bytes(sim))
@@ -651,10 +654,10 @@ def test_memory_estimate_against_the_arrays_of_a_simulation(warm, shape_key, phi
 
 
 def test_memory_estimate_is_linear_in_N_and_arms():
-    per = [config.memory_estimate(N, 2) / N for N in (1 << 12, 1 << 16, 1 << 20)]
+    per = [limits.memory_estimate(N, 2) / N for N in (1 << 12, 1 << 16, 1 << 20)]
     assert max(per) - min(per) < 0.01 * min(per)
     # every arm adds its world (twice: state and predictor) and body frames, 13 words
-    assert config.memory_estimate(1 << 20, 3) - config.memory_estimate(1 << 20, 2) == \
+    assert limits.memory_estimate(1 << 20, 3) - limits.memory_estimate(1 << 20, 2) == \
         13 * 8 * (1 << 20)
 
 
@@ -662,12 +665,12 @@ def test_N_beyond_this_machines_memory_is_refused():
     with pytest.raises(ConfigError) as err:
         load_config(with_(N=10**12))
     e = err.value
-    memory = config.physical_memory()
+    memory = limits.physical_memory()
     assert e.key == "N" and e.value == 10**12
     assert "PiB for the simulation's arrays" in str(e)          # ~1.3e15 B
-    assert f"more than this machine's {config._bytes_text(memory)}" in str(e)
+    assert f"more than this machine's {limits.bytes_text(memory)}" in str(e)
     fits = int(str(e).rsplit("use N <= ", 1)[1])
-    assert config.memory_estimate(fits, 2) <= memory < config.memory_estimate(fits + 1, 2)
+    assert limits.memory_estimate(fits, 2) <= memory < limits.memory_estimate(fits + 1, 2)
 
 
 def test_memory_bound_follows_the_machine(monkeypatch):
@@ -678,7 +681,7 @@ def test_memory_bound_follows_the_machine(monkeypatch):
     message = str(err.value)
     assert "more than this machine's 64 MiB of memory" in message
     fits = int(message.rsplit("use N <= ", 1)[1])
-    assert config.memory_estimate(fits, 2) <= 64 << 20 < config.memory_estimate(fits + 1, 2)
+    assert limits.memory_estimate(fits, 2) <= 64 << 20 < limits.memory_estimate(fits + 1, 2)
     cfg = load_config(with_(N=fits))
     assert cfg.derived()["memory_MiB"] <= 64
     with pytest.raises(ConfigError):
@@ -695,12 +698,12 @@ def test_physical_memory_agrees_with_proc_meminfo():
     except OSError:
         pytest.skip("no /proc/meminfo")
     # sysconf counts the pages the kernel manages; MemTotal the same, less a reserve
-    assert config.physical_memory() == pytest.approx(kb * 1024, rel=0.05)
+    assert limits.physical_memory() == pytest.approx(kb * 1024, rel=0.05)
 
 
 def test_derived_memory_is_the_estimate_in_MiB():
     cfg = load_config(BASE)
-    assert cfg.derived()["memory_MiB"] == config.memory_estimate(512, 2) / 2**20
+    assert cfg.derived()["memory_MiB"] == limits.memory_estimate(512, 2) / 2**20
 
 
 # ----------------------------------------------------------------------------------------------
@@ -743,11 +746,11 @@ def test_strain_step_bound_closed_form():
     # min(0.05, skin / (4 R_max)), R_max = D_max (radius + 1/2): a cross alpha = 4 reaches
     # 2 + 1/2 from its centre, a disk 1/2
     cross = shapes.cross(4.0, beta=0.5)
-    assert config.strain_step_bound(cross) == pytest.approx(0.4 / (4 * 2.5), rel=1e-12)
-    assert config.strain_step_bound(cross, skin=0.1) == pytest.approx(0.01, rel=1e-12)
+    assert limits.strain_step_bound(cross) == pytest.approx(0.4 / (4 * 2.5), rel=1e-12)
+    assert limits.strain_step_bound(cross, skin=0.1) == pytest.approx(0.01, rel=1e-12)
     big = (Species(1.0, 0.5), Species(1.4, 0.5))
-    assert config.strain_step_bound(cross, big) == pytest.approx(0.4 / (4 * 3.5), rel=1e-12)
-    assert config.strain_step_bound(shapes.disk()) == config.STRAIN_STEP_MAX == 0.05
+    assert limits.strain_step_bound(cross, big) == pytest.approx(0.4 / (4 * 3.5), rel=1e-12)
+    assert limits.strain_step_bound(shapes.disk()) == limits.STRAIN_STEP_MAX == 0.05
     # the shipped scenes' steps are far below it
     for path in ("configs/demo.yaml", "configs/cross_beta0.5.yaml", "configs/staples.yaml"):
         cfg = load_config(path)
@@ -782,7 +785,7 @@ def _half_turns_rate(h, half_turns):
     """-<theta_dot>/gamma_dot of one isolated beta = 0.5 cross stepped by Heun at
     gamma_dot*dt = h: the strain it takes to turn by half_turns * pi (f has period pi),
     the crossing found by linear interpolation between steps."""
-    from sheargear.simulation import Simulation
+    from sheargear.model.simulation import Simulation
     shape = shapes.cross(4.0, beta=0.5)
     system = System(shape, (Species(),), N=1, phi=0.01)          # L = 25.6 D: no image
     sim = Simulation(system, gamma_dot=1.0, dt=h, pos=[[system.L / 2, system.L / 2, 0.3]])
@@ -806,7 +809,7 @@ def test_isolated_rotation_at_the_strain_bound(warm):
     # ~1e-6); at 20 times the bound the rate is off by more than 1 %.
     shape = shapes.cross(4.0, beta=0.5)
     exact = float(shapes.isolated_rotation(shape.C))
-    h = config.strain_step_bound(shape)
+    h = limits.strain_step_bound(shape)
     near = _half_turns_rate(h, 10) / exact - 1
     assert abs(near) <= 0.044 * h**2
     far = _half_turns_rate(20 * h, 10) / exact - 1

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from conftest import MONO, SHAPES, make_sim
 
-from sheargear import shapes
-from sheargear.simulation import Simulation
-from sheargear.system import System
+from sheargear.model import shapes
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import System
 
 
 def isolated(shape_key, gamma_dot=0.1, dt=0.02):
@@ -136,7 +136,7 @@ SCRIPT = textwrap.dedent("""
     import hashlib, sys
     sys.path.insert(0, {tests!r})
     from conftest import make_sim
-    from sheargear import contacts
+    from sheargear.kernels import layout
     sim = make_sim("cross0.5", N=150, phi=0.72, gamma_dot=1e-2, seed=11, **{kw})
     sim._kind = {kind}
     sim.run(300)
@@ -148,7 +148,7 @@ SCRIPT = textwrap.dedent("""
 
 @pytest.mark.parametrize("kw,kind", [
     ("{}", "sim._kind"), ("dict(integrator='adaptive', dt=0.3, tol=1e-3)", "sim._kind"),
-    ("{}", "contacts.KIND_LARGE"),   # the large-system kernel, forced on a small system
+    ("{}", "layout.KIND_LARGE"),   # the large-system kernel, forced on a small system
 ])
 def test_same_result_on_one_and_two_threads(warm, kw, kind):
     out = []

@@ -64,9 +64,9 @@ def test_against_brute_force_all_images(warm, shape, mixture, phi, step):
 
 def test_pair_with_several_contacts():
     # Fig. 2b: one arm of cross 2 touches both arms of cross 1; each contact counts
-    from sheargear import shapes
-    from sheargear.simulation import Simulation
-    from sheargear.system import Species, System
+    from sheargear.model import shapes
+    from sheargear.model.simulation import Simulation
+    from sheargear.model.system import Species, System
     system = System(shapes.cross(4.0, beta=1.0), (Species(),), N=2, phi=0.02)
     L = system.L
     # cross 2 rotated by 45 degrees about (2, 2): the end of its arm 0 sits at (0.586, 0.586),
@@ -81,9 +81,9 @@ def test_pair_with_several_contacts():
 
 
 def test_crossing_spines_give_finite_force():
-    from sheargear import shapes
-    from sheargear.simulation import Simulation
-    from sheargear.system import Species, System
+    from sheargear.model import shapes
+    from sheargear.model.simulation import Simulation
+    from sheargear.model.system import Species, System
     system = System(shapes.rod(4.0), (Species(),), N=2, phi=0.05)
     L = system.L
     pos = np.array([[L / 2, L / 2, 0.0], [L / 2 + 0.3, L / 2, np.pi / 2]])  # spines cross

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from reference import dense_segment_distance, segment_distance
 
-from sheargear import geometry as g
+from sheargear.kernels import geometry as g
 
 
 def closest(p0, p1, q0, q1):

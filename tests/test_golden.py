@@ -38,13 +38,14 @@ import pytest
 # The one place that names modules: the public names, from the package top level where it
 # exports them, else from the modules that hold them today.
 try:
-    from sheargear import TICKS, Simulation, Species, System, shapes, stability_bound
+    from sheargear import TICKS, Simulation, Species, System, stability_bound
+    from sheargear.model import shapes
 except ImportError:
-    from sheargear import shapes
-    from sheargear.adaptive import TICKS
-    from sheargear.config import stability_bound
-    from sheargear.simulation import Simulation
-    from sheargear.system import Species, System
+    from sheargear.model import shapes
+    from sheargear.kernels.layout import TICKS
+    from sheargear.model.limits import stability_bound
+    from sheargear.model.simulation import Simulation
+    from sheargear.model.system import Species, System
 
 GOLDEN = os.path.join(os.path.dirname(os.path.abspath(__file__)), "golden.json")
 

@@ -30,12 +30,16 @@ from click.testing import CliRunner
 from conftest import wait_for_checkpoint
 from reference import _segments_intersect, energy_forces_stress, segment_distance, world_arms
 
-from sheargear import box, driver, output, shapes
+from sheargear.kernels import box
+
+from sheargear.run import driver, output
+
+from sheargear.model import shapes
 from sheargear.cli import main
-from sheargear.config import load_config
-from sheargear.geometry import BRANCH_PARALLEL, segment_closest
-from sheargear.simulation import IntegratorState, Simulation
-from sheargear.system import Species, System
+from sheargear.run.config import load_config
+from sheargear.kernels.geometry import BRANCH_PARALLEL, segment_closest
+from sheargear.model.simulation import IntegratorState, Simulation
+from sheargear.model.system import Species, System
 
 MONO = (Species(),)
 ROD = shapes.rod(4.0)
@@ -407,10 +411,11 @@ def test_unstable_run_stops_keeping_its_last_checkpoint(warm, one_thread, tmp_pa
 
 FAR_TOO_LARGE_DT = textwrap.dedent("""
     import dataclasses, sys
-    from sheargear import driver, shapes
-    from sheargear.config import load_config
-    from sheargear.simulation import Simulation, Unstable
-    from sheargear.system import Species, System
+    from sheargear.run import driver
+    from sheargear.model import shapes
+    from sheargear.run.config import load_config
+    from sheargear.model.simulation import Simulation, Unstable
+    from sheargear.model.system import Species, System
     system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=64, phi=0.9)
     jammed = Simulation(system, gamma_dot=1e-2, dt=0.02, seed=1)
     jammed.run(200)
@@ -571,7 +576,7 @@ def _state(pos, step):
 def _reader(path, how, hold):
     """Another process that opens path (how: "sheargear" = output.open_run, "plain" =
     h5py.File(path, "r"), which takes HDF5's file lock) and holds it for `hold` seconds."""
-    opener = {"sheargear": "from sheargear import output; f = output.open_run(p)",
+    opener = {"sheargear": "from sheargear.run import output; f = output.open_run(p)",
               "plain": "import h5py; f = h5py.File(p, 'r')"}[how]
     code = f"import sys, time; p = sys.argv[1]; {opener}; print('open', flush=True); " \
            f"time.sleep({hold}); f.close()"

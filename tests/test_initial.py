@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from conftest import BIDISPERSE, SHAPES
 
-from sheargear import initial
-from sheargear.simulation import Simulation
-from sheargear.system import System
+from sheargear.model import initial
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import System
 
 
 def test_spatial_order_is_a_permutation_within_each_species():

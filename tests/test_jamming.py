@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from sheargear.jamming import (
+from sheargear.analysis.jamming import (
     REQUIRED_COLUMNS,
     estimate_jamming,
     format_jamming_table,

@@ -5,9 +5,12 @@ import pytest
 from conftest import BIDISPERSE, MONO, make_sim
 from reference import all_contacts, arm_pairs_within
 
-from sheargear import neighbours, shapes
-from sheargear.simulation import Simulation
-from sheargear.system import System
+from sheargear.kernels import neighbours
+
+from sheargear.model import shapes
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import System
+from sheargear.kernels import layout
 
 
 def listed_arm_pairs(sim):
@@ -16,8 +19,8 @@ def listed_arm_pairs(sim):
     for i in range(sim.system.N):
         for k in range(nbr_start[i], nbr_start[i + 1]):
             for c in arm_ab[arm_start[k]:arm_start[k + 1]]:
-                out.add((i, int(nbr_j[k]), int(c) >> neighbours.ARM_BITS,
-                         int(c) & (neighbours.MAX_ARMS - 1)))
+                out.add((i, int(nbr_j[k]), int(c) >> layout.ARM_BITS,
+                         int(c) & (layout.MAX_ARMS - 1)))
     return out
 
 
@@ -48,7 +51,7 @@ def test_list_equals_brute_force(warm, shape, mixture, phi, N, step):
     n = nbr_start[-1]
     n_blk = neighbours.n_blocks(arm_start[n])
     assert blk_k[0] == 0 and blk_k[n_blk] == n and np.all(np.diff(blk_k[:n_blk + 1]) >= 0)
-    item = arm_start[:n] // neighbours.ARM_BLOCK
+    item = arm_start[:n] // layout.ARM_BLOCK
     for b in range(n_blk):
         k0, k1 = blk_k[b], blk_k[b + 1]
         assert np.all(item[k0:k1] == b)

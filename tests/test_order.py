@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from sheargear.order import (
+from sheargear.analysis.order import (
     deviatoric_stress,
     ensemble_order,
     macroscopic_friction,

@@ -9,8 +9,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from sheargear import plotting, shapes
-from sheargear.summary import COLUMNS
+from sheargear.viz import figures as plotting
+
+from sheargear.model import shapes
+from sheargear.analysis.summary import COLUMNS
+from sheargear.cli import plot as plot_cli
 
 pytest.importorskip("matplotlib")
 
@@ -87,7 +90,7 @@ SUMMARY_FIGURES = [k for k, v in plotting.FIGURES.items() if v.kind == "summary"
 @pytest.mark.parametrize("name", SUMMARY_FIGURES)
 def test_summary_figures_write_png(name, summary_csv, tmp_path):
     out = tmp_path / f"{name}.png"
-    res = CliRunner().invoke(plotting.plot_command, [summary_csv, "--figure", name, "-o", str(out)])
+    res = CliRunner().invoke(plot_cli.plot, [summary_csv, "--figure", name, "-o", str(out)])
     assert res.exit_code == 0, res.output
     assert_image(out)
 
@@ -97,7 +100,7 @@ def test_two_csvs_and_pdf_svg(tmp_path):
     b = write_csv(synthetic_rows(SYNTHETIC_SHAPES[2:]), tmp_path / "b.csv")
     for suffix, magic in ((".pdf", b"%PDF"), (".svg", b"<?xml")):
         out = tmp_path / f"fig{suffix}"
-        res = CliRunner().invoke(plotting.plot_command, [a, b, "-f", "order", "-o", str(out)])
+        res = CliRunner().invoke(plot_cli.plot, [a, b, "-f", "order", "-o", str(out)])
         assert res.exit_code == 0, res.output
         assert_image(out, magic)
 
@@ -162,7 +165,7 @@ def test_isolated_figure_plots_those_curves(tmp_path):
     beta, C = lines["C_eq23"].get_data()
     np.testing.assert_allclose(C, [shapes.cross_C_eq23(4.0, x) for x in beta], rtol=1e-14)
     out = tmp_path / "iso.png"
-    res = CliRunner().invoke(plotting.plot_command, ["--figure", "isolated", "-o", str(out)])
+    res = CliRunner().invoke(plot_cli.plot, ["--figure", "isolated", "-o", str(out)])
     assert res.exit_code == 0, res.output
     assert_image(out)
 
@@ -172,7 +175,7 @@ def test_without_matplotlib_exits_2_with_hint(monkeypatch, summary_csv, tmp_path
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     out = tmp_path / "x.png"
-    res = CliRunner().invoke(plotting.plot_command, [summary_csv, "-f", "rheology", "-o", str(out)])
+    res = CliRunner().invoke(plot_cli.plot, [summary_csv, "-f", "rheology", "-o", str(out)])
     assert res.exit_code == 2
     assert res.output.strip() == 'error: plotting needs matplotlib: pip install "sheargear[plot]"'
     assert not out.exists()
@@ -180,14 +183,14 @@ def test_without_matplotlib_exits_2_with_hint(monkeypatch, summary_csv, tmp_path
 
 def test_bad_inputs_exit_2(summary_csv, tmp_path):
     r = CliRunner()
-    res = r.invoke(plotting.plot_command, [summary_csv, "-f", "rheology", "-o", str(tmp_path / "a.gif")])
+    res = r.invoke(plot_cli.plot, [summary_csv, "-f", "rheology", "-o", str(tmp_path / "a.gif")])
     assert res.exit_code == 2 and "suffix" in res.output
-    res = r.invoke(plotting.plot_command, ["-f", "rheology", "-o", str(tmp_path / "a.png")])
+    res = r.invoke(plot_cli.plot, ["-f", "rheology", "-o", str(tmp_path / "a.png")])
     assert res.exit_code == 2 and "summary CSV" in res.output
-    res = r.invoke(plotting.plot_command, [summary_csv, "-f", "contacts", "-o", str(tmp_path / "a.png")])
+    res = r.invoke(plot_cli.plot, [summary_csv, "-f", "contacts", "-o", str(tmp_path / "a.png")])
     assert res.exit_code == 2 and "run files" in res.output
     one_rate = write_csv(synthetic_rows(rates=(1e-5,)), tmp_path / "one.csv")
-    res = r.invoke(plotting.plot_command, [one_rate, "-f", "jamming", "-o", str(tmp_path / "j.png")])
+    res = r.invoke(plot_cli.plot, [one_rate, "-f", "jamming", "-o", str(tmp_path / "j.png")])
     assert res.exit_code == 2 and "phi_J" in res.output
 
 
@@ -200,7 +203,7 @@ def test_bad_inputs_exit_2(summary_csv, tmp_path):
 @pytest.mark.parametrize("name", ["timeseries", "contacts", "correlations"])
 def test_run_figures_write_png(name, run_file, tmp_path):
     out = tmp_path / f"{name}.png"
-    res = CliRunner().invoke(plotting.plot_command, [run_file, "-f", name, "-o", str(out)])
+    res = CliRunner().invoke(plot_cli.plot, [run_file, "-f", name, "-o", str(out)])
     assert res.exit_code == 0, res.output
     assert_image(out)
 

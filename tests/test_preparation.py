@@ -6,10 +6,11 @@ import pytest
 import reference as ref
 from conftest import BIDISPERSE, MONO, SHAPES
 
-from sheargear import initial, preparation
-from sheargear.initial import CROSS_TOL, PlacementError
-from sheargear.simulation import Simulation, Unstable
-from sheargear.system import System
+from sheargear.model import initial, preparation
+from sheargear.kernels.placement import CROSS_TOL
+from sheargear.model.initial import PlacementError
+from sheargear.model.simulation import Simulation, Unstable
+from sheargear.model.system import System
 
 # the paper's scenes: bidisperse rods (and disks), monodisperse crosses and staples
 SCENES = {"disk": BIDISPERSE, "rod": BIDISPERSE, "cross0.25": MONO, "cross0.5": MONO,

@@ -9,7 +9,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from sheargear import render, shapes
+from sheargear.viz import render
+
+from sheargear.model import shapes
+from sheargear.cli import plot as plot_cli
 
 pytest.importorskip("matplotlib")
 
@@ -212,7 +215,7 @@ def test_read_run_frames(run_file):
 
 def test_render_command_png_and_gif(run_file, tmp_path):
     out, gif = tmp_path / "snap.png", tmp_path / "movie.gif"
-    res = CliRunner().invoke(render.render_command, [run_file, "--strain", "0.1", "-o", str(out),
+    res = CliRunner().invoke(plot_cli.render, [run_file, "--strain", "0.1", "-o", str(out),
                                                      "--color", "orientation", "--movie", str(gif)])
     assert res.exit_code == 0, res.output
     data = out.read_bytes()
@@ -225,12 +228,12 @@ def test_render_command_png_and_gif(run_file, tmp_path):
 
 def test_render_command_errors(run_file, tmp_path, monkeypatch):
     r = CliRunner()
-    res = r.invoke(render.render_command, [run_file, "--frame", "9", "-o", str(tmp_path / "a.png")])
+    res = r.invoke(plot_cli.render, [run_file, "--frame", "9", "-o", str(tmp_path / "a.png")])
     assert res.exit_code == 2 and "--frame" in res.output
-    res = r.invoke(render.render_command, [run_file, "--frame", "1", "--strain", "0.1"])
+    res = r.invoke(plot_cli.render, [run_file, "--frame", "1", "--strain", "0.1"])
     assert res.exit_code == 2
     monkeypatch.setattr(render.shutil, "which", lambda name: None)
-    res = r.invoke(render.render_command, [run_file, "--movie", str(tmp_path / "m.mp4")])
+    res = r.invoke(plot_cli.render, [run_file, "--movie", str(tmp_path / "m.mp4")])
     assert res.exit_code == 2 and "ffmpeg" in res.output
     assert not (tmp_path / "m.mp4").exists()
 
@@ -239,6 +242,6 @@ def test_render_without_matplotlib_exits_2(run_file, tmp_path, monkeypatch):
     for name in [m for m in sys.modules if m == "matplotlib" or m.startswith("matplotlib.")]:
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "matplotlib", None)
-    res = CliRunner().invoke(render.render_command, [run_file, "-o", str(tmp_path / "a.png")])
+    res = CliRunner().invoke(plot_cli.render, [run_file, "-o", str(tmp_path / "a.png")])
     assert res.exit_code == 2
     assert res.output.strip() == 'error: plotting needs matplotlib: pip install "sheargear[plot]"'

@@ -12,8 +12,8 @@ import time
 import numpy as np
 import pytest
 
-from sheargear import shapes
-from sheargear.shapes import (
+from sheargear.model import shapes
+from sheargear.model.shapes import (
     MISSING, Shape, ShapeError, build_shape, cross, cross_C_eq23, custom, disk, f_theta,
     isolated_order, isolated_rotation, rod, staple,
 )
@@ -451,7 +451,7 @@ def test_isolated_from_the_dynamics(beta):
     (lambda: build_shape("custom", arms=[[0, 0, 0, 0], [0, 0, 0, 0]]), "arms[1]"),  # duplicate
     (lambda: build_shape("custom", arms=[[0.2, 0, 0.7, 0], [0, 0, 1, 0]]), "arms[0]"),  # inside
     (lambda: build_shape("custom", arms=[[0, 0, 2, 0], [1, 0, 1, 0]]), "arms[1]"),  # on spine
-    # more arms than an arm index of the neighbour list holds (neighbours.MAX_ARMS = 256)
+    # more arms than an arm index of the neighbour list holds (layout.MAX_ARMS = 256)
     (lambda: build_shape("custom", arms=[[i, 0, i, 1] for i in range(257)]), "arms"),
     (lambda: custom([[0, 0, 1, 0]], name="rod"), "name"),
     (lambda: rod(-0.5), "alpha"),

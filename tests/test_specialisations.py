@@ -5,14 +5,15 @@ import pytest
 from numba import njit
 from conftest import BIDISPERSE, MONO, make_sim
 
-from sheargear import contacts
-from sheargear.contacts import KIND_LARGE
+from sheargear.kernels import contacts
+from sheargear.kernels.layout import KIND_LARGE
+from sheargear.kernels import layout
 
 
 @pytest.mark.parametrize("shape,kind", [
-    ("disk", contacts.KIND_DISK), ("rod", contacts.KIND_GENERAL),
-    ("cross0.5", contacts.KIND_GENERAL), ("staple", contacts.KIND_GENERAL),
-    ("custom", contacts.KIND_GENERAL),
+    ("disk", layout.KIND_DISK), ("rod", layout.KIND_GENERAL),
+    ("cross0.5", layout.KIND_GENERAL), ("staple", layout.KIND_GENERAL),
+    ("custom", layout.KIND_GENERAL),
 ])
 def test_kind_is_chosen_from_the_arm_tables(shape, kind):
     sim = make_sim(shape, N=8, phi=0.1)
@@ -20,26 +21,26 @@ def test_kind_is_chosen_from_the_arm_tables(shape, kind):
 
 
 def test_pair_kernel_choice_overrides_n():
-    from sheargear.simulation import Simulation
+    from sheargear.model.simulation import Simulation
     system = make_sim("disk", N=40, phi=0.5).system
     assert Simulation(system, gamma_dot=0.0, pair_kernel="unbranched")._kind == \
-        contacts.KIND_LARGE
-    assert Simulation(system, gamma_dot=0.0, pair_kernel="branched")._kind == contacts.KIND_DISK
-    assert Simulation(system, gamma_dot=0.0)._kind == contacts.KIND_DISK
-    big = np.repeat(system.body[:1], contacts.LARGE_N, axis=0)
-    assert contacts.pair_kind(big, np.ones(contacts.LARGE_N, np.int64), "branched") == \
-        contacts.KIND_DISK
+        layout.KIND_LARGE
+    assert Simulation(system, gamma_dot=0.0, pair_kernel="branched")._kind == layout.KIND_DISK
+    assert Simulation(system, gamma_dot=0.0)._kind == layout.KIND_DISK
+    big = np.repeat(system.body[:1], layout.LARGE_N, axis=0)
+    assert contacts.pair_kind(big, np.ones(layout.LARGE_N, np.int64), "branched") == \
+        layout.KIND_DISK
     with pytest.raises(ValueError, match="pair_kernel = 'fast'"):
         Simulation(system, gamma_dot=0.0, pair_kernel="fast")
 
 
 def test_large_systems_take_the_unbranched_kernel():
     body, n_arms = make_sim("cross0.5", N=8, phi=0.1).system.body, np.full(8, 2)
-    big = np.repeat(body[:1], contacts.LARGE_N, axis=0)
-    assert contacts.pair_kind(big, np.full(contacts.LARGE_N, 2)) == contacts.KIND_LARGE
-    assert contacts.pair_kind(big[:-1], np.full(contacts.LARGE_N - 1, 2)) == \
-        contacts.KIND_GENERAL
-    assert contacts.pair_kind(body, n_arms) == contacts.KIND_GENERAL
+    big = np.repeat(body[:1], layout.LARGE_N, axis=0)
+    assert contacts.pair_kind(big, np.full(layout.LARGE_N, 2)) == layout.KIND_LARGE
+    assert contacts.pair_kind(big[:-1], np.full(layout.LARGE_N - 1, 2)) == \
+        layout.KIND_GENERAL
+    assert contacts.pair_kind(body, n_arms) == layout.KIND_GENERAL
 
 
 def slots_of(sim, kinds):
@@ -70,7 +71,7 @@ def test_large_system_kernel_matches_general(warm, shape, mixture, phi):
     sim.run(200)
     sim.measure()  # lists at this state
     n = sim._lists[0][-1]
-    general, large = slots_of(sim, (contacts.KIND_GENERAL, contacts.KIND_LARGE))
+    general, large = slots_of(sim, (layout.KIND_GENERAL, layout.KIND_LARGE))
     scale = np.abs(general).max()
     assert np.count_nonzero(general[:, 0]) > n // 4 and scale > 0
     np.testing.assert_allclose(large, general, rtol=0, atol=1e-12 * scale)
@@ -89,7 +90,7 @@ def test_large_system_kernel_on_crossing_spines(warm):
     sim = make_sim("cross0.5", N=32, phi=0.6, gamma_dot=0.0, pos=pos)
     sim.measure()
     assert np.count_nonzero(sim.contacts().r <= contacts.R_MIN) >= 4
-    general, large = slots_of(sim, (contacts.KIND_GENERAL, contacts.KIND_LARGE))
+    general, large = slots_of(sim, (layout.KIND_GENERAL, layout.KIND_LARGE))
     np.testing.assert_allclose(large, general, rtol=0, atol=1e-12 * np.abs(general).max())
 
 
@@ -111,15 +112,15 @@ def test_compiled_callers_choose_the_kernel_when_compiled(warm):
     sim.run(100)
     sim.measure()
     s, n = sim.system, sim._lists[0][-1]
-    general, large = slots_of(sim, (contacts.KIND_GENERAL, contacts.KIND_LARGE))
+    general, large = slots_of(sim, (layout.KIND_GENERAL, layout.KIND_LARGE))
     assert not np.array_equal(general, large)  # other arithmetic: round-off tells them apart
     args = (sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset)
-    for as_constant, kind, expected in ((True, 0, large), (False, contacts.KIND_GENERAL, general)):
+    for as_constant, kind, expected in ((True, 0, large), (False, layout.KIND_GENERAL, general)):
         pslot = np.full_like(sim._slots[0], np.nan)
         _compiled_pair_forces(*args, pslot, as_constant, kind)
         np.testing.assert_array_equal(pslot[:n], expected)
     with pytest.raises(ValueError, match="KIND_LARGE"):
-        _compiled_pair_forces(*args, np.zeros_like(sim._slots[0]), False, contacts.KIND_LARGE)
+        _compiled_pair_forces(*args, np.zeros_like(sim._slots[0]), False, layout.KIND_LARGE)
 
 
 def test_pair_sum_ignores_the_padding():
@@ -127,7 +128,7 @@ def test_pair_sum_ignores_the_padding():
     # even non-finite, must not reach the sums
     terms = np.full((contacts.N_TERMS, 8), np.nan)
     terms[:4, 2:4] = [[1.0, 2.0], [3.0, 4.0], [5.0, 6.0], [7.0, 8.0]]
-    pslot = np.zeros((1, contacts.N_SLOT))
+    pslot = np.zeros((1, layout.N_SLOT))
     contacts.pair_sum(2, 4, terms, pslot, 0)
     np.testing.assert_array_equal(pslot[0], [3.0, 7.0, 11.0, -15.0])
     terms[:4, 2:8] = 1.0
@@ -138,7 +139,7 @@ def test_pair_sum_ignores_the_padding():
 def test_large_system_kernel_run_matches_general(warm):
     # a sheared run with lazy rebuilds: the two kernels stay together to round-off
     out = []
-    for kind in (contacts.KIND_GENERAL, contacts.KIND_LARGE):
+    for kind in (layout.KIND_GENERAL, layout.KIND_LARGE):
         sim = make_sim("cross0.5", N=150, phi=0.75, gamma_dot=1e-2, seed=9)
         sim._kind = kind
         sim.run(400)
@@ -154,7 +155,7 @@ def run_both(shape, mixture, phi, N=120, steps=400, integrator="heun"):
         sim = make_sim(shape, N=N, phi=phi, mixture=mixture, gamma_dot=1e-2, seed=7,
                        integrator=integrator)
         if general:
-            sim._kind = contacts.KIND_GENERAL
+            sim._kind = layout.KIND_GENERAL
         sim.run(steps)
         out.append((sim.pos.copy(), sim.measure(), sim.rebuilds))
     return out
@@ -185,7 +186,7 @@ def test_specialised_kernels_directly_match_general_on_one_state(warm):
         s = sim.system
         nbr_start = sim._lists[0]
         slots = []
-        for kind in (sim._kind, contacts.KIND_GENERAL):
+        for kind in (sim._kind, layout.KIND_GENERAL):
             pslot = np.zeros_like(sim._slots[0])
             contacts.pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset,
                                  pslot, kind)
@@ -246,8 +247,8 @@ def test_turned_orientation_matches_libm():
 
 
 def test_config_pair_kernel_reaches_the_simulation(tmp_path, monkeypatch, warm):
-    from sheargear import driver
-    from sheargear.config import load_config
+    from sheargear.run import driver
+    from sheargear.run.config import load_config
     kinds = []
 
     class Recording(driver.Simulation):
@@ -263,4 +264,4 @@ def test_config_pair_kernel_reaches_the_simulation(tmp_path, monkeypatch, warm):
         if choice:
             cfg["pair_kernel"] = choice
         driver.run(load_config(cfg), quiet=True)
-    assert kinds == [contacts.KIND_GENERAL, contacts.KIND_LARGE]
+    assert kinds == [layout.KIND_GENERAL, layout.KIND_LARGE]

@@ -6,7 +6,7 @@ import numba
 import numpy as np
 import pytest
 
-from sheargear.statistics import (
+from sheargear.analysis.statistics import (
     BLOCK_OVER_TAU,
     MIN_BLOCKS,
     block_average,

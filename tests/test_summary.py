@@ -2,7 +2,7 @@
 
 import pytest
 
-from sheargear.summary import COLUMNS, NOTES_SHOWN, format_table, short_notes
+from sheargear.analysis.summary import COLUMNS, NOTES_SHOWN, format_table, short_notes
 
 WHY = "blocks of 64 are shorter than 3 (tau_int - 1) = 150.2"
 
@@ -44,7 +44,7 @@ def test_net_rotation_drops_the_oscillations_that_theta_dot_carries():
     instantaneous one (whose oscillation amplitude is 50x the rate)."""
     import numpy as np
 
-    from sheargear.summary import summarize
+    from sheargear.analysis.summary import summarize
     rng = np.random.default_rng(0)
     gamma = np.arange(0, 40.0, 0.01)
     A, w = 0.1, 200.0   # oscillation amplitude [rad] and frequency [1/strain]

@@ -22,8 +22,10 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
-from sheargear import config, driver, output, sweep
-from sheargear.sweep import sweep_command
+from sheargear.run import config, driver, output
+
+from sheargear.sweep import core as sweep
+from sheargear.cli.sweep import sweep as sweep_command
 
 TINY = dict(
     shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,
@@ -453,8 +455,8 @@ def test_sigint_stops_every_worker_with_its_checkpoint(tmp_path):
                        axes={"seed": [1, 2, 3]})
     log = tmp_path / "out" / "sweep.log"
     proc = subprocess.Popen(
-        [sys.executable, "-c", "import sys; from sheargear.sweep import sweep_command; "
-                               "sweep_command(sys.argv[1:])", str(path), "-q"],
+        [sys.executable, "-c", "import sys; from sheargear.cli.sweep import sweep; "
+                               "sweep(sys.argv[1:])", str(path), "-q"],
         start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         deadline = time.monotonic() + 300

@@ -1,29 +1,49 @@
-"""sheargear: athermal, overdamped 2D spherocylinder-union particles in steady Lees-Edwards shear."""
+"""sheargear: athermal, overdamped 2D spherocylinder-union particles in steady Lees-Edwards shear.
 
-import os as _os
-import signal as _signal
-import sys as _sys
+The public API, loaded on first use (so that `import sheargear` and reading a config load no
+numba):
 
-__version__ = "0.1.0"
+    >>> from sheargear import Shape, System, Species, Simulation, load_config, run, shapes
+    >>> system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=64, phi=0.6)
+    >>> sim = Simulation(system, gamma_dot=1e-3, seed=1)
+    >>> sim.run(100)
+
+Sub-packages, one layer each (ARCHITECTURE.md): kernels, model, analysis, run, sweep, viz, cli.
+"""
+
+import importlib
+
+from sheargear import _startup
+from sheargear._version import __version__
+
+__all__ = ["__version__", "Shape", "System", "Species", "Simulation", "IntegratorState",
+           "load_config", "RunConfig", "ConfigError", "run", "shapes"]
+
+# public name -> (module, attribute); attribute None: the module itself
+_API = {
+    "Shape": ("sheargear.model.shapes", "Shape"),
+    "shapes": ("sheargear.model.shapes", None),
+    "System": ("sheargear.model.system", "System"),
+    "Species": ("sheargear.model.system", "Species"),
+    "Simulation": ("sheargear.model.simulation", "Simulation"),
+    "IntegratorState": ("sheargear.model.simulation", "IntegratorState"),
+    "load_config": ("sheargear.run.config", "load_config"),
+    "RunConfig": ("sheargear.run.config", "RunConfig"),
+    "ConfigError": ("sheargear.run.config", "ConfigError"),
+    "run": ("sheargear.run.driver", "run"),
+}
 
 
-def _is_command_line():
-    """Is this process the command line (`sheargear ...` or `python -m sheargear.cli ...`), as
-    opposed to a program that imports sheargear?"""
-    argv = getattr(_sys, "orig_argv", [])
-    if "-m" in argv:
-        return argv[argv.index("-m") + 1:argv.index("-m") + 2] == ["sheargear.cli"]
-    return len(argv) > 1 and _os.path.basename(argv[1]) == "sheargear"
+def __getattr__(name):
+    if name not in _API:
+        raise AttributeError(f"module 'sheargear' has no attribute {name!r}")
+    module, attr = _API[name]
+    value = importlib.import_module(module)
+    return value if attr is None else getattr(value, attr)
 
 
-def _stop_at_once(signum, frame):
-    """SIGINT while the command line starts (its imports take most of a second) or ends, when
-    no file is open: one line and exit 130, never a traceback. Installed here, the first code
-    of the command line to run; `run` keeps it until the run driver installs handlers of its
-    own (which checkpoint), the other commands go back to KeyboardInterrupt (cli.main)."""
-    _os.write(2, b"SIGINT: stopped; no file was being written\n")
-    _os._exit(128 + signum)
+def __dir__():
+    return sorted(set(globals()) | set(_API))
 
 
-if _is_command_line():
-    _signal.signal(_signal.SIGINT, _stop_at_once)
+_startup.install()

@@ -1,0 +1,169 @@
+"""the adaptive integrator: an embedded Heun-Euler pair with local error control.
+
+Each step is a Heun step (the paper's scheme, the same kernels as dynamics.advance); the
+difference between its Euler and Heun results, dt |v(r~) - v(r)| / 2, estimates the local error
+of the Euler solution, in D for displacements and, times the particle's bounding radius R_i,
+for rotations. A step whose error norm (NORMS: the largest over particles by default, or the
+root mean square) exceeds tol [D] is rejected and retried shorter; an
+accepted one sets the next step from (tol / err)^(1/2) (first-order estimate), growing at most
+2x per step and never beyond dt_max, the stability-bounded largest step.
+
+Time is counted in integer ticks, so that strain = ticks x gamma_dot x tick exactly and the
+Lees-Edwards offset comes from an integer counter as in the fixed-step schemes; steps are whole
+numbers of ticks, at most max_ticks (dt_max / tick; TICKS when the tick is dt_max / TICKS).
+
+Two ways to advance (`exact`): exactly by n ticks, the last step clipped to land on the end
+(what a state at a requested time needs), or only by whole steps of the controller's own
+choosing, stopping before the step that would pass the end. The second leaves the sequence of
+steps independent of where calls end: `Simulation` advances its trajectory that way and reaches
+a requested time by an exact branch from it, which the next call discards (simulation.py).
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from .jit import JIT, PJIT
+from .box import box_strain
+from .layout import KIND_LARGE, P_R
+from .contacts import gather, orient_turned, pair_forces
+from .layout import ADAPTIVE, I_BAD, OK, OVERFLOW, UNSTABLE
+from .dynamics import (first_non_finite, stage_correct,
+                       stage_predict, ensure_list, velocity)
+
+# The norm of the per-particle errors that the controller holds at tol: the largest (every
+# particle's local error below tol; the default, the one benchmarks/speed_vs_error.py
+# validates on every scene) or the root mean square (the usual norm of ODE solvers). In dense
+# nematic rods the max norm keeps steps short (a torque that jumps as two rods pass through
+# parallel makes one particle's Euler-Heun difference O(dt), not O(dt^2), somewhere in the
+# system at nearly every step); rms there runs at the stability bound (README, Performance).
+SAFETY = 0.9
+GROW_MAX = 2.0
+SHRINK_MIN = 0.2
+# actl (3,) int64 carried between calls: [ticks per step now, force evaluations, rejected steps];
+# actl[0] is the controller's state, part of the integrator's state (checkpointed with it)
+ERR = 3               # column of the error in the (N, 4) scratch of _stage_error
+
+
+@njit(**PJIT)
+def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
+                 trig, err):
+    """err (N, 4): the velocities v2, w2 at the predictor (for the corrector) and
+    err_i = dt/2 max(|v2 - v1|, R_i |w2 - w1|), the Euler-Heun difference of particle i."""
+    for i in prange(pred.shape[0]):
+        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+        vx, vy, w = velocity(i, pred, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2], trig[i, 3])
+        err[i, 0] = vx
+        err[i, 1] = vy
+        err[i, 2] = w
+        ex = vx - vel[i, 0]
+        ey = vy - vel[i, 1]
+        et = pdata[i, P_R] * abs(w - vel[i, 2])
+        err[i, ERR] = 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
+
+
+@njit(inline="always", **JIT)
+def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
+                      L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind,
+                      norm):
+    """Advance by adaptive Heun-Euler steps of at most max_ticks ticks (module docstring):
+    by exactly n_ticks ticks (exact != 0), or by the controller's whole steps as far as they
+    fit in n_ticks (exact == 0).
+
+    Arrays as in dynamics.advance; err (N, 4) scratch (_stage_error); actl (3,) the controller
+    state; norm: a value of NORMS.
+    Returns (status, ticks done).
+    """
+    nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
+    pslot = slots.pslot
+    vel, pred, world_pred, u, motion, trig, turns = work
+    R_max = pdata[:, P_R].max()
+    spt = gamma_dot * tick
+    done = 0
+    k_last = actl[0]
+    have_v1 = False
+    while done < n_ticks:
+        now = step + done
+        k = min(actl[0], max_ticks)
+        if k > n_ticks - done:
+            if exact == 0:
+                break
+            k = n_ticks - done
+        if k < 1:
+            k = 1
+        offset = box_strain(now, spt) * L
+        if not have_v1:
+            if not ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L,
+                               offset, skin, now, spt, R_max, k, k / max(k_last, 1)):
+                return OVERFLOW, done
+            pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
+            actl[1] += 1
+        dt = k * tick
+        offset_new = box_strain(now + k, spt) * L
+        # stage 1 velocities come from the state's forces: recomputed only after an accepted step
+        if not have_v1:
+            stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                           gamma_dot, L, dt, vel, pred, world_pred, trig)
+            have_v1 = True
+        else:
+            _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
+        pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
+        actl[1] += 1
+        _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
+                     trig, err)
+        if norm == 0:
+            e = np.sqrt(np.mean(err[:, ERR] * err[:, ERR])) / tol
+        else:
+            e = err[:, ERR].max() / tol
+        if not np.isfinite(e):
+            ints[I_BAD] = first_non_finite(pred)
+            return UNSTABLE, done
+        if e > 1.0 and k > 1:
+            actl[2] += 1
+            fac = max(SHRINK_MIN, SAFETY / np.sqrt(e))
+            actl[0] = max(1, int(k * fac))
+            continue
+        stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, turns,
+                       np.int64(ADAPTIVE), err)
+        done += k
+        have_v1 = False
+        k_last = k
+        fac = GROW_MAX if e == 0.0 else min(GROW_MAX, max(SHRINK_MIN, SAFETY / np.sqrt(e)))
+        # a step clipped to land on an event does not shrink the controller's step
+        if k == actl[0]:
+            actl[0] = min(max_ticks, max(1, int(k * fac)))
+    bad = first_non_finite(pos)
+    if bad >= 0:
+        ints[I_BAD] = bad
+        return UNSTABLE, done
+    return OK, done
+
+
+@njit(**JIT)
+def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
+                     L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind,
+                     norm=0):
+    """_advance_adaptive with a branched pair kernel (kind: KIND_GENERAL or KIND_DISK)."""
+    return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
+                             actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks,
+                             exact, kind, norm)
+
+
+@njit(**JIT)
+def advance_adaptive_large(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
+                           actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact,
+                           norm=0):
+    """_advance_adaptive with the large-system kernel (KIND_LARGE; dynamics.advance_large)."""
+    return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
+                             actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks,
+                             exact, KIND_LARGE, norm)
+
+
+@njit(**PJIT)
+def _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig):
+    """The predictor r + dt v(r) again, for a shorter retry of a rejected step."""
+    for i in prange(pos.shape[0]):
+        pred[i, 0] = pos[i, 0] + dt * vel[i, 0]
+        pred[i, 1] = pos[i, 1] + dt * vel[i, 1]
+        pred[i, 2] = pos[i, 2] + dt * vel[i, 2]
+        orient_turned(body[i], n_arms[i], pos[i, 2], dt * vel[i, 2], trig[i], 2, world_pred[i])

@@ -1,0 +1,95 @@
+"""after-the-run work on files: snapshot analysis into a run's HDF5, jamming across summaries.
+
+`analyze_run(path)` reads the steady-state snapshots of a complete (or interrupted) run,
+computes Secs. 5.3-5.4 with `analysis.analyze_frames`, writes every array into the file's
+/analysis group (replacing an earlier one) and adds the scalar features to the run's summary,
+both in /summary and in the CSV beside the file, as columns prefixed "analysis_".
+"""
+
+import csv
+import os
+
+import numpy as np
+import yaml
+
+from . import output
+from sheargear.analysis.correlations import analyze_frames
+from .config import ConfigError, load_config
+
+
+def _run_config(path):
+    attrs = output.read_attrs(path)
+    return load_config(yaml.safe_load(attrs["config"])), attrs
+
+
+def steady_frames(path, transient=None):
+    """[(pos (N, 3), box_strain)] of the snapshots at strain >= transient."""
+    cfg, _ = _run_config(path)
+    pos, strain, _ = output.read_snapshots(path)
+    t = cfg.transient if transient is None else transient
+    if cfg.gamma_dot == 0:
+        t = -np.inf  # a relaxation has no strain: every snapshot counts
+    keep = strain >= t - 1e-12
+    return cfg, [(pos[k], float(strain[k] - np.floor(strain[k] + 0.5)))
+                 for k in np.nonzero(keep)[0]]
+
+
+def analyze_run(path, transient=None, **kw):
+    """Analyse the run file at path in place; returns the analyze_frames dict.
+
+    Holds the file's lock (output.lock) from the first read to the last write: ConfigError
+    while a run writes the file. The write creates groups, which HDF5's SWMR mode forbids, so
+    it runs outside it: killed then, the file keeps HDF5's 'open for writing' flag, which
+    readers see through and the next writer clears (output.open_run, clear_stale_flags)."""
+    from .driver import summary_path
+    from sheargear.run.lock import Busy, describe
+    try:
+        held = output.lock(path).acquire()
+    except Busy as e:
+        raise ConfigError("RUN", str(path), f"is being written by another sheargear process "
+                          f"({describe(e.owner)}); analyse it when that is done") from None
+    except OSError as e:
+        raise ConfigError("RUN", str(path), f"its lock file {output.lock_path(path)} cannot be "
+                          f"created ({e.strerror})") from None
+    try:
+        return _analyze_locked(path, transient, summary_path(path), **kw)
+    finally:
+        held.release()
+
+
+def _analyze_locked(path, transient, csv_path, **kw):
+    try:
+        cfg, frames = steady_frames(path, transient)
+    except (OSError, KeyError, ValueError) as e:
+        raise ConfigError("RUN", str(path), f"not a readable sheargear run file ({e})") from None
+    if not frames:
+        raise ConfigError("RUN", str(path), "holds no snapshots after the transient; run with "
+                          "snapshot_interval set, or pass a smaller --transient")
+    res = analyze_frames(cfg.system(), frames, **kw)
+    scalars = {f"analysis_{k}": float(v) for k, v in res.items() if np.ndim(v) == 0}
+    scalars["analysis_n_frames"] = float(len(frames))
+    need = sum(np.asarray(v).nbytes for v in res.values())
+    try:
+        with output.transaction(path, need, "the analysis", swmr=False) as f:
+            if "analysis" in f:
+                del f["analysis"]
+            g = f.create_group("analysis")
+            g.attrs["n_frames"] = len(frames)
+            g.attrs["transient"] = cfg.transient if transient is None else transient
+            for k, v in res.items():
+                if np.ndim(v) == 0:
+                    g.attrs[k] = v
+                else:
+                    g.create_dataset(k, data=np.asarray(v))
+            for k, v in scalars.items():
+                f["summary"].attrs[k] = v
+    except (output.WriteFailed, OSError) as e:
+        raise ConfigError("RUN", str(path), f"cannot write its analysis ({e})") from None
+    if os.path.exists(csv_path):
+        with open(csv_path, newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        for r in rows:
+            r.update({k: repr(v) for k, v in scalars.items()})
+        from sheargear.analysis.summary import write_csv
+        write_csv(rows, csv_path)
+    return res

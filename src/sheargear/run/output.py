@@ -1,0 +1,571 @@
+"""the run's HDF5 file: layout, crash-safe appends, checkpoints, and reading it back.
+
+Layout (all datasets readable with plain h5py; units in each dataset's "units" attribute):
+
+    /                    attrs: sheargear_version, config (YAML text), config.<key> (flattened),
+                         units (YAML text), status ("running" | "interrupted" | "complete"),
+                         n_steps (planned)
+    /shape               attrs: name, params (YAML), area, inertia, delta_inertia, C, c2, s2,
+                         area_env, convexity, radius; dataset arms (n_arms, 4) [D]
+    /particles/D         (N,) [D] particle widths
+    /timeseries/<field>  (n_samples,) one per observables.SAMPLE_FIELDS, plus step (int64)
+    /snapshots/pos       (n_snapshots, N, 3) [D, D, rad] x, y in [0, L), theta in [-pi, pi)
+    /snapshots/strain    (n_snapshots,), /snapshots/step (n_snapshots,) int64
+    /checkpoint/slot0|1  pos (N, 3) the state at the checkpoint's clock, turns (N,) int64 its
+                         whole turns of theta (theta + 2 pi turns: unwrapped); base_pos,
+                         base_turns and
+                         meta (8,) int64: step, n_samples, n_snapshots, rebuilds, base_step,
+                         controller, force_evaluations, rejected_steps: the integrator's state
+                         (simulation.IntegratorState; base_* is its trajectory, from which the
+                         adaptive scheme reached pos exactly); Fletcher-32 checksummed, so a
+                         damaged checkpoint fails to read
+    /checkpoint/current  (1,) int64: the slot holding the last complete checkpoint (-1: none)
+    /summary             attrs: steady-state means and errors (when status is complete)
+    /analysis            written by `sheargear analyze`
+
+Crash safety. The file is open only during a write transaction and closed in between. A
+checkpoint transaction appends the buffered samples and snapshots and writes the new state into
+the slot not in use, flushes, and only then switches /checkpoint/current: a checkpoint is
+either whole or not there. Every transaction of a run (checkpoints, status, summary) opens the
+file directly in HDF5's SWMR-write mode (libver "latest"; open_for_writing), whose ordered
+metadata writes keep the file valid at every instant: there is no moment at which a killed
+writer leaves a file that HDF5 refuses. Killed between transactions (nearly always), the file
+is closed and opens with plain h5py; killed inside one, it keeps HDF5's "open for writing"
+flags: readers open it with `h5py.File(path, "r", swmr=True, locking=False)` (what open_run
+does), and the next writer clears the flags (clear_stale_flags: the superblock's consistency
+flags byte, as `h5clear -s` does, superblock.py) and goes on from the last checkpoint. Rows
+past the checkpoint's counts were written after it and are overwritten on resume. A program
+that writes the file outside SWMR mode and dies (a killed `sheargear analyze`, which must
+create groups; a user's h5py.File(path, "a")) leaves a flag that also SWMR readers refuse:
+open_run reads such a file through a view with the flag cleared (superblock.cleared_view),
+and the next sheargear writer clears it in place, when neither a sheargear process (its lock)
+nor another program (HDF5's file lock) has the file open.
+
+One writer. A writer holds the file's lock (lock(path): run.h5.lock beside it, lock.py) for
+the whole run, so that a second run, --resume or --force on the same path is refused (naming
+the owner) instead of mixing samples; a lock left by a dead process is free.
+
+Full disk, moved file. Before each transaction the free space is checked against what it
+writes plus SPACE_MARGIN, so that a full disk stops the run (WriteFailed) before HDF5 meets
+ENOSPC; a write that fails anyway abandons the file handle (_abandon: nothing more is written,
+no crash at exit), the file keeping its last checkpoint. A writer checks that the path still
+names the file it created (device and inode; never creating one), else WriteFailed.
+
+These are shown by tests/test_file_protocol.py (SIGKILL at chosen points of every transaction,
+a full tmpfs, two writers, a moved file; each resumed run equals an uninterrupted one bit for
+bit) and tests/test_reproducible.py (kills at random moments).
+
+Readers and a running writer. A program holding the file open with HDF5's default file lock
+(a plain `h5py.File(path)`) makes opening it for writing fail at once; sheargear's readers open
+it without the lock (`locking=False`: SWMR's ordered writes keep what they read valid), and a
+transaction that finds a foreign lock waits for it (up to LOCK_WAIT) instead of failing the run.
+"""
+
+import contextlib
+import errno
+import os
+import re
+import sys
+import time
+
+import h5py
+import numpy as np
+import yaml
+
+from sheargear._version import __version__
+from sheargear.analysis.observables import SAMPLE_FIELDS
+
+from . import superblock
+from .lock import PathLock, describe, flocked, holder
+
+UNITS = {
+    "strain": "1", "step": "1", "pxx": "k_e/D^2", "pxy": "k_e/D^2", "pyx": "k_e/D^2",
+    "pyy": "k_e/D^2", "pressure": "k_e/D^2", "energy": "k_e (per particle)",
+    "n_contacts": "1", "n_side": "1", "Z": "1", "theta_dot": "1 (theta_dot / gamma_dot)",
+    "cos2": "1", "sin2": "1", "S2": "1", "theta2": "rad", "cos4": "1", "sin4": "1",
+    "S4": "1", "theta4": "rad", "theta_unwrapped": "rad", "pos": "D, D, rad", "D": "D",
+}
+UNIT_SYSTEM = "lengths in D (small particle width), energies in k_e, times in t0 = D^2 k_d/k_e"
+CHUNK = 1024
+N_META = 8  # checkpoint meta entries (module docstring)
+LOCK_WAIT = 60.0  # [s] how long a transaction waits for another program to release the file
+# [bytes] free beyond what a transaction writes (HDF5's own metadata, other writers on the disk)
+SPACE_MARGIN = 256 * 1024
+
+
+class CorruptCheckpoint(ValueError):
+    """The output's checkpoint cannot be read."""
+
+
+def _flat(prefix, value, out):
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flat(f"{prefix}.{k}", v, out)
+    elif isinstance(value, (list, tuple)):
+        out[prefix] = yaml.safe_dump(value, default_flow_style=True).strip()
+    elif value is None:
+        out[prefix] = "null"
+    else:
+        out[prefix] = value
+
+
+def create_bytes(N):
+    """About what a new run file of N particles takes [bytes]: its fixed metadata, the
+    particle table and the two checkpoint slots."""
+    return 64 * 1024 + 8 * N + 2 * (2 * N * 24 + 8 * N_META)
+
+
+def create(path, config_dict, system, n_steps):
+    """A new run file at path with every dataset created empty (SWMR allows no new objects).
+
+    Raises WriteFailed when the file system has no room for it or a write fails (the caller
+    removes what is at path then)."""
+    _check_space(path, create_bytes(system.N), "a new run file")
+    try:
+        f = h5py.File(path, "w", libver="latest")
+    except OSError as e:
+        raise WriteFailed(f"cannot create {path} ({_reason(e)})") from None
+    try:
+        _layout(f, config_dict, system, n_steps)
+        f.close()
+    except (OSError, RuntimeError) as e:
+        _abandon(f)
+        raise WriteFailed(f"cannot create {path} ({_reason(e)})") from None
+    except BaseException:
+        _abandon(f)
+        raise
+
+
+def _layout(f, config_dict, system, n_steps):
+    shape = system.shape
+    N = system.N
+    f.attrs["sheargear_version"] = __version__
+    f.attrs["config"] = yaml.safe_dump(config_dict, sort_keys=False)
+    flat = {}
+    _flat("config", config_dict, flat)
+    for k, v in flat.items():
+        f.attrs[k] = v
+    f.attrs["units"] = UNIT_SYSTEM
+    f.attrs["status"] = "running"
+    f.attrs["n_steps"] = int(n_steps)
+    f.attrs["L"] = system.L
+    g = f.create_group("shape")
+    g.attrs["name"] = shape.name
+    g.attrs["params"] = yaml.safe_dump(
+        {k: (list(map(list, v)) if k == "arms" else v) for k, v in shape.params.items()},
+        default_flow_style=True).strip()
+    for k in ("area", "inertia", "delta_inertia", "C", "c2", "s2", "area_env",
+              "convexity", "radius"):
+        g.attrs[k] = float(getattr(shape, k))
+    g.create_dataset("arms", data=np.asarray(shape.arms)).attrs["units"] = "D"
+    f.create_dataset("particles/D", data=system.D).attrs["units"] = "D"
+    ts = f.create_group("timeseries")
+    for name in SAMPLE_FIELDS:
+        ts.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8",
+                          chunks=(CHUNK,)).attrs["units"] = UNITS[name]
+    ts.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8",
+                      chunks=(CHUNK,)).attrs["units"] = "1"
+    sn = f.create_group("snapshots")
+    sn.create_dataset("pos", shape=(0, N, 3), maxshape=(None, N, 3), dtype="f8",
+                      chunks=(1, N, 3)).attrs["units"] = UNITS["pos"]
+    sn.create_dataset("strain", shape=(0,), maxshape=(None,), dtype="f8", chunks=(256,))
+    sn.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(256,))
+    ck = f.create_group("checkpoint")
+    for slot in ("slot0", "slot1"):
+        # one checksummed chunk each: damaged bytes fail the read instead of resuming
+        # from plausible garbage
+        for name in ("turns", "base_turns"):
+            ck.create_dataset(f"{slot}/{name}", shape=(N,), dtype="i8", chunks=(N,),
+                              fletcher32=True)
+        for name in ("pos", "base_pos"):
+            ck.create_dataset(f"{slot}/{name}", shape=(N, 3), dtype="f8", chunks=(N, 3),
+                              fletcher32=True)
+        ck.create_dataset(f"{slot}/meta", shape=(N_META,), dtype="i8", chunks=(N_META,),
+                          fletcher32=True)
+    ck.create_dataset("current", data=np.array([-1], dtype=np.int64))
+    f.create_group("summary")
+
+
+class WriteFailed(RuntimeError):
+    """A write transaction did not happen (no space, an I/O error, the file moved or deleted);
+    the file keeps its last checkpoint. Its message names the file, what went wrong and what to
+    do."""
+
+
+def lock_path(path):
+    """The lock file that a writer of the run file at path holds (lock.py): run.h5.lock."""
+    return f"{path}.lock"
+
+
+def lock(path):
+    """The exclusive lock of the run file at path (a context manager; raises lock.Busy)."""
+    return PathLock(lock_path(path))
+
+
+def identity(path):
+    """(device, inode) of the file at path: a writer checks that the path still names it."""
+    st = os.stat(path)
+    return st.st_dev, st.st_ino
+
+
+def _note(msg):
+    print(msg, file=sys.stderr)
+
+
+def _hdf5_in_use(path):
+    """Does a program hold path open with HDF5's file lock (a plain h5py.File, a non-SWMR
+    writer)?"""
+    return flocked(path, exclusive=True)
+
+
+def clear_stale_flags(path, say=_note):
+    """Clear the consistency flags left in path's superblock by a writer that died (what
+    `h5clear -s` does), if they are set and no program holds the file open; True if cleared.
+
+    Only for a caller that holds the file's lock (lock()): no sheargear process writes the
+    file then, so set flags can only be a dead writer's, unless a program outside sheargear
+    holds the file, which HDF5's own file lock tells.
+    """
+    try:
+        flags = superblock.flags(path)
+    except OSError:
+        return False
+    if not flags or _hdf5_in_use(path):
+        return False
+    superblock.clear(path)
+    say(f"{path}: cleared HDF5's 'open for writing' flag, left by a program that stopped while "
+        "writing it (as h5clear -s does); the file's content is kept")
+    return True
+
+
+def _gone(path, ident):
+    """Why path no longer names the file ident (None if it does)."""
+    try:
+        now = identity(path)
+    except FileNotFoundError:
+        return f"{path} was deleted or moved away while the run was writing it"
+    return None if now == ident else f"{path} was replaced by another file during the run"
+
+
+def open_for_writing(path, swmr=True, ident=None, say=_note):
+    """The existing run file at path open for writing (never created), in SWMR mode unless
+    swmr is False (to create groups, which SWMR forbids).
+
+    Opened directly in SWMR-write mode (libver "latest"): HDF5 then never holds the file in a
+    state that readers or a later writer refuse, however the process ends. Waits while another
+    program holds HDF5's file lock on it (up to LOCK_WAIT); clears flags left by a dead writer
+    (clear_stale_flags: the caller holds the file's lock). ident: the (device, inode) the path
+    must still name, else WriteFailed.
+    """
+    fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
+    fapl.set_libver_bounds(h5py.h5f.LIBVER_LATEST, h5py.h5f.LIBVER_LATEST)
+    mode = h5py.h5f.ACC_RDWR | (h5py.h5f.ACC_SWMR_WRITE if swmr else 0)
+    t0 = time.monotonic()
+    delay = 0.005
+    cleared = False
+    while True:
+        if ident is not None and (why := _gone(path, ident)):
+            raise WriteFailed(why)
+        try:
+            fid = h5py.h5f.open(os.fsencode(str(path)), mode, fapl)
+            break
+        except BlockingIOError:
+            if time.monotonic() - t0 > LOCK_WAIT:
+                raise BlockingIOError(
+                    errno.EAGAIN, f"{path} stayed locked by another program for {LOCK_WAIT:.0f} "
+                    "s; close it there, or open it with h5py.File(path, 'r', swmr=True, "
+                    "locking=False)") from None
+            time.sleep(delay)
+            delay = min(2.0 * delay, 0.5)
+        except FileNotFoundError:
+            if ident is not None:
+                raise WriteFailed(f"{path} was deleted or moved away while the run was writing "
+                                  "it") from None
+            raise
+        except OSError:
+            if ident is not None and (why := _gone(path, ident)):   # went during the open
+                raise WriteFailed(why) from None
+            if cleared or not clear_stale_flags(path, say):
+                raise
+            cleared = True
+    if ident is not None and not os.path.samestat(os.fstat(fid.get_vfd_handle()),
+                                                  os.stat(path)):
+        fid.close()
+        raise WriteFailed(f"{path} was replaced by another file during the run")
+    return h5py.File(fid)
+
+
+def _free_bytes(path):
+    st = os.statvfs(os.path.dirname(os.path.abspath(path)))
+    return st.f_bavail * st.f_frsize
+
+
+def _check_space(path, need, what):
+    """WriteFailed unless the file system of path has need bytes free beyond SPACE_MARGIN."""
+    free = _free_bytes(path)
+    if free < need + SPACE_MARGIN:
+        raise WriteFailed(
+            f"no space left for {what} of {path}: {free / 1024:.0f} KiB free on its file system, "
+            f"{(need + SPACE_MARGIN) / 1024:.0f} KiB needed")
+
+
+def _abandon(f):
+    """Close a file whose transaction failed without writing anything more into it: its
+    descriptor is pointed at /dev/null first, so what HDF5 still holds (half a transaction) is
+    flushed into nothing. (An HDF5 file whose close failed also crashes the interpreter at
+    exit.) The file keeps its last checkpoint and its SWMR flags, which the next writer clears."""
+    try:
+        fd = f.id.get_vfd_handle()
+        null = os.open(os.devnull, os.O_RDWR)
+        os.dup2(null, fd)
+        os.close(null)
+    except Exception:   # noqa: BLE001, S110 - nothing more can be done for a broken handle
+        pass
+    try:
+        f.close()
+    except Exception:   # noqa: BLE001, S110 - its writes go nowhere: nothing to report
+        pass
+
+
+@contextlib.contextmanager
+def transaction(path, need=0, what="a checkpoint", swmr=True, ident=None, say=_note):
+    """A file open for one write transaction (open_for_writing), closed at the end.
+
+    Checks first that need bytes (plus SPACE_MARGIN) are free, so that a full disk stops the
+    run before HDF5 meets it. Raises WriteFailed, the file keeping its last checkpoint, when
+    space is short, the path no longer names the file (ident), or a write fails (ENOSPC met
+    anyway, an I/O error): the file is then abandoned (_abandon), never closed half-written.
+    """
+    _check_space(path, need, what)
+    with _unraisable() as unraised:
+        f = open_for_writing(path, swmr=swmr, ident=ident, say=say)
+        try:
+            yield f
+            if unraised:   # a write failed where h5py could only print it
+                raise unraised[0]
+        except (OSError, RuntimeError) as e:   # what h5py raises for a failed write
+            _abandon(f)
+            raise WriteFailed(f"cannot write {what} of {path} ({_reason(e)})") from None
+        except KeyError as e:
+            f.close()
+            raise WriteFailed(f"{path} is corrupted: it lacks the dataset {e} ({what} not "
+                              "written)") from None
+        except BaseException:
+            f.close()
+            raise
+        try:
+            f.close()
+            if unraised:
+                raise unraised[0]
+        except (OSError, RuntimeError) as e:
+            _abandon(f)
+            raise WriteFailed(f"cannot write {what} of {path} ({_reason(e)})") from None
+
+
+@contextlib.contextmanager
+def _unraisable():
+    """The errors raised where Python can only print them (h5py closing an object whose cached
+    writes fail) while this is open, collected instead of printed."""
+    errors = []
+    old = sys.unraisablehook
+    sys.unraisablehook = lambda u: errors.append(u.exc_value)
+    try:
+        yield errors
+    finally:
+        sys.unraisablehook = old
+
+
+def _reason(e):
+    """The operating system's words for a failed HDF5 write (h5py buries them)."""
+    text = str(e)
+    m = re.search(r"error message = '([^']*)'", text)
+    return m.group(1) if m else " ".join(text.split())[:200]
+
+
+def _append(ds, n0, values):
+    values = np.asarray(values)
+    ds.resize(n0 + len(values), axis=0)
+    if len(values):
+        ds[n0:] = values
+
+
+def commit_bytes(n_samples, n_snapshots, N):
+    """An upper bound on what a commit of n_samples rows and n_snapshots snapshots of N
+    particles adds to the file [bytes]: the time series' new chunks (one more at each end),
+    the snapshots, and both checkpoint slots (a rewritten checksummed chunk can move)."""
+    series = (n_samples // CHUNK + 2) * CHUNK * 8 * (len(SAMPLE_FIELDS) + 1)
+    return series + n_snapshots * (N * 24 + 16) + 2 * (2 * N * 40 + 8 * N_META)
+
+
+def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, say=_note):
+    """One checkpoint transaction: append samples (list of dicts) and snapshots (list of
+    (step, strain, pos)), then the state (pos and turns (N,) at state.shown_step, and the
+    integrator's simulation.IntegratorState), then switch the checkpoint pointer. Raises
+    WriteFailed (the last checkpoint kept) when it cannot; the caller holds the file's lock."""
+    need = commit_bytes(len(samples), len(snapshots), len(pos))
+    with transaction(path, need, "a checkpoint", ident=ident, say=say) as f:
+        # every dataset held open to the end: HDF5 writes a dataset's cached chunks when it is
+        # closed, and a write that fails there (a full disk) can only be printed, never raised
+        ck = f["checkpoint"]
+        current = ck["current"]
+        cur = int(current[0])
+        if cur >= 0:
+            n_s, n_p = (int(v) for v in ck[f"slot{cur}/meta"][1:3])
+        else:
+            n_s = n_p = 0
+        ts = {name: f[f"timeseries/{name}"] for name in (*SAMPLE_FIELDS, "step")}
+        sn = {name: f[f"snapshots/{name}"] for name in ("step", "strain", "pos")}
+        new = 1 - cur if cur >= 0 else 0
+        slot = {name: ck[f"slot{new}/{name}"]
+                for name in ("pos", "base_pos", "turns", "base_turns", "meta")}
+        for name, ds in ts.items():
+            _append(ds, n_s, [row[name] for row in samples])
+        _append(sn["step"], n_p, [s[0] for s in snapshots])
+        _append(sn["strain"], n_p, [s[1] for s in snapshots])
+        if snapshots:
+            _append(sn["pos"], n_p, np.stack([s[2] for s in snapshots]))
+        else:
+            sn["pos"].resize(n_p, axis=0)
+        slot["pos"][...] = pos
+        slot["base_pos"][...] = state.pos
+        slot["turns"][...] = turns
+        slot["base_turns"][...] = state.turns
+        slot["meta"][...] = np.array(
+            [state.shown_step, n_s + len(samples), n_p + len(snapshots), rebuilds, state.step,
+             state.controller, state.force_evaluations, state.rejected_steps], dtype=np.int64)
+        f.flush()   # raises if a write fails: the pointer below is then never switched
+        current[0] = new
+        f.flush()
+
+
+def set_status(path, status, summary=None, ident=None, say=_note):
+    """Mark the run (and attach the summary's scalars), in SWMR mode as every transaction."""
+    with transaction(path, 0, "the run's status", ident=ident, say=say) as f:
+        f.attrs["status"] = status
+        if summary is not None:
+            g = f["summary"]
+            for k, v in summary.items():
+                g.attrs[k] = v
+
+
+def begin_resume(path, ident=None, say=_note):
+    """Mark a run file that is resumed "running" and drop what `sheargear analyze` wrote into
+    it (/analysis and the summary's analysis_* values: they describe the partial run); True if
+    there was an analysis. The first transaction of a resumed run: a flag left by a dead
+    writer is cleared here (open_for_writing)."""
+    with transaction(path, 0, "the run's status", ident=ident, say=say) as f:
+        f.attrs["status"] = "running"
+        had = "analysis" in f
+        if had:
+            del f["analysis"]
+        g = f["summary"]
+        for k in [k for k in g.attrs if k.startswith("analysis_")]:
+            del g.attrs[k]
+            had = True
+    return had
+
+
+def open_run(path):
+    """Open a run file for reading, also one whose writer is running (SWMR) or was killed.
+
+    A file left flagged by a writer outside SWMR mode that died (a killed `sheargear analyze`,
+    a program's h5py.File(path, "a")) is read through a view in which its flags are cleared,
+    without changing it; OSError while such a writer is alive."""
+    try:
+        return h5py.File(path, "r", swmr=True, locking=False)
+    except OSError:
+        try:
+            flags = superblock.flags(path)
+        except OSError:
+            flags = None
+        if not flags:
+            raise
+    owner = holder(lock_path(path))
+    if owner is not None and owner.get("pid") == os.getpid():
+        owner = None   # this process holds the lock: it is not writing while it reads
+    if owner is not None or _hdf5_in_use(path):
+        raise OSError(errno.EBUSY, f"{path} is being written outside SWMR mode by "
+                      f"{describe(owner) if owner is not None else 'another program'}; read "
+                      "it when that is done") from None
+    return h5py.File(superblock.cleared_view(path), "r")
+
+
+# every dataset a run file has from its creation (create): a reader checks them all, so that a
+# missing one is reported as a corrupted file instead of failing later
+REQUIRED = (*(f"timeseries/{k}" for k in (*SAMPLE_FIELDS, "step")), "snapshots/pos",
+            "snapshots/strain", "snapshots/step", "checkpoint/current")
+
+
+def read_checkpoint(path):
+    """The last checkpoint as a dict, or None: 'pos' (N, 3) the state at clock 'step',
+    'n_samples', 'n_snapshots' (rows it covers), 'rebuilds', and 'state', the
+    simulation.IntegratorState to continue from.
+
+    Raises CorruptCheckpoint when the file or its checkpoint cannot be read, or a dataset of
+    the layout is missing.
+    """
+    from sheargear.model.simulation import IntegratorState
+    try:
+        with open_run(path) as f:
+            missing = [name for name in REQUIRED if name not in f]
+            if missing:
+                raise CorruptCheckpoint(f"{path}: its dataset /{missing[0]} is missing"
+                                        + (f" ({len(missing) - 1} more)" if len(missing) > 1
+                                           else ""))
+            cur = int(f["checkpoint/current"][0])
+            if cur < 0:
+                return None
+            slot = f[f"checkpoint/slot{cur}"]
+            if "base_pos" not in slot:
+                raise CorruptCheckpoint(
+                    f"{path}: its checkpoint is of an older sheargear (no integrator state), "
+                    "which cannot be continued exactly")
+            pos, base, meta = slot["pos"][...], slot["base_pos"][...], slot["meta"][...]
+            turns, base_turns = slot["turns"][...], slot["base_turns"][...]
+            stored = (min(f[name].shape[0] for name in REQUIRED[:-4]),
+                      min(f[name].shape[0] for name in REQUIRED[-4:-1]))
+    except (OSError, RuntimeError, KeyError, ValueError) as e:
+        if isinstance(e, CorruptCheckpoint):
+            raise
+        raise CorruptCheckpoint(f"{path}: cannot read its checkpoint ({e})") from None
+    if (pos.ndim != 2 or pos.shape[1:] != (3,) or base.shape != pos.shape
+            or meta.shape != (N_META,) or turns.shape != pos.shape[:1]
+            or base_turns.shape != turns.shape):
+        raise CorruptCheckpoint(f"{path}: its checkpoint has datasets of the wrong shape")
+    step, n_s, n_p, rebuilds, base_step, controller, evals, rejected = (int(v) for v in meta)
+    if (not (np.all(np.isfinite(pos)) and np.all(np.isfinite(base)))
+            or min(step, n_s, n_p, base_step, controller, evals, rejected) < 0
+            or base_step > step):
+        raise CorruptCheckpoint(f"{path}: its checkpoint holds invalid values")
+    if n_s > stored[0] or n_p > stored[1]:
+        raise CorruptCheckpoint(f"{path}: its checkpoint counts {n_s} samples and {n_p} "
+                                f"snapshots, the file holds {stored[0]} and {stored[1]}")
+    state = IntegratorState(pos=base, step=base_step, shown_step=step, controller=controller,
+                            force_evaluations=evals, rejected_steps=rejected, turns=base_turns)
+    return {"pos": pos, "turns": turns, "step": step, "n_samples": n_s, "n_snapshots": n_p,
+            "rebuilds": rebuilds, "state": state}
+
+
+def read_attrs(path):
+    with open_run(path) as f:
+        return dict(f.attrs)
+
+
+def read_timeseries(path):
+    """The committed time series as a dict of arrays (rows up to the last checkpoint).
+    Raises CorruptCheckpoint as read_checkpoint."""
+    ck = read_checkpoint(path)
+    n = 0 if ck is None else ck["n_samples"]
+    with open_run(path) as f:
+        ts = f["timeseries"]
+        return {k: ts[k][:n] for k in ts}
+
+
+def read_snapshots(path):
+    """(pos (M, N, 3), strain (M,), step (M,)) of the committed snapshots.
+    Raises CorruptCheckpoint as read_checkpoint."""
+    ck = read_checkpoint(path)
+    n = 0 if ck is None else ck["n_snapshots"]
+    with open_run(path) as f:
+        sn = f["snapshots"]
+        return sn["pos"][:n], sn["strain"][:n], sn["step"][:n]

@@ -1,0 +1,1 @@
+"""sweeps over parameter grids: many runs, locally or on a cluster."""

@@ -1,0 +1,1 @@
+"""figures and renderings (matplotlib lives only here)."""
