@@ -31,7 +31,8 @@ from numba import njit
 
 from sheargear.model import shapes
 from sheargear.kernels.layout import KIND_GENERAL
-from sheargear.kernels.contacts import N_GATHER, N_TERMS, branched_item, unbranched_item, unbranched_rows
+from sheargear.kernels.contacts import branched_item
+from sheargear.kernels.unbranched import N_GATHER, N_TERMS, unbranched_item, unbranched_rows
 from sheargear.kernels.layout import ARM_BLOCK
 from sheargear.model.simulation import Simulation
 from sheargear.model.system import Species, System

@@ -37,7 +37,7 @@ def make_sim(shape_key="cross0.5", N=40, phi=0.6, mixture=MONO, seed=3, gamma_do
 
 @pytest.fixture(scope="session")
 def warm():
-    """Compile the kernels once per session (cache=True makes later sessions fast)."""
+    """Compile the kernels once per test run (cache=True makes later runs fast)."""
     sim = make_sim(N=20, phi=0.3)
     sim.run(2)
     sim.measure()

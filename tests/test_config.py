@@ -500,7 +500,7 @@ def test_min_N_is_where_the_engine_box_check_starts_to_pass(shape, mixture, phi)
         assert system.L <= min_box_length(system)
     with pytest.raises(ConfigError):
         load_config(raw, [("N", n_min - 1)])
-    # the brief's estimate floor(phi (4 R_max)^2 / mean area) + 1, within rounding of counts
+    # the estimate floor(phi (4 R_max)^2 / mean area) + 1, within rounding of counts
     mean_area = sum(s.fraction * s.D**2 for s in cfg.mixture) * shape_obj.area
     full = System(shape_obj, cfg.mixture, 4096, phi)   # every species present
     estimate = math.floor(phi * min_box_length(full) ** 2 / mean_area) + 1

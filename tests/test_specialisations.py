@@ -5,7 +5,7 @@ import pytest
 from numba import njit
 from conftest import BIDISPERSE, MONO, make_sim
 
-from sheargear.kernels import contacts
+from sheargear.kernels import arms, contacts, pair, unbranched
 from sheargear.kernels.layout import KIND_LARGE
 from sheargear.kernels import layout
 
@@ -76,7 +76,7 @@ def test_large_system_kernel_matches_general(warm, shape, mixture, phi):
     assert np.count_nonzero(general[:, 0]) > n // 4 and scale > 0
     np.testing.assert_allclose(large, general, rtol=0, atol=1e-12 * scale)
     if shape == "staple":
-        assert np.diff(sim._lists[4][:n + 1]).max() > contacts.PAIR_SUM_FIXED
+        assert np.diff(sim._lists[4][:n + 1]).max() > unbranched.PAIR_SUM_FIXED
 
 
 def test_large_system_kernel_on_crossing_spines(warm):
@@ -89,7 +89,7 @@ def test_large_system_kernel_on_crossing_spines(warm):
     pos[:, :2] %= sim.system.L
     sim = make_sim("cross0.5", N=32, phi=0.6, gamma_dot=0.0, pos=pos)
     sim.measure()
-    assert np.count_nonzero(sim.contacts().r <= contacts.R_MIN) >= 4
+    assert np.count_nonzero(sim.contacts().r <= pair.R_MIN) >= 4
     general, large = slots_of(sim, (layout.KIND_GENERAL, layout.KIND_LARGE))
     np.testing.assert_allclose(large, general, rtol=0, atol=1e-12 * np.abs(general).max())
 
@@ -126,13 +126,13 @@ def test_compiled_callers_choose_the_kernel_when_compiled(warm):
 def test_pair_sum_ignores_the_padding():
     # pair sums read PAIR_SUM_FIXED columns whatever the pair's count: the columns past it,
     # even non-finite, must not reach the sums
-    terms = np.full((contacts.N_TERMS, 8), np.nan)
+    terms = np.full((unbranched.N_TERMS, 8), np.nan)
     terms[:4, 2:4] = [[1.0, 2.0], [3.0, 4.0], [5.0, 6.0], [7.0, 8.0]]
     pslot = np.zeros((1, layout.N_SLOT))
-    contacts.pair_sum(2, 4, terms, pslot, 0)
+    unbranched.pair_sum(2, 4, terms, pslot, 0)
     np.testing.assert_array_equal(pslot[0], [3.0, 7.0, 11.0, -15.0])
     terms[:4, 2:8] = 1.0
-    contacts.pair_sum(2, 8, terms, pslot, 0)  # more than PAIR_SUM_FIXED: the plain loop
+    unbranched.pair_sum(2, 8, terms, pslot, 0)  # more than PAIR_SUM_FIXED: the plain loop
     np.testing.assert_array_equal(pslot[0], [6.0, 6.0, 6.0, -6.0])
 
 
@@ -224,12 +224,12 @@ def test_turned_orientation_matches_libm():
         world = np.empty((body.shape[0], 4))
         trig[0] = np.cos(theta)
         trig[1] = np.sin(theta)
-        contacts.orient_turned(body, body.shape[0], theta, delta, trig, 2, world)
+        arms.orient_turned(body, body.shape[0], theta, delta, trig, 2, world)
         return trig, world
 
     rng = np.random.default_rng(4)
     body = np.array([[0.3, -0.2, 1.5, 0.5, np.hypot(1.5, 0.5)]])
-    lim = contacts.TURN_SERIES
+    lim = arms.TURN_SERIES
     deltas = np.concatenate([rng.uniform(-lim, lim, 300), [0.0, 1e-300, -lim * (1 - 1e-16),
                                                            0.9 * lim, 2 * lim, -3.0, 40.0]])
     for delta in deltas:

@@ -25,7 +25,8 @@ from numba import njit, prange
 from .jit import JIT, PJIT
 from .box import box_strain
 from .layout import KIND_LARGE, P_R
-from .contacts import gather, orient_turned, pair_forces
+from .arms import orient_turned
+from .contacts import gather, pair_forces
 from .layout import ADAPTIVE, I_BAD, OK, OVERFLOW, UNSTABLE
 from .dynamics import (first_non_finite, stage_correct,
                        stage_predict, ensure_list, velocity)

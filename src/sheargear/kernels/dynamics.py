@@ -24,7 +24,8 @@ from .layout import (ADAPTIVE, HEUN, I_BAD, I_BUILD_STEP, I_NEED_ARMS, I_NEED_PA
                      OVERFLOW, UNSTABLE)
 from .box import box_strain, wrap
 from .layout import KIND_LARGE, P_C2, P_D, P_MOBR, P_MOBT, P_R, P_S2
-from .contacts import gather, orient, orient_turned, pair_extras, pair_forces, sum_extras
+from .arms import orient, orient_turned
+from .contacts import gather, pair_extras, pair_forces, sum_extras
 from .neighbours import build, needs_rebuild
 
 
@@ -263,7 +264,7 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     pos (N, 3) [D, D, rad] x, y, theta, updated in place; world (N, A, 4) its arms.
     lists: a neighbours.NeighbourLists; slots: a contacts.Slots.
     work: a Work; trig holds cos, sin of theta at the state (kept in step with pos by the
-    caller: `contacts.update_world`) and at the predictor.
+    caller: `arms.update_world`) and at the predictor.
     ints (5,) int64 bookkeeping, updated in place: [n_pairs (-1: build at the next step),
     build_step, rebuilds, pairs needed on OVERFLOW or the bad particle on UNSTABLE, arm pairs
     needed on OVERFLOW].

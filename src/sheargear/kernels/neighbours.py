@@ -261,7 +261,7 @@ def n_blocks(n_arm_pairs):
 def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
     """Build the pair and arm-pair lists (module docstring) into lists, in place.
 
-    pos (N, >=2) [D] wrapped into the box; world (N, A, 4) [D] its arms (contacts.arm_world);
+    pos (N, >=2) [D] wrapped into the box; world (N, A, 4) [D] its arms (arms.arm_world);
     body (N, A, 5) [D]; n_arms (N,); D (N,) [D] widths; R (N,) [D] bounding radii;
     lists = (nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i, arm_k,
     pair_i). Returns (pairs, arm pairs, fits): when fits is False, the counts exceed the

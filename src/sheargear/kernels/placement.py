@@ -1,6 +1,6 @@
 """random sequential placement without crossing spines (model.initial drives it).
 
-pos (N, 3) [D, D, rad]; world (N, A, 4) [D] arms relative to the centre (contacts.arm_world);
+pos (N, 3) [D, D, rad]; world (N, A, 4) [D] arms relative to the centre (arms.arm_world);
 a cell list of side >= reach (head (nc^2,), nxt (N,) linked lists of placed particles).
 """
 
@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from .box import minimum_image, sheared_row
-from .contacts import arm_world
+from .arms import arm_world
 from .geometry import segment_closest
 from .jit import JIT
 

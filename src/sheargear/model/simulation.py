@@ -18,7 +18,8 @@ import numpy as np
 
 from sheargear.kernels import adaptive, dynamics
 from sheargear.kernels.box import box_strain
-from sheargear.kernels.contacts import Slots, contact_list, pair_kind, update_world
+from sheargear.kernels.arms import update_world
+from sheargear.kernels.contacts import Slots, contact_list, pair_kind
 from sheargear.kernels.layout import KIND_LARGE, N_EXT, N_SLOT
 from .initial import random_state
 from sheargear.kernels.layout import (I_BAD, I_BUILD_STEP, I_NEED_ARMS, I_NEED_PAIRS, I_PAIRS,
