@@ -114,11 +114,6 @@ def _contacts(record, f, need_side):
 def frame_contacts(system, pos, box_strain):
     """Every contacting arm pair of one snapshot, as a ``simulation.Contacts`` record.
 
-    Simulation derives its box strain from the integer step counter, box_strain(step,
-    gamma_dot dt) = step gamma_dot dt mod 1. We build it with step = 1, gamma_dot = 1 and
-    dt = the frame's box strain (reduced to [-1/2, 1/2)), for which that expression returns the
-    box strain exactly; dt is never used to step here.
-
     Parameters
     ----------
     system : System
@@ -126,14 +121,8 @@ def frame_contacts(system, pos, box_strain):
     box_strain : float
         Lees-Edwards box strain of the frame (only its value mod 1 matters).
     """
-    from sheargear.model.simulation import Simulation  # the engine is needed only for this helper
-
-    g = float(box_strain)
-    g -= np.floor(g + 0.5)
-    sim = Simulation(system, gamma_dot=1.0, dt=g, step=1, pos=np.asarray(pos, dtype=np.float64))
-    if sim.box_strain != g:  # guards the trick above against a change in Simulation
-        raise RuntimeError(f"frame_contacts: Simulation box strain {sim.box_strain!r} != {g!r}")
-    return sim.contacts()
+    from sheargear.model.simulation import contacts_at  # the kernels only for this helper
+    return contacts_at(system, pos, box_strain)
 
 
 def director(thetas, C):

@@ -263,8 +263,7 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
 
     pos (N, >=2) [D] wrapped into the box; world (N, A, 4) [D] its arms (arms.arm_world);
     body (N, A, 5) [D]; n_arms (N,); D (N,) [D] widths; R (N,) [D] bounding radii;
-    lists = (nbr_start, nbr_j, rev_start, rev_k, arm_start, arm_ab, blk_k, blk_i, arm_k,
-    pair_i). Returns (pairs, arm pairs, fits): when fits is False, the counts exceed the
+    lists: a NeighbourLists. Returns (pairs, arm pairs, fits): when fits is False, the counts exceed the
     capacities (len(nbr_j), len(arm_ab); blk_k, blk_i sized by block_capacity; arm_k and pair_i
     as arm_ab and nbr_j) and nothing was written.
     """

@@ -20,14 +20,13 @@ from sheargear.kernels import adaptive, dynamics
 from sheargear.kernels.box import box_strain
 from sheargear.kernels.arms import update_world
 from sheargear.kernels.contacts import Slots, contact_list, pair_kind
-from sheargear.kernels.layout import KIND_LARGE, N_EXT, N_SLOT
+from sheargear.kernels.layout import DEFAULT_SKIN, KIND_LARGE, N_EXT, N_SLOT, P_D, P_R
 from .initial import random_state
 from sheargear.kernels.layout import (I_BAD, I_BUILD_STEP, I_NEED_ARMS, I_NEED_PAIRS, I_PAIRS,
                                      I_REBUILDS, N_INTS)
-from sheargear.kernels.neighbours import make_lists
+from sheargear.kernels.neighbours import build, make_lists
 from sheargear.kernels import layout
 
-DEFAULT_SKIN = 0.4  # [D]; see benchmarks/throughput.py for the trade-off
 
 
 class BoxTooSmall(ValueError):
@@ -406,7 +405,35 @@ class Simulation:
         s = self.system
         self._ensure_list()
         nbr_start, nbr_j = self._lists.nbr_start, self._lists.nbr_j
-        ints, flts, side = contact_list(self.pos, self.world, s.body, s.pdata, s.n_arms,
-                                        nbr_start, nbr_j, s.L, self.offset)
-        return Contacts(ints[:, 0], ints[:, 1], ints[:, 2], ints[:, 3], flts[:, 0],
-                        flts[:, 1:3], flts[:, 3:5], flts[:, 5:7], flts[:, 7:9], side)
+        return _contacts(*contact_list(self.pos, self.world, s.body, s.pdata, s.n_arms,
+                                       nbr_start, nbr_j, s.L, self.offset))
+
+
+def _contacts(ints, flts, side):
+    """A Contacts record from contact_list's arrays."""
+    return Contacts(ints[:, 0], ints[:, 1], ints[:, 2], ints[:, 3], flts[:, 0], flts[:, 1:3],
+                    flts[:, 3:5], flts[:, 5:7], flts[:, 7:9], side)
+
+
+def contacts_at(system, pos, box_strain):
+    """Every contacting arm pair of a state that no Simulation holds (a snapshot): pos (N, 3)
+    [D, D, rad] in the box of `system` at Lees-Edwards box strain `box_strain` (only its value
+    mod 1 matters). The same record, in the same order, as Simulation.contacts at that state."""
+    g = float(box_strain)
+    g -= np.floor(g + 0.5)
+    pos = np.ascontiguousarray(pos, dtype=np.float64)
+    N, A = system.body.shape[:2]
+    world, trig = np.zeros((N, A, 4)), np.zeros((N, 4))
+    update_world(pos, system.body, system.n_arms, world, trig)
+    skin = min(DEFAULT_SKIN, 0.999 * (0.5 * system.L - 2.0 * system.R_max))
+    D, R = system.pdata[:, P_D].copy(), system.pdata[:, P_R].copy()
+    capacity, arm_capacity = max(16, 4 * N), max(16, 8 * N)
+    while True:
+        lists = make_lists(N, capacity, arm_capacity)
+        pairs, arm_pairs, fits = build(pos, world, system.body, system.n_arms, D, R, skin,
+                                       system.L, g * system.L, lists)
+        if fits:
+            break
+        capacity, arm_capacity = int(1.5 * pairs) + 16, int(1.5 * arm_pairs) + 16
+    return _contacts(*contact_list(pos, world, system.body, system.pdata, system.n_arms,
+                                   lists.nbr_start, lists.nbr_j, system.L, g * system.L))
