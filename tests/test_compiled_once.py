@@ -15,6 +15,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 CHILD = r"""
 import json
 import numba
@@ -40,6 +42,7 @@ print(json.dumps(twins))
 """
 
 
+@pytest.mark.slow
 def test_each_kernel_compiles_once(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
     res = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True,
