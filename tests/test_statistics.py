@@ -209,3 +209,27 @@ def test_jackknife_with_too_few_blocks_is_nan_and_unreliable():
 def test_jackknife_rejects_unequal_lengths():
     with pytest.raises(ValueError):
         jackknife_blocks(lambda p, q: p / q, np.ones(10), np.ones(11))
+
+
+@pytest.mark.parametrize("a", [0.9, 0.97])
+def test_blocking_is_reliable_and_near_exact_from_a_hundred_correlation_times(a):
+    """AR(1) x_t = a x_{t-1} + e_t: tau_int = (1 + a)/(1 - a), var = 1/(1 - a^2), so the exact
+    standard error of the mean of n samples is sqrt(var tau_int / n). At 200 tau_int the
+    blocks are long enough and many enough nearly always, and the error is within the
+    blocking's known low bias (~10 %); at 20 tau_int the run is flagged nearly always (a short
+    series can underestimate its own correlation time: 1-3 seeds in 60 pass)."""
+    tau = (1 + a) / (1 - a)
+    exact = np.sqrt(tau / ((1 - a * a) * int(200 * tau)))
+    ratios, reliable, short_flagged = [], 0, 0
+    for seed in range(30):
+        e = np.random.default_rng(seed).normal(size=int(200 * tau))
+        x = np.empty(e.size)
+        x[0] = e[0] / np.sqrt(1 - a * a)
+        for i in range(1, e.size):
+            x[i] = a * x[i - 1] + e[i]
+        r = block_average(x)
+        reliable += r.reliable
+        ratios.append(r.stderr / exact)
+        short_flagged += not block_average(x[: int(20 * tau)]).reliable
+    assert reliable >= 27 and short_flagged >= 27
+    assert 0.8 < np.median(ratios) < 1.05

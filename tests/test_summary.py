@@ -1,39 +1,77 @@
-"""the printed summary table: long notes are shortened, the file keeps them whole."""
+"""the summary of a run: its table, its one-line advice, the net-angle rotation rate."""
 
 import pytest
 
-from sheargear.analysis.summary import COLUMNS, NOTES_SHOWN, format_table, short_notes
+import numpy as np
 
-WHY = "blocks of 64 are shorter than 3 (tau_int - 1) = 150.2"
-
+from sheargear.analysis.summary import (COLUMNS, advice, format_table, steady_span_needed,
+                                       summarize)
 
 def row_with(notes):
     row = {name: 1.0 for name, _ in COLUMNS}
     row.update({f"{name}_err": 0.1 for name, _ in COLUMNS})
-    row.update(n_samples=1200, correlation_strain=0.3, reliable=not notes, notes=notes)
+    row.update(n_samples=1200, correlation_strain=0.3, reliable=not notes, notes=notes,
+               diagnostics="pressure: blocks of 64 are shorter than 3 (tau_int - 1) = 150.2")
     return row
 
 
-def test_short_notes_print_whole():
-    notes = f"pressure: {WHY}"
-    assert short_notes(notes) == notes
-    assert format_table(row_with(notes)).splitlines()[-1] == f"notes: {notes}"
+def test_the_table_prints_the_note_and_never_the_diagnostics():
+    note = advice(0.3, 6.0, 2.0)
+    table = format_table(row_with(note))
+    assert table.splitlines()[-1] == f"note: {note}"
+    assert "tau_int" not in table
+    assert "note" not in format_table(row_with("")).splitlines()[-1]
 
 
-def test_long_notes_name_every_unreliable_observable_once():
-    # as summary.summarize writes them: "name: why" joined by "; ", a multi-series
-    # observable's own notes joined the same way
-    bad = ["pressure", "p_over_gamma_dot", "pxy", "S2", "Z", "rotation"]
-    parts = [f"{name}: {WHY}" for name in bad[:3]]
-    parts.append(f"S2: series[0]: {WHY}; series[1]: {WHY}")
-    parts += [f"{name}: {WHY}" for name in bad[4:]]
-    notes = "; ".join(parts)
-    assert len(notes) > NOTES_SHOWN
-    line = format_table(row_with(notes)).splitlines()[-1]
-    assert len(line) < NOTES_SHOWN
-    named = line.split("errors unreliable for ")[1].split("; first:")[0].split(", ")
-    assert sorted(named) == sorted(bad)   # theta2 and pyy are not named: they had no note
-    assert f"first: pressure: {WHY}" in line
+def test_advice_names_the_span_that_reliable_errors_need():
+    # 16 blocks of at least 3 correlation times, rounded up to a power of two: 96 of them;
+    # here 96 x 0.3 = 28.8 of steady state, so after a transient of 2 a total of 30.8
+    assert steady_span_needed(0.3) == pytest.approx(28.8)
+    line = advice(0.3, 6.0, 2.0)
+    assert "correlation strain 0.3" in line and "28.8" in line and "strain 30.8" in line
+    assert "time 30.8" in advice(0.3, 6.0, 2.0, shearing=False)
+    assert len(line) < 200 and "\n" not in line
+
+
+def _ar1(n, a, seed):
+    e = np.random.default_rng(seed).normal(size=n)
+    x = np.empty(n)
+    x[0] = e[0] / np.sqrt(1.0 - a * a)
+    for i in range(1, n):
+        x[i] = a * x[i - 1] + e[i]
+    return x
+
+
+def _series(n, a, seed, step=0.01):
+    """Every observable an AR(1) series around a plausible mean, sampled every `step`."""
+    x = 0.01 * _ar1(n, a, seed)
+    gamma = np.arange(n) * step
+    ts = {k: 1.0 + x for k in ("pxx", "pyx", "pyy", "pressure", "energy", "Z")}
+    ts.update(pxy=-0.3 + x, cos2=0.5 + x, sin2=0.3 + 0.01 * _ar1(n, a, seed + 1), cos4=0.2 + x,
+              sin4=0.1 + x, strain=gamma, theta_dot=-0.4 + x,
+              theta_unwrapped=-0.4 * gamma + np.cumsum(x))
+    return ts
+
+
+CFG = {"shape": {"name": "rod", "alpha": 4.0}, "mixture": [{"D": 1.0, "fraction": 1.0}],
+       "N": 1, "phi": 0.5, "gamma_dot": 1e-3, "dt": 0.02, "integrator": "heun", "strain": 1.0,
+       "seed": 1, "output": "x.h5"}
+
+
+def test_a_run_as_long_as_advised_gets_reliable_errors_mostly():
+    """An AR(1) run of 26 correlation times is too short; one as long as its advice says (from
+    its own, low-biased, correlation time) mostly is not. The diagnostics stay in the row for
+    the run file, the CSV gets the one line."""
+    reliable = 0
+    for seed in range(8):
+        short = summarize(_series(1000, 0.95, seed), CFG, 0.0)   # tau_int = 39 samples
+        assert not short["reliable"] and short["notes"].startswith("steady state too short")
+        assert short["diagnostics"]
+        need = steady_span_needed(short["correlation_strain"])
+        longer = summarize(_series(int(need / 0.01) + 1, 0.95, seed + 100), CFG, 0.0)
+        reliable += longer["reliable"]
+        assert longer["reliable"] == (longer["notes"] == "")
+    assert reliable >= 4
 
 
 def test_net_rotation_drops_the_oscillations_that_theta_dot_carries():

@@ -33,8 +33,7 @@ SIGNIFICANCE = 0.01
 # Blocks must be this many (excess) correlation times long to count as independent. For an
 # exponentially correlated series the variance of the block means at block length b is low by
 # ~ tau_int / (2 b), so b >= 3 (tau_int - 1) keeps the stderr less than ~8 % low, as far as the
-# (itself low-biased) tau_int estimate can tell. Calibrated on AR(1) series: with it, a = 0.99
-# series of n <= 4096 samples (n / tau_int <= 20) are flagged in every one of 200 seeds.
+# (itself low-biased) tau_int estimate can tell (tests/test_statistics.py, AR(1) series).
 BLOCK_OVER_TAU = 3.0
 
 
@@ -215,11 +214,14 @@ def block_average(
     Returns
     -------
     BlockResult
-        The block length is chosen by :func:`m_test_level`. The result is flagged unreliable when
-        the chosen level has fewer than ``min_blocks`` blocks (the blocking curve only "plateaus"
-        where there is too little data to see it rise), or when the chosen blocks are shorter than
-        ``BLOCK_OVER_TAU * (tau_int - 1)`` (they are not independent of each other by the
-        correlation time they themselves imply).
+        The block length is chosen by :func:`m_test_level`, then raised level by level until
+        the blocks are at least ``BLOCK_OVER_TAU * (tau_int - 1)`` long, tau_int the correlation
+        time that level's error implies (blocks shorter than that are not independent of each
+        other; with little data the M-test cannot see their residual correlation yet). The
+        result is flagged unreliable when that level has fewer than ``min_blocks`` blocks, or
+        when even the coarsest level is too short. For an AR(1) series this holds from about
+        100 correlation times on (MIN_BLOCKS blocks of 3 tau_int, rounded up to a power of two:
+        summary.steady_span_needed), where the error is within ~10 % of the exact one.
 
     Notes
     -----
@@ -239,11 +241,17 @@ def block_average(
 
     levels = blocking_levels(a)
     curve = tuple(_level_stderr(y, 2**k, n) for k, y in enumerate(levels))
+    var = np.var(a, ddof=1)
     level = m_test_level(levels, significance)
+    # then up to the first level whose blocks are as long as the correlation time they imply
+    # asks (BLOCK_OVER_TAU): with little data the M-test accepts blocks whose residual
+    # correlation it cannot yet see
+    while level < len(levels) - 1 and curve[level] ** 2 * n / var - 1.0 > 2**level / BLOCK_OVER_TAU:
+        level += 1
     block_len = 2**level
     n_blocks = len(levels[level])
     stderr = curve[level]
-    tau_int = stderr**2 * n / np.var(a, ddof=1)
+    tau_int = stderr**2 * n / var
 
     notes = []
     if n_blocks < min_blocks:

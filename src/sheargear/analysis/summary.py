@@ -15,7 +15,7 @@ import os
 import numpy as np
 
 from .order import macroscopic_friction_error, order_parameter_error
-from .statistics import block_average, jackknife_blocks
+from .statistics import BLOCK_OVER_TAU, MIN_BLOCKS, block_average, jackknife_blocks
 
 # Observables of the summary, in column order: (name, description [units]).
 COLUMNS = (
@@ -82,7 +82,8 @@ def summarize(ts, config, transient):
         for name, _ in COLUMNS:
             row[name] = row[f"{name}_err"] = float("nan")
         row.update(n_samples=n, correlation_strain=float("nan"), reliable=False,
-                   notes="fewer than 2 steady-state samples")
+                   notes="fewer than 2 steady-state samples: lower transient or run longer",
+                   diagnostics="")
         return row
     x = {k: np.asarray(v, dtype=float)[keep] for k, v in ts.items()}
     ok = True
@@ -134,13 +135,41 @@ def summarize(ts, config, transient):
     row["n_samples"] = n
     row["correlation_strain"] = float(max(finite_tau) * sample_strain) if finite_tau else float("nan")
     row["reliable"] = bool(ok)
-    row["notes"] = "; ".join(notes)
+    row["notes"] = "" if ok else advice(row["correlation_strain"], n * sample_strain,
+                                         transient, config.get("strain") is not None)
+    row["diagnostics"] = "; ".join(notes)
     return row
+
+
+def steady_span_needed(correlation_strain):
+    """The steady-state span [clock] that reliable errors need: MIN_BLOCKS blocks, each at
+    least BLOCK_OVER_TAU correlation times long (statistics.block_average's two tests), the
+    block length a power of two samples, so up to twice that: 96 correlation times."""
+    return 2.0 * MIN_BLOCKS * BLOCK_OVER_TAU * correlation_strain
+
+
+def advice(correlation_strain, span, transient, shearing=True):
+    """One line on what to do when errors are unreliable: how long the steady state must be,
+    and the total to extend the run to (from the longest correlation time of the run)."""
+    clock = "strain" if shearing else "time"
+    if not np.isfinite(correlation_strain) or correlation_strain <= 0.0:
+        return f"errors unreliable: the steady state ({clock} {span:.3g}) is too short to tell"
+    need = steady_span_needed(correlation_strain)
+    if need <= span:   # enough length, yet a series failed a test: say which in diagnostics
+        return "errors unreliable for some observables (see the diagnostics in the run file)"
+    return (f"steady state too short for reliable errors: correlation {clock} "
+            f"{correlation_strain:.2g}, so at least about {need:.3g} of steady state is needed "
+            f"where {span:.3g} was run; extend the run to {clock} {transient + need:.3g} or more")
+
+
+# Columns of a summary row kept in the run file only: the per-observable diagnostics of the
+# error analysis (up to ~1500 characters); the CSV's notes say what to do in one line.
+FILE_ONLY = ("diagnostics",)
 
 
 def write_csv(rows, path):
     """Write summary rows (dicts with the same keys) as CSV; rows of many runs concatenate."""
-    rows = list(rows)
+    rows = [{k: v for k, v in r.items() if k not in FILE_ONLY} for r in rows]
     tmp = f"{path}.tmp"
     with open(tmp, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -150,29 +179,13 @@ def write_csv(rows, path):
     os.replace(tmp, path)
 
 
-# Notes longer than this are shortened in the printed table (a short run can give a note for
-# every observable, ~1500 characters); the summary file keeps them whole.
-NOTES_SHOWN = 240
-
-
-def short_notes(notes, limit=NOTES_SHOWN):
-    """The notes as the printed table shows them: whole if short, else the observables they
-    name ("name: why", joined by "; "), the first note, and where the rest are."""
-    if len(notes) <= limit:
-        return notes
-    named = [name for name, _ in COLUMNS if f"; {name}: " in "; " + notes]
-    first = notes.split("; ")[0]
-    return (f"errors unreliable for {', '.join(named)}; first: {first} (every note is in the "
-            "notes column of the summary file)")
-
-
 def format_table(row):
     """The summary as an aligned text table: observable, mean, error, meaning."""
     lines = [f"{'observable':<18} {'mean':>14} {'error':>12}  meaning"]
     for name, desc in COLUMNS:
         lines.append(f"{name:<18} {row[name]:>14.6g} {row[name + '_err']:>12.3g}  {desc}")
     lines.append(f"steady-state samples: {row['n_samples']}, correlation strain: "
-                 f"{row['correlation_strain']:.3g}, errors reliable: {row['reliable']}")
+                 f"{row['correlation_strain']:.3g}")
     if row["notes"]:
-        lines.append(f"notes: {short_notes(row['notes'])}")
+        lines.append(f"note: {row['notes']}")
     return "\n".join(lines)

@@ -688,6 +688,7 @@ def read_manifest(output_dir):
 def write_summary(sw: Sweep, points, states):
     """summary.csv: the finished points' rows (point name, axis values, run summary), in sweep
     order; columns are the union of the rows' keys in first-seen order."""
+    from sheargear.analysis import summary
     rows = []
     for p in points:
         r = states[p.index].row
@@ -695,6 +696,8 @@ def write_summary(sw: Sweep, points, states):
             out = {"point": p.name}
             out.update(p.params)
             out.update(r)  # the summary's own value wins where a column is both (phi, N)
+            for k in summary.FILE_ONLY:   # as in the runs' own CSVs
+                out.pop(k, None)
             rows.append(out)
     path = os.path.join(sw.output_dir, SUMMARY)
     if not rows:
@@ -726,7 +729,7 @@ def _stored_row(point: Point):
                             cfg.transient if cfg.gamma_dot > 0 else 0.0)
     with output.open_run(point.file) as f:
         row["wall_seconds"] = f["summary"].attrs.get("wall_seconds", float("nan"))
-    return row
+    return {k: v for k, v in row.items() if k not in summary.FILE_ONLY}
 
 
 # ----------------------------------------------------------------------------------------------
