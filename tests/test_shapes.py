@@ -198,7 +198,7 @@ def test_rod_alpha4_quoted():
 
 @pytest.mark.parametrize("beta, C_quoted, area_quoted, convexity_quoted", [
     (0.25, 0.84164, 5.5708, 0.806), (0.5, 0.62754, 6.5708, 0.710),
-    # 8.5708 / (8 + 4√2 + π/4) = 0.59345: rounds to 0.593 (the brief's 0.594 is a rounding slip).
+    # 8.5708 / (8 + 4√2 + π/4) = 0.59345: rounds to 0.593.
     (1.0, 0.0, 8.5708, 0.593)])
 def test_cross_quoted_values(beta, C_quoted, area_quoted, convexity_quoted):
     s = cross(4.0, beta=beta)
