@@ -7,6 +7,7 @@ numba):
     >>> system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=64, phi=0.6)
     >>> sim = Simulation(system, gamma_dot=1e-3, seed=1)
     >>> sim.run(100)
+    >>> run = sheargear.open("demo.h5")   # a run file: config, time series, snapshots
 
 Sub-packages, one layer each (ARCHITECTURE.md): kernels, model, analysis, run, sweep, viz, cli.
 """
@@ -16,8 +17,21 @@ import importlib
 from sheargear import _startup
 from sheargear._version import __version__
 
-__all__ = ["__version__", "Shape", "System", "Species", "Simulation", "IntegratorState",
-           "load_config", "RunConfig", "ConfigError", "run", "shapes"]
+__all__ = [
+    "ConfigError",
+    "IntegratorState",
+    "RunConfig",
+    "Shape",
+    "Simulation",
+    "Species",
+    "System",
+    "__version__",
+    "load_config",
+    "run",
+    "shapes",
+]
+# sheargear.open(path) reads a run file (run.reader); left out of __all__ so that
+# `from sheargear import *` never hides the built-in open
 
 # public name -> (module, attribute); attribute None: the module itself
 _API = {
@@ -31,6 +45,7 @@ _API = {
     "RunConfig": ("sheargear.run.config", "RunConfig"),
     "ConfigError": ("sheargear.run.config", "ConfigError"),
     "run": ("sheargear.run.driver", "run"),
+    "open": ("sheargear.run.reader", "open"),
 }
 
 

@@ -14,10 +14,10 @@ import sys
 
 import click
 
-from sheargear._version import __version__
 from sheargear._startup import stop_at_once
+from sheargear._version import __version__
 
-from . import analyze, plot, run, sweep
+from . import analyze, export, plot, run, sweep
 from .common import fail
 
 _NO_ARGS_IS_HELP = getattr(click.exceptions, "NoArgsIsHelpError", ())
@@ -80,7 +80,7 @@ def main(ctx):
 
 
 for _command in (run.run, run.validate, analyze.analyze, analyze.jamming, plot.plot,
-                 plot.render, sweep.sweep):
+                 plot.render, export.export, sweep.sweep):
     main.add_command(_command)
 
 if __name__ == "__main__":

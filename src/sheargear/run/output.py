@@ -551,6 +551,48 @@ def read_attrs(path):
         return dict(f.attrs)
 
 
+class NotARun(ValueError):
+    """A path that is not a sheargear run file (a CSV, a text file, another program's HDF5);
+    the message is one line naming the path and what it is."""
+
+
+def check_run_file(path, key="RUN"):
+    """NotARun unless path is a sheargear run file (an HDF5 file with sheargear's root
+    attributes); OSError (EBUSY) while a program writes it outside SWMR mode (open_run)."""
+    path = str(path)
+    if not os.path.exists(path):
+        raise NotARun(f"{key} = {path!r}: no such file")
+    if os.path.isdir(path):
+        raise NotARun(f"{key} = {path!r}: is a directory, not a sheargear run file (.h5)")
+    try:
+        hdf5 = h5py.is_hdf5(path)
+    except OSError as e:
+        raise NotARun(f"{key} = {path!r}: cannot be read ({e.strerror or e})") from None
+    if not hdf5:
+        raise NotARun(f"{key} = {path!r}: not a sheargear run file (not an HDF5 file; a run "
+                      "file is what `sheargear run` writes, e.g. run.h5)")
+    try:
+        attrs = read_attrs(path)
+    except OSError as e:
+        if e.errno == errno.EBUSY:
+            raise
+        raise NotARun(f"{key} = {path!r}: an HDF5 file that cannot be read "
+                      f"({' '.join(str(e).split())[:160]})") from None
+    if "sheargear_version" not in attrs or "config" not in attrs:
+        raise NotARun(f"{key} = {path!r}: an HDF5 file that is not a sheargear run file (no "
+                      "sheargear_version and config attributes)")
+
+
+def read_snapshot_clock(path, n):
+    """(time (n,) [t0], box_strain (n,)) of the first n snapshots, or None for a file written
+    before snapshots stored them."""
+    with open_run(path) as f:
+        sn = f["snapshots"]
+        if "time" not in sn or "box_strain" not in sn:
+            return None
+        return sn["time"][:n], sn["box_strain"][:n]
+
+
 def read_timeseries(path):
     """The committed time series as a dict of arrays (rows up to the last checkpoint).
     Raises CorruptCheckpoint as read_checkpoint."""

@@ -1,0 +1,177 @@
+"""one reader of a run file in Python: config, time series, snapshots, summary, boxes.
+
+    >>> import sheargear
+    >>> run = sheargear.open("demo.h5")
+    >>> run.config.phi, run.summary["pressure"]
+    >>> df = run.to_pandas()                       # the time series, indexed by strain
+    >>> snaps = run.snapshots                      # pos (M, N, 3), strain, time, box_strain
+    >>> box = freud.Box.from_box(run.box(-1))      # the Lees-Edwards box of the last snapshot
+
+Everything is read once, when asked for, and only the committed rows (up to the file's last
+checkpoint: output.read_timeseries, output.read_snapshots), so a file being written reads
+as a consistent run. Files written before the snapshots stored their time and box strain get
+both from the step counter, exactly as the kernels computed them (box.box_strain).
+"""
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import NamedTuple
+
+import numpy as np
+import yaml
+
+from . import output
+
+__all__ = ["Box", "RunFile", "Snapshots", "open"]
+
+
+class Box(NamedTuple):
+    """A 2D Lees-Edwards box as a triclinic one: side Lx = Ly = L [D] and tilt xy = the box
+    strain, so that the image row above sits at +(xy Ly, Ly), the convention of freud's
+    Box(Lx=, Ly=, xy=) and of GSD/HOOMD boxes. `freud.Box.from_box(box)` reads it (a 2D box:
+    it has no Lz); `Lx, Ly, xy = box` unpacks it."""
+
+    Lx: float
+    Ly: float
+    xy: float
+
+    dimensions = 2
+
+
+@dataclass(frozen=True)
+class Snapshots:
+    """The committed snapshots of a run.
+
+    pos: (M, N, 3) [D, D, rad] x, y in [0, L), theta in [-pi, pi); strain: (M,) total strain
+    gamma (0 in a relaxation); time: (M,) [t0]; step: (M,) int64 the run's clock (integration
+    steps, or ticks of the adaptive scheme); box_strain: (M,) gamma mod 1 in [-1/2, 1/2), the
+    tilt of the Lees-Edwards box; L: [D] box side, so that box_strain L is the offset [D].
+    """
+
+    pos: np.ndarray
+    strain: np.ndarray
+    time: np.ndarray
+    step: np.ndarray
+    box_strain: np.ndarray
+    L: float
+
+    def __len__(self):
+        return len(self.step)
+
+    @property
+    def box_offset(self):
+        """(M,) [D] the Lees-Edwards offset of the image row above, box_strain L."""
+        return self.box_strain * self.L
+
+
+def box_strain_at(step, strain_per_step):
+    """Box strain gamma mod 1 in [-1/2, 1/2) at integer clock values step (M,), as the
+    kernels compute it (box.box_strain: from the step counter, never a running sum)."""
+    g = np.asarray(step, dtype=np.int64).astype(np.float64) * float(strain_per_step)
+    return g - np.floor(g + 0.5)
+
+
+class RunFile:
+    """A run file read through output.py's readers (make it with `open`).
+
+    Attributes: path; attrs (the root attributes); config (the run's RunConfig, every
+    default resolved); L [D]; D (N,) [D] widths; arms (n_arms, 4) [D] the shape's spines at
+    width 1; status ("running", "interrupted", "complete", "failed").
+    """
+
+    def __init__(self, path):
+        self.path = str(path)
+        output.check_run_file(self.path)
+        self.attrs = output.read_attrs(self.path)
+        with output.open_run(self.path) as f:
+            self.D = f["particles/D"][...]
+            self.arms = f["shape/arms"][...]
+        self.L = float(self.attrs["L"])
+
+    def __repr__(self):
+        return (f"<sheargear run {self.path!r}: {self.status}, N = {len(self.D)}, "
+                f"{len(self.snapshots)} snapshots>")
+
+    @property
+    def status(self):
+        return str(self.attrs.get("status", ""))
+
+    @cached_property
+    def config(self):
+        from .config import load_config
+        return load_config(yaml.safe_load(self.attrs["config"]))
+
+    @cached_property
+    def _strain_per_step(self):
+        """gamma_dot times the clock's step [t0] (the kernels' strain per step)."""
+        cfg = self.config
+        return cfg.gamma_dot * cfg.tick
+
+    @cached_property
+    def _series(self):
+        """The committed time series as a dict of (n_samples,) arrays, with time [t0]."""
+        ts = output.read_timeseries(self.path)
+        if "time" not in ts:
+            ts["time"] = ts["step"].astype(np.float64) * self.config.tick
+        return ts
+
+    @property
+    def timeseries(self):
+        """The time series: an xarray Dataset over the run's clock (strain, or time for a
+        relaxation) with step and time (strain) as coordinates when xarray is installed,
+        else a dict of (n_samples,) arrays. Units in each variable's "units" attribute."""
+        try:
+            import xarray as xr
+        except ImportError:
+            return dict(self._series)
+        clock = self.config.clock
+        ts = self._series
+        coords = {k: ((clock,), ts[k]) for k in ("strain", "time", "step")}
+        data = {k: ((clock,), v) for k, v in ts.items() if k not in coords}
+        ds = xr.Dataset(data, coords=coords)
+        for k in ds.variables:
+            if k in output.UNITS:
+                ds[k].attrs["units"] = output.UNITS[k]
+        ds["time"].attrs["units"] = "t0"
+        return ds
+
+    def to_pandas(self):
+        """The time series as a pandas DataFrame indexed by the run's clock (strain, or time
+        for a relaxation)."""
+        import pandas as pd
+        ts = self._series
+        clock = self.config.clock
+        return pd.DataFrame({k: v for k, v in ts.items() if k != clock},
+                            index=pd.Index(ts[clock], name=clock))
+
+    @cached_property
+    def snapshots(self):
+        """The committed Snapshots."""
+        pos, strain, step = output.read_snapshots(self.path)
+        n = len(step)
+        extra = output.read_snapshot_clock(self.path, n)
+        if extra is None:
+            time = step.astype(np.float64) * self.config.tick
+            box_strain = box_strain_at(step, self._strain_per_step)
+        else:
+            time, box_strain = extra
+        return Snapshots(np.asarray(pos), np.asarray(strain, dtype=np.float64), time,
+                         np.asarray(step), box_strain, self.L)
+
+    def box(self, frame=-1):
+        """The Box (Lx, Ly, xy) of snapshot `frame` (Python indexing)."""
+        return Box(self.L, self.L, float(self.snapshots.box_strain[frame]))
+
+    @property
+    def summary(self):
+        """The steady-state summary (/summary's values as Python scalars; empty until the
+        run is complete)."""
+        with output.open_run(self.path) as f:
+            return {k: (v.item() if isinstance(v, np.generic) else v)
+                    for k, v in f["summary"].attrs.items()}
+
+
+def open(path):
+    """The run file at path as a RunFile. Raises output.NotARun (a ValueError) with one line
+    when path is not a sheargear run file."""
+    return RunFile(path)
