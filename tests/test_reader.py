@@ -1,0 +1,144 @@
+"""sheargear.open: what it reads is what the run file holds (compared with plain h5py), the
+clock of each snapshot follows from its step (time = step dt, box strain = strain mod 1), and
+a file that is not a run is refused in one line."""
+
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+import sheargear
+from sheargear.run import output, reader
+from sheargear.run.config import load_config
+
+
+def _committed(path):
+    with h5py.File(path, "r") as f:
+        cur = int(f["checkpoint/current"][0])
+        n_s, n_p = (int(v) for v in f[f"checkpoint/slot{cur}/meta"][1:3])
+        ts = {k: f[f"timeseries/{k}"][:n_s] for k in f["timeseries"]}
+        sn = {k: f[f"snapshots/{k}"][:n_p] for k in f["snapshots"]}
+        summary = dict(f["summary"].attrs)
+        attrs = dict(f.attrs)
+    return ts, sn, summary, attrs
+
+
+def test_open_is_the_public_reader(run_file):
+    run = sheargear.open(run_file)
+    assert isinstance(run, reader.RunFile) and run.status == "complete"
+    assert "open" not in sheargear.__all__   # `from sheargear import *` keeps the built-in
+
+
+def test_config_is_the_stored_one(run_file):
+    run = reader.open(run_file)
+    _, _, _, attrs = _committed(run_file)
+    import yaml
+    assert run.config == load_config(yaml.safe_load(attrs["config"]))
+    assert run.config.N == 16 and run.config.phi == 0.5 and run.L == attrs["L"]
+
+
+def test_timeseries_and_pandas_hold_the_files_rows(run_file):
+    pytest.importorskip("xarray")
+    pytest.importorskip("pandas")
+    run = reader.open(run_file)
+    ts, _, _, _ = _committed(run_file)
+    ds = run.timeseries
+    assert ds.sizes["strain"] == len(ts["strain"]) > 10
+    assert np.array_equal(ds["strain"].values, ts["strain"])
+    assert {"step", "time"} <= set(ds.coords)
+    for k in ("pxy", "pressure", "Z", "theta_unwrapped"):
+        assert np.array_equal(ds[k].values, ts[k]), k
+    assert ds["pxy"].attrs["units"] == "k_e/D^2"
+    # steady shear: strain = gamma_dot t, gamma_dot = 0.01
+    assert np.allclose(ds["time"].values, ts["strain"] / 0.01, rtol=1e-12, atol=0)
+    df = run.to_pandas()
+    assert df.index.name == "strain" and np.array_equal(df.index.values, ts["strain"])
+    assert np.array_equal(df["pxy"].values, ts["pxy"])
+
+
+def test_timeseries_without_xarray_is_a_dict(run_file, monkeypatch):
+    monkeypatch.setitem(sys.modules, "xarray", None)
+    ts = reader.open(run_file).timeseries
+    ref, _, _, _ = _committed(run_file)
+    assert isinstance(ts, dict) and np.array_equal(ts["pxy"], ref["pxy"])
+
+
+def test_snapshots_and_their_clock(run_file):
+    run = reader.open(run_file)
+    _, sn, _, _ = _committed(run_file)
+    s = run.snapshots
+    assert len(s) == len(sn["step"]) == 5
+    assert np.array_equal(s.pos, sn["pos"]) and np.array_equal(s.step, sn["step"])
+    assert np.array_equal(s.strain, sn["strain"])
+    assert np.allclose(s.time, s.strain / 0.01, rtol=1e-12, atol=0)
+    # the box strain is the total strain mod 1 in [-1/2, 1/2) (strains 0 ... 0.2 here)
+    assert np.allclose(s.box_strain, s.strain, atol=1e-15)
+    assert np.allclose(s.box_offset, s.strain * run.L, atol=1e-13)
+
+
+def test_snapshot_clock_of_a_file_that_lacks_it(run_file, tmp_path):
+    """Without the stored time and box strain the reader derives them from the step counter,
+    as the kernels do (box.box_strain), so both agree bit for bit."""
+    import shutil
+    old = tmp_path / "old.h5"
+    shutil.copy(run_file, old)
+    stored = reader.open(run_file).snapshots
+    with h5py.File(old, "a") as f:
+        for k in ("time", "box_strain", "box_offset"):
+            if k in f["snapshots"]:
+                del f[f"snapshots/{k}"]
+    derived = reader.open(old).snapshots
+    assert np.array_equal(derived.box_strain, stored.box_strain)
+    assert np.array_equal(derived.time, stored.time)
+
+
+def test_box_is_freud_compatible(run_file):
+    run = reader.open(run_file)
+    k = 3
+    Lx, Ly, xy = run.box(k)
+    assert Lx == Ly == run.L and xy == run.snapshots.box_strain[k]
+    freud = pytest.importorskip("freud")
+    box = freud.Box.from_box(run.box(k))
+    assert box.is2D and np.isclose(box.Lx, run.L) and np.isclose(box.xy, xy)
+
+
+def test_summary_is_the_files(run_file):
+    run = reader.open(run_file)
+    _, _, summary, _ = _committed(run_file)
+    got = run.summary
+    assert set(got) == set(summary) and "pressure" in got
+    assert got["pressure"] == summary["pressure"]
+
+
+def test_a_relaxation_runs_clock_is_time(warm, tmp_path):
+    pytest.importorskip("xarray")
+    from sheargear.run.driver import run
+    path = tmp_path / "relax.h5"
+    run(load_config({"shape": {"name": "rod", "alpha": 4.0}, "N": 16, "phi": 0.5,
+                     "gamma_dot": 0.0, "dt": 0.02, "integrator": "heun", "time": 2.0,
+                     "sample_interval": 0.2, "snapshot_interval": 1.0,
+                     "output": str(path)}), quiet=True)
+    r = reader.open(path)
+    ds = r.timeseries
+    assert "time" in ds.dims and np.allclose(ds["time"].values, np.arange(11) * 0.2)
+    assert np.all(r.snapshots.box_strain == 0.0)
+    assert r.to_pandas().index.name == "time"
+
+
+@pytest.mark.parametrize("content", ["csv", "text", "foreign", "empty"])
+def test_not_a_run_file(tmp_path, content):
+    path = tmp_path / f"x.{content}"
+    if content == "csv":
+        path.write_text("a,b\n1,2\n")
+    elif content == "text":
+        path.write_text("hello\n")
+    elif content == "empty":
+        path.write_bytes(b"")
+    else:
+        with h5py.File(path, "w") as f:
+            f["data"] = np.arange(3)
+    with pytest.raises(output.NotARun) as e:
+        reader.open(path)
+    msg = str(e.value)
+    assert "\n" not in msg and str(path) in msg and "not a sheargear run file" in msg
