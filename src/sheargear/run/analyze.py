@@ -8,13 +8,33 @@ both in /summary and in the CSV beside the file, as columns prefixed "analysis_"
 
 import csv
 import os
+import re
 
 import numpy as np
 import yaml
 
-from . import output
 from sheargear.analysis.correlations import analyze_frames
+
+from . import output
 from .config import ConfigError, load_config
+
+# Units of what analyze_frames returns, by name (first match; a pattern names its group)
+_ANALYSIS_UNITS = (
+    (r"r|g_[xy]_peak_r|g_[xy]_onset|G\d+_[xy]_decay", "D"),
+    (r"theta_ref|theta\d+", "rad"),
+    (r"contact_x", "D_ij (contact distances over (D_i + D_j)/2)"),
+    (r"contact_g|contact_g_contacts", "1/D_ij^2"),
+    (r"excluded_area", "D_ij^2"),
+)
+
+
+def analysis_units(name):
+    """The units of an /analysis dataset or attribute (analyze_frames' names); "1" for the
+    dimensionless ones (g, G_m, S_m, counts, fractions)."""
+    for pattern, units in _ANALYSIS_UNITS:
+        if re.fullmatch(pattern, name):
+            return units
+    return "1"
 
 
 def _run_config(path):
@@ -41,8 +61,9 @@ def analyze_run(path, transient=None, **kw):
     while a run writes the file. The write creates groups, which HDF5's SWMR mode forbids, so
     it runs outside it: killed then, the file keeps HDF5's 'open for writing' flag, which
     readers see through and the next writer clears (output.open_run, clear_stale_flags)."""
-    from .driver import summary_path
     from sheargear.run.lock import Busy, describe
+
+    from .driver import summary_path
     try:
         held = output.lock(path).acquire()
     except Busy as e:
@@ -76,11 +97,16 @@ def _analyze_locked(path, transient, csv_path, **kw):
             g = f.create_group("analysis")
             g.attrs["n_frames"] = len(frames)
             g.attrs["transient"] = cfg.transient if transient is None else transient
+            scalar_units = {}
             for k, v in res.items():
                 if np.ndim(v) == 0:
                     g.attrs[k] = v
+                    scalar_units[k] = analysis_units(k)
                 else:
-                    g.create_dataset(k, data=np.asarray(v))
+                    g.create_dataset(k, data=np.asarray(v)).attrs["units"] = analysis_units(k)
+            scalar_units.update(n_frames="1", transient=cfg.clock if cfg.gamma_dot > 0
+                                else "t0 (time of a relaxation)")
+            g.attrs["units"] = yaml.safe_dump(scalar_units, default_flow_style=True).strip()
             for k, v in scalars.items():
                 f["summary"].attrs[k] = v
     except (output.WriteFailed, OSError) as e:

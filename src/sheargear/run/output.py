@@ -2,15 +2,24 @@
 
 Layout (all datasets readable with plain h5py; units in each dataset's "units" attribute):
 
-    /                    attrs: sheargear_version, config (YAML text), config.<key> (flattened),
-                         units (YAML text), status ("running" | "interrupted" | "complete"),
-                         n_steps (planned)
+    /                    attrs: sheargear_version, config (YAML text, as given), config.<key>
+                         (flattened, every default resolved to the value the run used:
+                         metadata.resolved_settings), units (text), status ("running" |
+                         "interrupted" | "complete"), n_steps (planned), L [D], clock
+                         ("strain" | "time"), tick [t0] and strain_per_tick (what step
+                         counts), provenance.* (versions, host, started, ended, command)
     /shape               attrs: name, params (YAML), area, inertia, delta_inertia, C, c2, s2,
                          area_env, convexity, radius; dataset arms (n_arms, 4) [D]
     /particles/D         (N,) [D] particle widths
     /timeseries/<field>  (n_samples,) one per observables.SAMPLE_FIELDS, plus step (int64)
+                         and time [t0]
     /snapshots/pos       (n_snapshots, N, 3) [D, D, rad] x, y in [0, L), theta in [-pi, pi)
-    /snapshots/strain    (n_snapshots,), /snapshots/step (n_snapshots,) int64
+    /snapshots/strain    (n_snapshots,), step (n_snapshots,) int64, time [t0], box_strain
+                         (gamma mod 1 in [-1/2, 1/2)) and box_offset [D] (box_strain L);
+                         particle (N,) and coordinate (3,) ("x", "y", "theta"): pos's axes
+    The run's clock (strain, or time for a relaxation) is an HDF5 dimension scale of every
+    time series and snapshot dataset, the other clock datasets their CF "coordinates"
+    (metadata.attach_clock), so xarray's h5netcdf engine reads them as coordinates.
     /checkpoint/slot0|1  pos (N, 3) the state at the checkpoint's clock, turns (N,) int64 its
                          whole turns of theta (theta + 2 pi turns: unwrapped); base_pos,
                          base_turns and
@@ -21,7 +30,7 @@ Layout (all datasets readable with plain h5py; units in each dataset's "units" a
                          damaged checkpoint fails to read
     /checkpoint/current  (1,) int64: the slot holding the last complete checkpoint (-1: none)
     /summary             attrs: steady-state means and errors (when status is complete)
-    /analysis            written by `sheargear analyze`
+    /analysis            written by `sheargear analyze` (units: analyze.analysis_units)
 
 Crash safety. The file is open only during a write transaction and closed in between. A
 checkpoint transaction appends the buffered samples and snapshots and writes the new state into
@@ -75,7 +84,7 @@ import yaml
 from sheargear._version import __version__
 from sheargear.analysis.observables import SAMPLE_FIELDS
 
-from . import superblock
+from . import metadata, superblock
 from .lock import PathLock, describe, flocked, holder
 
 UNITS = {
@@ -84,7 +93,9 @@ UNITS = {
     "n_contacts": "1", "n_side": "1", "Z": "1", "theta_dot": "1 (theta_dot / gamma_dot)",
     "cos2": "1", "sin2": "1", "S2": "1", "theta2": "rad", "cos4": "1", "sin4": "1",
     "S4": "1", "theta4": "rad", "theta_unwrapped": "rad", "pos": "D, D, rad", "D": "D",
+    "time": "t0", "box_strain": "1", "box_offset": "D", "particle": "1", "coordinate": "1",
 }
+
 UNIT_SYSTEM = "lengths in D (small particle width), energies in k_e, times in t0 = D^2 k_d/k_e"
 CHUNK = 1024
 N_META = 8  # checkpoint meta entries (module docstring)
@@ -112,7 +123,7 @@ def _flat(prefix, value, out):
 def create_bytes(N):
     """About what a new run file of N particles takes [bytes]: its fixed metadata, the
     particle table and the two checkpoint slots."""
-    return 64 * 1024 + 8 * N + 2 * (2 * N * 24 + 8 * N_META)
+    return 64 * 1024 + 16 * N + 2 * (2 * N * 24 + 8 * N_META)
 
 
 def create(path, config_dict, system, n_steps):
@@ -137,18 +148,32 @@ def create(path, config_dict, system, n_steps):
 
 
 def _layout(f, config_dict, system, n_steps):
+    """Every group and dataset of a new run file (the module docstring's layout), with units
+    on each dataset, the resolved value of every setting, the clock as HDF5 dimension scales
+    and the provenance (metadata.py)."""
     shape = system.shape
     N = system.N
+    config = _run_config(config_dict)
     f.attrs["sheargear_version"] = __version__
     f.attrs["config"] = yaml.safe_dump(config_dict, sort_keys=False)
     flat = {}
     _flat("config", config_dict, flat)
+    settings = metadata.resolved_settings(config, system) if config is not None else {}
+    for k, v in settings.items():
+        flat[f"config.{k}"] = v
     for k, v in flat.items():
-        f.attrs[k] = v
+        f.attrs[k] = "none" if v == "null" else v
     f.attrs["units"] = UNIT_SYSTEM
     f.attrs["status"] = "running"
     f.attrs["n_steps"] = int(n_steps)
     f.attrs["L"] = system.L
+    for k, v in metadata.clock_attrs(config).items():
+        f.attrs[k] = v
+    for k, v in metadata.provenance().items():
+        f.attrs[f"provenance.{k}"] = v
+    # rewritten by every checkpoint: fixed-length, so that it is overwritten in place (a
+    # variable-length string would take new heap space in the file each time)
+    f.attrs.create("provenance.ended", metadata.now(), dtype=metadata.ENDED_DTYPE)
     g = f.create_group("shape")
     g.attrs["name"] = shape.name
     g.attrs["params"] = yaml.safe_dump(
@@ -165,25 +190,46 @@ def _layout(f, config_dict, system, n_steps):
                           chunks=(CHUNK,)).attrs["units"] = UNITS[name]
     ts.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8",
                       chunks=(CHUNK,)).attrs["units"] = "1"
+    ts.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8",
+                      chunks=(CHUNK,)).attrs["units"] = UNITS["time"]
     sn = f.create_group("snapshots")
     sn.create_dataset("pos", shape=(0, N, 3), maxshape=(None, N, 3), dtype="f8",
                       chunks=(1, N, 3)).attrs["units"] = UNITS["pos"]
     sn.create_dataset("strain", shape=(0,), maxshape=(None,), dtype="f8", chunks=(256,))
     sn.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(256,))
+    for name in metadata.SNAPSHOT_CLOCK:
+        sn.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(256,))
+    sn.create_dataset("particle", data=np.arange(N, dtype=np.int64))
+    sn.create_dataset("coordinate", data=np.array([b"x", b"y", b"theta"], dtype="S5"))
+    for name in ("strain", "step", *metadata.SNAPSHOT_CLOCK, "particle", "coordinate"):
+        sn[name].attrs["units"] = UNITS[name]
+    for group in (ts, sn):
+        group["step"].attrs["long_name"] = metadata.STEP_MEANING
+    metadata.attach_clock(ts, sn, "time" if config is not None and config.gamma_dot == 0
+                          else "strain")
     ck = f.create_group("checkpoint")
     for slot in ("slot0", "slot1"):
         # one checksummed chunk each: damaged bytes fail the read instead of resuming
         # from plausible garbage
         for name in ("turns", "base_turns"):
             ck.create_dataset(f"{slot}/{name}", shape=(N,), dtype="i8", chunks=(N,),
-                              fletcher32=True)
+                              fletcher32=True).attrs["units"] = "1 (whole turns of theta)"
         for name in ("pos", "base_pos"):
             ck.create_dataset(f"{slot}/{name}", shape=(N, 3), dtype="f8", chunks=(N, 3),
-                              fletcher32=True)
+                              fletcher32=True).attrs["units"] = UNITS["pos"]
         ck.create_dataset(f"{slot}/meta", shape=(N_META,), dtype="i8", chunks=(N_META,),
-                          fletcher32=True)
-    ck.create_dataset("current", data=np.array([-1], dtype=np.int64))
+                          fletcher32=True).attrs["units"] = "1"
+    ck.create_dataset("current", data=np.array([-1], dtype=np.int64)).attrs["units"] = "1"
     f.create_group("summary")
+
+
+def _run_config(config_dict):
+    """The RunConfig of a config dict (RunConfig.to_dict), or None for a partial one."""
+    from .config import ConfigError, load_config
+    try:
+        return load_config(config_dict)
+    except (ConfigError, TypeError, ValueError):
+        return None
 
 
 class WriteFailed(RuntimeError):
@@ -393,8 +439,9 @@ def commit_bytes(n_samples, n_snapshots, N):
     """An upper bound on what a commit of n_samples rows and n_snapshots snapshots of N
     particles adds to the file [bytes]: the time series' new chunks (one more at each end),
     the snapshots, and both checkpoint slots (a rewritten checksummed chunk can move)."""
-    series = (n_samples // CHUNK + 2) * CHUNK * 8 * (len(SAMPLE_FIELDS) + 1)
-    return series + n_snapshots * (N * 24 + 16) + 2 * (2 * N * 40 + 8 * N_META)
+    series = (n_samples // CHUNK + 2) * CHUNK * 8 * (len(SAMPLE_FIELDS) + 2)
+    snapshots = n_snapshots * (N * 24 + 16 + 8 * len(metadata.SNAPSHOT_CLOCK))
+    return series + snapshots + 2 * (2 * N * 40 + 8 * N_META)
 
 
 def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, say=_note):
@@ -418,10 +465,16 @@ def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, sa
         new = 1 - cur if cur >= 0 else 0
         slot = {name: ck[f"slot{new}/{name}"]
                 for name in ("pos", "base_pos", "turns", "base_turns", "meta")}
+        series, clock = metadata.clock_rows(f, [row["step"] for row in samples],
+                                    [s[0] for s in snapshots])
         for name, ds in ts.items():
             _append(ds, n_s, [row[name] for row in samples])
         _append(sn["step"], n_p, [s[0] for s in snapshots])
         _append(sn["strain"], n_p, [s[1] for s in snapshots])
+        for ds, values in series:
+            _append(ds, n_s, values)
+        for ds, values in clock:
+            _append(ds, n_p, values)
         if snapshots:
             _append(sn["pos"], n_p, np.stack([s[2] for s in snapshots]))
         else:
@@ -433,6 +486,9 @@ def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, sa
         slot["meta"][...] = np.array(
             [state.shown_step, n_s + len(samples), n_p + len(snapshots), rebuilds, state.step,
              state.controller, state.force_evaluations, state.rejected_steps], dtype=np.int64)
+        if "provenance.ended" in f.attrs:
+            f.attrs.modify("provenance.ended",
+                           np.array(metadata.now(), dtype=metadata.ENDED_DTYPE))
         f.flush()   # raises if a write fails: the pointer below is then never switched
         current[0] = new
         f.flush()

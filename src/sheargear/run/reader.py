@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 import yaml
 
-from . import output
+from . import metadata, output
 
 __all__ = ["Box", "RunFile", "Snapshots", "open"]
 
@@ -62,13 +62,6 @@ class Snapshots:
     def box_offset(self):
         """(M,) [D] the Lees-Edwards offset of the image row above, box_strain L."""
         return self.box_strain * self.L
-
-
-def box_strain_at(step, strain_per_step):
-    """Box strain gamma mod 1 in [-1/2, 1/2) at integer clock values step (M,), as the
-    kernels compute it (box.box_strain: from the step counter, never a running sum)."""
-    g = np.asarray(step, dtype=np.int64).astype(np.float64) * float(strain_per_step)
-    return g - np.floor(g + 0.5)
 
 
 class RunFile:
@@ -152,7 +145,7 @@ class RunFile:
         extra = output.read_snapshot_clock(self.path, n)
         if extra is None:
             time = step.astype(np.float64) * self.config.tick
-            box_strain = box_strain_at(step, self._strain_per_step)
+            box_strain = metadata.box_strain_at(step, self._strain_per_step)
         else:
             time, box_strain = extra
         return Snapshots(np.asarray(pos), np.asarray(strain, dtype=np.float64), time,
