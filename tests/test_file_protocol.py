@@ -249,8 +249,11 @@ def test_a_complete_file_without_its_csv_gets_it_back(reference, tmp_path):
     rc, _, err = _sheargear("run", cfg, "-q", "--resume")
     assert rc == 0, err
     assert "summary CSV was missing: wrote" in _one_line(err)
-    # the same row as the run wrote (its wall time is the run's, from /summary)
-    assert _csv_rows(path) == _csv_rows(reference)
+    # the same row as the run wrote (its wall time is the run's, from /summary), but for the
+    # path of the file it describes
+    (row,), (ref,) = _csv_rows(path), _csv_rows(reference)
+    assert row.pop("output_path") == str(path) and ref.pop("output_path") == str(reference)
+    assert row == ref
     rc, _, err = _sheargear("run", cfg, "-q", "--resume")   # whole now: nothing to resume
     assert rc == 2 and "holds a complete run" in _one_line(err)
 

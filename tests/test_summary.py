@@ -1,11 +1,16 @@
 """the summary of a run: its table, its one-line advice, the net-angle rotation rate."""
 
+import numpy as np
 import pytest
 
-import numpy as np
+from sheargear.analysis.summary import (
+    COLUMNS,
+    advice,
+    format_table,
+    steady_span_needed,
+    summarize,
+)
 
-from sheargear.analysis.summary import (COLUMNS, advice, format_table, steady_span_needed,
-                                       summarize)
 
 def row_with(notes):
     row = {name: 1.0 for name, _ in COLUMNS}
@@ -103,3 +108,46 @@ def test_net_rotation_drops_the_oscillations_that_theta_dot_carries():
     assert abs(row["rotation_net"] - 0.4) <= 2 * A / span
     assert abs(row["rotation"] - 0.4) < 5 * row["rotation_err"]
     assert row["rotation_err"] > 10 * row["rotation_net_err"]
+
+
+def test_run_columns_tell_mixtures_schemes_and_files_apart(tmp_path, monkeypatch):
+    """mixture as D:fraction pairs, tol and error_norm as the adaptive scheme used them (the
+    values a Simulation built without them takes; none for a fixed-step scheme), the
+    version, and the run file's absolute path."""
+    import math
+
+    import sheargear
+    from sheargear.model import shapes
+    from sheargear.model.simulation import Simulation
+    from sheargear.model.system import Species, System
+    monkeypatch.chdir(tmp_path)
+    mixture = [{"D": 1.0, "fraction": 0.5}, {"D": 1.4, "fraction": 0.5}]
+    heun = summarize(_series(200, 0.5, 1), dict(CFG, mixture=mixture), 0.0)
+    assert heun["mixture"] == "1:0.5;1.4:0.5"
+    assert math.isnan(heun["tol"]) and heun["error_norm"] == ""
+    assert heun["sheargear_version"] == sheargear.__version__
+    assert heun["output_path"] == str(tmp_path / "x.h5") and heun["output"] == "x.h5"
+    adaptive = summarize(_series(200, 0.5, 1), dict(CFG, integrator="adaptive", tol=None,
+                                                    error_norm=None), 0.0)
+    system = System(shapes.rod(4.0), (Species(),), N=16, phi=0.3)
+    sim = Simulation(system, gamma_dot=1e-3, dt=0.02, integrator="adaptive")
+    assert adaptive["tol"] == sim.tol and adaptive["error_norm"] == sim.error_norm
+    given = summarize(_series(200, 0.5, 1), dict(CFG, integrator="adaptive", tol=1e-3,
+                                                 error_norm="rms"), 0.0)
+    assert given["tol"] == 1e-3 and given["error_norm"] == "rms"
+
+
+def test_rows_with_different_columns_concatenate(tmp_path):
+    """Rows written by different versions (one lacks a column the other has) share a CSV:
+    every column is kept, empty where a row lacks it."""
+    import csv
+
+    from sheargear.analysis.summary import write_csv
+    old = {"shape": "rod", "phi": 0.5}
+    new = {"shape": "rod", "phi": 0.6, "mixture": "1:1"}
+    path = tmp_path / "all.csv"
+    write_csv([old, new], path)
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows == [{"shape": "rod", "phi": "0.5", "mixture": ""},
+                    {"shape": "rod", "phi": "0.6", "mixture": "1:1"}]

@@ -248,8 +248,9 @@ def test_local_sweep_matches_runs_one_by_one(local_sweep, tmp_path, warm):
         with open(driver.summary_path(res.path), newline="") as fh:
             ref = next(csv.DictReader(fh))
         for key, value in ref.items():
-            if key != "wall_seconds":
+            if key not in ("wall_seconds", "output_path"):   # the same run in another file
                 assert row[key] == value, (n, key)
+        assert row["output_path"] == os.path.abspath(os.path.join(local_sweep, n + ".h5"))
         assert output.read_attrs(os.path.join(local_sweep, n + ".h5"))["status"] == "complete"
 
 

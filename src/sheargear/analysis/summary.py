@@ -14,6 +14,9 @@ import os
 
 import numpy as np
 
+from sheargear._version import __version__
+from sheargear.kernels.layout import DEFAULT_NORM, DEFAULT_TOL
+
 from .order import macroscopic_friction_error, order_parameter_error
 from .statistics import BLOCK_OVER_TAU, MIN_BLOCKS, block_average, jackknife_blocks
 
@@ -48,6 +51,27 @@ def shape_label(shape_cfg, mixture):
     return label
 
 
+def mixture_label(mixture):
+    """The size mixture as "D:fraction" pairs joined by ";", e.g. "1:0.5;1.4:0.5"."""
+    return ";".join(f"{m['D']:.12g}:{m['fraction']:.12g}" for m in mixture)
+
+
+def run_columns(config):
+    """The summary's columns that tell runs apart beyond the shape and the state point:
+    mixture (mixture_label), tol [D] and error_norm as the adaptive scheme used them (its
+    defaults resolved; NaN and "" for the fixed-step schemes, which have neither),
+    sheargear_version, and output_path, the run file's absolute path."""
+    adaptive = config["integrator"] == "adaptive"
+    tol, norm = config.get("tol"), config.get("error_norm")
+    return {
+        "mixture": mixture_label(config["mixture"]),
+        "tol": float(DEFAULT_TOL if tol is None else tol) if adaptive else float("nan"),
+        "error_norm": (norm or DEFAULT_NORM) if adaptive else "",
+        "sheargear_version": __version__,
+        "output_path": os.path.abspath(str(config["output"])),
+    }
+
+
 def _put(row, name, value, err, reliable, notes, note=""):
     row[name] = float(value)
     row[f"{name}_err"] = float(err)
@@ -76,6 +100,7 @@ def summarize(ts, config, transient):
         "time": config.get("time"),
         "transient": transient, "seed": config["seed"],
         "output": os.path.basename(str(config["output"])),
+        **run_columns(config),
     }
     notes = []
     if n < 2:
@@ -168,11 +193,17 @@ FILE_ONLY = ("diagnostics",)
 
 
 def write_csv(rows, path):
-    """Write summary rows (dicts with the same keys) as CSV; rows of many runs concatenate."""
+    """Write summary rows as CSV; rows of many runs concatenate.
+
+    Column policy: columns are read by name, and a column is never renamed or dropped, only
+    added; rows with different columns (written by different versions) are written with
+    every column any of them has, in the order they first appear, empty where a row lacks
+    one."""
     rows = [{k: v for k, v in r.items() if k not in FILE_ONLY} for r in rows]
+    names = list(dict.fromkeys(k for r in rows for k in r))
     tmp = f"{path}.tmp"
     with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w = csv.DictWriter(fh, fieldnames=names, restval="")
         w.writeheader()
         for r in rows:
             w.writerow(r)
