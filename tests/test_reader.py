@@ -142,3 +142,51 @@ def test_not_a_run_file(tmp_path, content):
         reader.open(path)
     msg = str(e.value)
     assert "\n" not in msg and str(path) in msg and "not a sheargear run file" in msg
+
+
+# ----------------------------------------------------------------------------------------------
+# commands given a file that is not a run
+# ----------------------------------------------------------------------------------------------
+
+def _not_runs(tmp_path):
+    csv = tmp_path / "table.csv"
+    csv.write_text("a,b\n1,2\n")
+    text = tmp_path / "notes.h5"
+    text.write_text("not hdf5\n")
+    foreign = tmp_path / "foreign.h5"
+    with h5py.File(foreign, "w") as f:
+        f["data"] = np.arange(3)
+    return {"csv": csv, "text": text, "foreign": foreign}
+
+
+@pytest.mark.parametrize("kind", ["csv", "text", "foreign"])
+@pytest.mark.parametrize("command", [
+    ["render"], ["analyze"], ["export"], ["plot", "--figure", "timeseries"],
+])
+def test_commands_refuse_a_file_that_is_not_a_run(tmp_path, kind, command):
+    """One line naming the file and what it is not, exit 2, nothing written beside it."""
+    from click.testing import CliRunner
+
+    from sheargear.cli import main
+    path = _not_runs(tmp_path)[kind]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    res = CliRunner().invoke(main, [*command, str(path), "-o", str(tmp_path / "out.png")]
+                             if command[0] in ("render", "plot") else [*command, str(path)])
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert res.exit_code == 2 and len(lines) == 1, res.output
+    assert "Traceback" not in res.output and "HDF5" not in lines[0].replace("HDF5 file", "")
+    if not (kind == "csv" and command[0] == "plot"):   # plot: a .csv is a summary, not a run
+        assert str(path) in lines[0] and "not a sheargear run file" in lines[0], lines[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_plot_refuses_a_binary_file_as_a_summary(tmp_path):
+    from click.testing import CliRunner
+
+    from sheargear.cli import main
+    bad = tmp_path / "bin.csv"
+    bad.write_bytes(b"\x89HDF\r\n\x1a\n\xff\xfe" * 10)
+    res = CliRunner().invoke(main, ["plot", str(bad), "--figure", "rheology",
+                                    "-o", str(tmp_path / "x.png")])
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert res.exit_code == 2 and len(lines) == 1 and "not a summary CSV" in lines[0], res.output

@@ -22,13 +22,15 @@ def analyze(run_file, transient, bins, dr):
       sheargear analyze demo.h5
     """
     import os
-    from sheargear.run.config import ConfigError
+
     from sheargear.run.analyze import analyze_run
+    from sheargear.run.config import ConfigError
+    from sheargear.run.output import NotARun
     if not os.path.exists(run_file):
         fail(f"RUN = {run_file!r}: no such file")
     try:
         res = analyze_run(run_file, transient=transient, bins=bins, dr=dr)
-    except ConfigError as e:
+    except (ConfigError, NotARun) as e:
         fail(str(e))
     click.echo(f"analysed {run_file}: director m = {res['m_director']}, "
                f"theta_ref = {res['theta_ref']:.4g} rad; wrote /analysis")
@@ -50,7 +52,12 @@ def jamming(summaries, output, k):
     Example:
       sheargear jamming sweep/summary.csv -o jamming.csv
     """
-    from sheargear.analysis.jamming import estimate_jamming, format_jamming_table, load_rows, write_jamming_csv
+    from sheargear.analysis.jamming import (
+        estimate_jamming,
+        format_jamming_table,
+        load_rows,
+        write_jamming_csv,
+    )
     try:
         rows = [r for path in summaries for r in load_rows(path)]
         est = estimate_jamming(rows, k=k)

@@ -58,12 +58,13 @@ def analyze_run(path, transient=None, **kw):
     """Analyse the run file at path in place; returns the analyze_frames dict.
 
     Holds the file's lock (output.lock) from the first read to the last write: ConfigError
-    while a run writes the file. The write creates groups, which HDF5's SWMR mode forbids, so
+    while a run writes the file, output.NotARun for a file that is not a run. The write creates groups, which HDF5's SWMR mode forbids, so
     it runs outside it: killed then, the file keeps HDF5's 'open for writing' flag, which
     readers see through and the next writer clears (output.open_run, clear_stale_flags)."""
     from sheargear.run.lock import Busy, describe
 
     from .driver import summary_path
+    output.check_run_file(path)   # before the lock: no lock file beside a file that is no run
     try:
         held = output.lock(path).acquire()
     except Busy as e:

@@ -63,12 +63,18 @@ def read_summaries(paths):
     (NaN where empty; `reliable` as bool). Raises ValueError for a file without `shape`."""
     rows = []
     for path in paths:
-        with open(path, newline="") as fh:
-            reader = csv.DictReader(fh)
-            if reader.fieldnames is None or "shape" not in reader.fieldnames:
-                raise ValueError(f"SUMMARY = {str(path)!r}: not a summary CSV (no 'shape' column)")
-            for r in reader:
-                rows.append({k: (v if k in TEXT_COLUMNS else _number(v)) for k, v in r.items()})
+        try:
+            with open(path, newline="") as fh:
+                reader = csv.DictReader(fh)
+                if reader.fieldnames is None or "shape" not in reader.fieldnames:
+                    raise ValueError(f"SUMMARY = {str(path)!r}: not a summary CSV (no 'shape' "
+                                     "column)")
+                for r in reader:
+                    rows.append({k: (v if k in TEXT_COLUMNS else _number(v))
+                                 for k, v in r.items()})
+        except UnicodeDecodeError:
+            raise ValueError(f"SUMMARY = {str(path)!r}: not a summary CSV (not a text file; "
+                             "a summary is the .summary.csv beside a run file)") from None
     return rows
 
 
@@ -809,6 +815,9 @@ def make_figure(name, sources=(), notes=None):
         if not sources or len(runs) != len(sources):
             raise ValueError(f"--figure {name}: give one or more run files (.h5), got "
                              f"{sources or 'none'}")
+        from sheargear.run.output import check_run_file
+        for path in runs:
+            check_run_file(path)   # NotARun, a ValueError naming the file
         return spec.build(runs, notes)
     if not sources or runs:
         raise ValueError(f"--figure {name}: give one or more summary CSVs, got "

@@ -134,6 +134,7 @@ def read_run(path):
     import yaml
 
     from sheargear.run import output
+    output.check_run_file(path)   # NotARun (a ValueError) for a file that is not a run
     pos, strain, _ = output.read_snapshots(path)
     attrs = output.read_attrs(path)
     with output.open_run(path) as f:
