@@ -304,8 +304,57 @@ def test_export_command(run_path, tmp_path):
 @pytest.mark.parametrize("args, words", [
     (["--frames", "99"], "--frames = '99'"),
     (["-o", "x.pdb"], "-o = "),
+    (["-o", "x.gsd", "--format", "xyz"], "-o = "),
 ])
 def test_export_command_bad_options(run_path, tmp_path, args, words):
     res = CliRunner().invoke(main, ["export", str(run_path), *args])
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert res.exit_code == 2 and len(lines) == 1 and words in lines[0], res.output
+
+
+# ----------------------------------------------------------------------------------------------
+# the three ways out, as the user manual shows them (there on the demo, whose transient is
+# strain 2; here on the small run, transient 0.1)
+# ----------------------------------------------------------------------------------------------
+
+EXAMPLES = {
+    "open": '''
+import sheargear
+run = sheargear.open("demo.h5")                   # config, time series, snapshots, summary
+print(run.config.phi, run.status, len(run.snapshots), "snapshots")
+print(run.summary["pressure"], "+-", run.summary["pressure_err"])
+x, y, theta = run.snapshots.pos[-1].T             # the last snapshot, (N,) each
+''',
+    "xarray": '''
+import sheargear
+import xarray as xr
+ds = xr.open_dataset("demo.h5", group="timeseries", engine="h5netcdf")  # strain: coordinate
+print(float(ds["pressure"].sel(strain=slice(2.0, None)).mean()))          # steady-state mean
+df = sheargear.open("demo.h5").to_pandas()                                 # indexed by strain
+print(df.loc[2.0:, ["pressure", "Z", "S2"]].describe())
+''',
+    "freud": '''
+import freud
+import gsd.hoomd
+rdf = freud.density.RDF(bins=100, r_max=5.0)      # `sheargear export demo.h5 -o demo.gsd` first
+with gsd.hoomd.open("demo.gsd") as traj:          # the Lees-Edwards offset is the box tilt
+    for frame in traj[4:]:                        # past the transient (strain 2)
+        rdf.compute(system=frame, reset=False)
+print(rdf.bin_centers[rdf.rdf.argmax()], rdf.rdf.max())
+''',
+}
+
+
+def test_the_manuals_examples_run(run_path, tmp_path, monkeypatch, capsys):
+    for module in ("xarray", "h5netcdf", "pandas", "gsd", "freud"):
+        pytest.importorskip(module)
+    import shutil
+    shutil.copy(run_path, tmp_path / "demo.h5")
+    monkeypatch.chdir(tmp_path)
+    res = CliRunner().invoke(main, ["export", "demo.h5", "-o", "demo.gsd"])
+    assert res.exit_code == 0, res.output
+    for name, code in EXAMPLES.items():
+        exec(compile(code.replace("2.0", "0.1"), name, "exec"), {})   # noqa: S102
+    out = capsys.readouterr().out
+    pressure = reader.open(run_path).summary["pressure"]
+    assert f"{pressure}" in out and "nan" not in out.split("\n")[2]

@@ -190,3 +190,14 @@ def test_plot_refuses_a_binary_file_as_a_summary(tmp_path):
                                     "-o", str(tmp_path / "x.png")])
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert res.exit_code == 2 and len(lines) == 1 and "not a summary CSV" in lines[0], res.output
+
+
+def test_reads_a_file_that_xarray_holds_open(run_file):
+    """xarray's h5netcdf engine keeps its file open without SWMR; HDF5 opens a file a second
+    time in one process only with the same flags, which the reader then takes."""
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    with xr.open_dataset(run_file, group="timeseries", engine="h5netcdf") as ds:
+        run = reader.open(run_file)
+        assert np.array_equal(run.to_pandas()["pxy"].values, ds["pxy"].values)
+        assert len(run.snapshots) == 5

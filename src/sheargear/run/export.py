@@ -238,12 +238,16 @@ def export(run_path, out, fmt=None, frames=None):
     XYZ (fmt; default from out's suffix, .gsd or .xyz/.extxyz). Returns the number of frames.
     Raises reader.output.NotARun for a path that is not a run file, ValueError for a bad
     option, MissingGsd when GSD is asked for without the gsd package."""
+    by_suffix = SUFFIX_FORMAT.get(os.path.splitext(str(out))[1].lower())
     if fmt is None:
-        fmt = SUFFIX_FORMAT.get(os.path.splitext(str(out))[1].lower())
+        fmt = by_suffix
         if fmt is None:
             raise ValueError(f"-o = {str(out)!r}: give a .gsd or .xyz file, or --format")
     if fmt not in FORMATS:
         raise ValueError(f"--format = {fmt!r}: must be one of {', '.join(FORMATS)}")
+    if by_suffix not in (None, fmt):
+        raise ValueError(f"-o = {str(out)!r}: a .{by_suffix} name for --format {fmt}; name "
+                         f"the file .{fmt} or leave out --format")
     run = reader.open(run_path)
     M = len(run.snapshots)
     if M == 0:

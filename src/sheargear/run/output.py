@@ -529,7 +529,9 @@ def open_run(path):
     without changing it; OSError while such a writer is alive."""
     try:
         return h5py.File(path, "r", swmr=True, locking=False)
-    except OSError:
+    except OSError as e:
+        if any(words in str(e) for words in _OPEN_WITH_OTHER_FLAGS):
+            return _open_like_the_open_handle(path)
         try:
             flags = superblock.flags(path)
         except OSError:
@@ -544,6 +546,24 @@ def open_run(path):
                       f"{describe(owner) if owner is not None else 'another program'}; read "
                       "it when that is done") from None
     return h5py.File(superblock.cleared_view(path), "r")
+
+
+# what HDF5 says when this process holds the file open already with other flags
+_OPEN_WITH_OTHER_FLAGS = ("SWMR read access flag not the same",
+                          "file locking flag values don't match")
+
+
+def _open_like_the_open_handle(path):
+    """path opened for reading with the flags of a handle this process already holds (an
+    xarray dataset's cached file, a user's h5py.File): HDF5 opens a file a second time only
+    with the same SWMR and locking flags."""
+    err = None
+    for kw in ({}, {"locking": False}, {"swmr": True}):
+        try:
+            return h5py.File(path, "r", **kw)
+        except OSError as e:
+            err = e
+    raise err
 
 
 # every dataset a run file has from its creation (create): a reader checks them all, so that a
