@@ -280,12 +280,19 @@ def test_ovito_loads_both_exports(run_path, gsd_path, tmp_path):
         assert np.isclose(cell[1, 1], L, rtol=1e-6)
     types = data.particles.particle_types
     assert "Orientation" in data.particles and "Aspherical Shape" in data.particles
-    # the GSD polygon arrives as each type's mesh, spanning the particle's outline
+    # the GSD polygon arrives as each type's mesh: the concave outline itself (its triangles
+    # cover the polygon's area, far below that of its convex hull), not the hull
+    import shapely
     data = ovito_io.import_file(str(gsd_path)).compute(0)
     types = data.particles.particle_types.types
     assert [t.name for t in types] == ["D1", "D1.4"]
+    polygon = shapely.Polygon(export.outline(run.arms))
     for t, D in zip(types, (1.0, 1.4)):
         v = np.asarray(t.mesh.get_vertices())
+        f = np.asarray(t.mesh.get_faces())
+        cross = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])[:, 2]
+        assert np.isclose(0.5 * np.abs(cross).sum(), D**2 * polygon.area, rtol=1e-5)
+        assert polygon.area < 0.7 * polygon.convex_hull.area
         assert np.isclose(np.abs(v[:, 0]).max(), 2.5 * D, rtol=1e-6)
 
 

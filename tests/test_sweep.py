@@ -290,9 +290,12 @@ def test_rerun_skips_done_points_and_reruns_lost_and_corrupted_ones(local_sweep,
     for n in (NAMES[1], NAMES[2]):   # rerun from scratch: the same run, bit for bit
         a, b = run_file(os.path.join(local_sweep, n + ".h5")), run_file(out / f"{n}.h5")
         assert all(np.array_equal(a[k], b[k]) for k in a)
+    # the same rows, but for wall times and output_path (the copied CSVs name the files they
+    # were written beside)
+    same = ("wall_seconds", "output_path")
     for a, b in zip(summary_rows(local_sweep), summary_rows(out)):
-        assert {k: v for k, v in a.items() if k != "wall_seconds"} == \
-            {k: v for k, v in b.items() if k != "wall_seconds"}
+        assert {k: v for k, v in a.items() if k not in same} == \
+            {k: v for k, v in b.items() if k not in same}
     res = invoke(path)   # and now nothing is left to do
     assert res.exit_code == 0 and {n: manifest(out)[n]["attempts"] for n in NAMES} == \
         {n: m[n]["attempts"] for n in NAMES}

@@ -60,7 +60,8 @@ def run_columns(config):
     """The summary's columns that tell runs apart beyond the shape and the state point:
     mixture (mixture_label), tol [D] and error_norm as the adaptive scheme used them (its
     defaults resolved; NaN and "" for the fixed-step schemes, which have neither),
-    sheargear_version, and output_path, the run file's absolute path."""
+    sheargear_version, and output_path, the run file's absolute path when the row was
+    written (rows copied along with their files keep it; output is the file's name)."""
     adaptive = config["integrator"] == "adaptive"
     tol, norm = config.get("tol"), config.get("error_norm")
     return {

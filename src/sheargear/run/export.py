@@ -18,9 +18,10 @@ freud, HOOMD-blue and MDAnalysis. One frame per snapshot:
     area error ~4e-4 per cap), concave where the shape is (crosses, staples); a hole of a custom
     shape is not drawn. A spheropolygon (the convex hull of the spines rounded by D/2) would be
     exact only for a convex union (rods, disks); for crosses and staples it would fill the
-    notches between the arms, so it is not used. OVITO draws the polygon as a flat
-    triangulated particle of that outline; tools that read type_shapes only for convex shapes
-    (HOOMD's HPMC) should not be given it;
+    notches between the arms, so it is not used. OVITO (3.17) reads the polygon as each
+    type's mesh, triangulated inside the concave outline (its triangles cover the polygon's
+    area exactly, tests/test_export.py), and draws every particle as that flat shape, rotated
+    by its orientation; a viewer that assumes convex polygons would fill the notches;
   - log/sheargear/strain, log/sheargear/time, log/sheargear/box_strain per frame (float64).
 GSD's configuration/step is the run's clock (integration steps; ticks of the adaptive scheme).
 
