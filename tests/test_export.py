@@ -292,7 +292,10 @@ def test_ovito_loads_both_exports(run_path, gsd_path, tmp_path):
         f = np.asarray(t.mesh.get_faces())
         cross = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])[:, 2]
         assert np.isclose(0.5 * np.abs(cross).sum(), D**2 * polygon.area, rtol=1e-5)
-        assert polygon.area < 0.7 * polygon.convex_hull.area
+        # the union's area (chords aside), where the convex envelope is 1.4 times larger
+        shape = run.config.shape_obj()
+        assert np.isclose(polygon.area, shape.area, rtol=1e-3)
+        assert shape.area < 0.75 * shape.area_env
         assert np.isclose(np.abs(v[:, 0]).max(), 2.5 * D, rtol=1e-6)
 
 
