@@ -9,6 +9,7 @@ files' modification times (what a rerun touched).
 """
 
 import csv
+import itertools
 import os
 import shutil
 import signal
@@ -22,16 +23,15 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
+from sheargear import sweep
+from sheargear.cli.sweep import sweep as sweep_command
 from sheargear.run import config, driver, output
 
-from sheargear.sweep import core as sweep
-from sheargear.cli.sweep import sweep as sweep_command
-
-TINY = dict(
-    shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,
-    dt=0.02, integrator="heun", strain=0.2, transient=0.05, sample_interval=0.002,
-    snapshot_interval=0.05,
-)
+TINY = {
+    "shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16, "phi": 0.5,
+    "gamma_dot": 0.01, "dt": 0.02, "integrator": "heun", "strain": 0.2, "transient": 0.05,
+    "sample_interval": 0.002, "snapshot_interval": 0.05,
+}
 GRID = {"phi": [0.5, 0.55], "seed": [1, 2]}
 NAMES = ["phi=0.5_seed=1", "phi=0.5_seed=2", "phi=0.55_seed=1", "phi=0.55_seed=2"]
 
@@ -71,7 +71,7 @@ def run_file(path):
 
 
 class InlinePool:
-    """The LocalPool interface, running each point at once in this process (fast tests of
+    """The Executor interface, running each point at once in this process (fast tests of
     the sweep logic; the real pools are tested below)."""
 
     kind = "inline"
@@ -89,8 +89,8 @@ class InlinePool:
         self.seen.append(spec["name"])
         if spec["name"] in self.fail_first:
             self.fail_first.discard(spec["name"])
-            self.done.append((spec, sweep._result(spec, "died", kind="error",
-                                                  error="worker process died (test)")))
+            self.done.append((spec, sweep.point_result(spec, "died", kind="error",
+                                                       error="worker process died (test)")))
             return
         self.done.append((spec, sweep.execute_point(spec)))
 
@@ -338,7 +338,7 @@ def test_gamma_dot_ladder_hands_on_the_final_state(tmp_path):
     assert [m[n].get("initial_from") for n in names] == [None, names[0] + ".h5",
                                                          names[1] + ".h5"]
     assert "Lees-Edwards" in m[names[1]]["note"]     # strain 0.2 is not an integer
-    for a, b in zip(names, names[1:]):
+    for a, b in itertools.pairwise(names):
         final = output.read_checkpoint(tmp_path / "out" / f"{a}.h5")
         pos, strain, step = output.read_snapshots(tmp_path / "out" / f"{b}.h5")
         assert strain[0] == 0.0 and step[0] == 0
@@ -455,8 +455,8 @@ def test_sigint_stops_every_worker_with_its_checkpoint(tmp_path):
                        axes={"seed": [1, 2, 3]})
     log = tmp_path / "out" / "sweep.log"
     proc = subprocess.Popen(
-        [sys.executable, "-c", "import sys; from sheargear.cli.sweep import sweep; "
-                               "sweep(sys.argv[1:])", str(path), "-q"],
+        [sys.executable, "-c", ("import sys; from sheargear.cli.sweep import sweep; "
+                                "sweep(sys.argv[1:])"), str(path), "-q"],
         start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         deadline = time.monotonic() + 300

@@ -36,7 +36,7 @@ def sweep(sweep_file, dry, force, scheduler, scheduler_file, workers,
     change, 130 stopped by Ctrl-C, 143 stopped by SIGTERM (rerun to continue).
     """
     from sheargear.run.config import ConfigError
-    from sheargear.sweep.core import dry_run, load_sweep, run_sweep
+    from sheargear.sweep import dry_run, load_sweep, run_sweep
     if scheduler and scheduler_file:
         click.echo("error: --scheduler and --scheduler-file: give one of them", err=True)
         sys.exit(2)

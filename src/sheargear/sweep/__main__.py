@@ -1,7 +1,7 @@
-"""python -m sheargear.sweep: one sweep point, its spec read from stdin (sweep.core.point_main)."""
+"""python -m sheargear.sweep: one sweep point, its spec read from stdin (executor.point_main)."""
 
 import sys
 
-from sheargear.sweep.core import point_main
+from sheargear.sweep.executor import point_main
 
 sys.exit(point_main())
