@@ -10,7 +10,13 @@ import click
 
 from sheargear.run.config import ConfigError
 from sheargear.sweep.executor import DaskExecutor, available_cores
-from sheargear.sweep.plan import ACTION, ladder_root, plan, read_manifest, sweep_points
+from sheargear.sweep.plan import (
+    ACTION,
+    ladder_root,
+    plan_points,
+    read_manifest,
+    sweep_points,
+)
 from sheargear.sweep.spec import Sweep, format_value
 
 __all__ = ["calibrate", "dry_run"]
@@ -112,10 +118,10 @@ def dry_run(sw: Sweep, *, force=False, calibration_steps=300, scheduler=None,
     manifest = read_manifest(sw.output_dir)
     refusal = None
     try:
-        on_disk = plan(sw, points, force, manifest)
+        on_disk = plan_points(sw, points, force, manifest)
     except ConfigError as e:
         refusal = str(e)
-        on_disk = plan(sw, points, True, manifest)   # the changed points marked
+        on_disk = plan_points(sw, points, True, manifest)   # the changed points marked
     total, to_run, chain_cost, n_run = _table(sw, points, on_disk, echo)
     echo(f"total: {total:.4g} particle-steps; to run: {n_run} points, {to_run:.4g} "
          "particle-steps")

@@ -25,7 +25,7 @@ __all__ = [
     "inspect_file",
     "ladder_root",
     "manifest_points",
-    "plan",
+    "plan_points",
     "read_manifest",
     "sweep_points",
     "write_manifest",
@@ -232,7 +232,7 @@ def _changed_since_manifest(points, manifest):
     return out
 
 
-def plan(sw: Sweep, points, force=False, manifest=None):
+def plan_points(sw: Sweep, points, force=False, manifest=None):
     """{index: (state, detail)} for every valid point (see inspect_file), after refusing
     changed points.
 

@@ -40,7 +40,7 @@ from sheargear.sweep.plan import (
     inspect_file,
     ladder_root,
     manifest_points,
-    plan,
+    plan_points,
     read_manifest,
     sweep_points,
     write_manifest,
@@ -349,7 +349,7 @@ def _report(sw, points, states, n_done_before, quiet, log_path):
 
 def _run_locked(sw, points, force, quiet, pool, workers):
     manifest = read_manifest(sw.output_dir)
-    on_disk = plan(sw, points, force, manifest)
+    on_disk = plan_points(sw, points, force, manifest)
     log_path = os.path.join(sw.output_dir, LOG)
     states = _initial_states(points, on_disk, manifest, log_path)
     run = _Run(sw, points, states, log_path, quiet)
