@@ -7,7 +7,7 @@ takes it over. A lock file is removed by its owner on release; the owner checks 
 that the path still names the file it locked, so that two processes never hold locks on two
 different files of the same name.
 
-Used for run files (driver.run, sheargear analyze) and for sweep directories (sweep.py). An
+Used for run files (driver.run, sheargear analyze) and for sweep directories (sweep/files.py). An
 flock is per open file, so also two owners in one process exclude each other.
 """
 
