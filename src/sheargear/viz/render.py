@@ -152,17 +152,10 @@ def read_run(path):
 def body_union(arms, quad_segs=OUTLINE_SEGS):
     """shapely (Multi)Polygon of the union of the arms, width 1, in the body frame.
 
-    As shapes._union, at a drawing resolution rather than shapes' integration one.
+    As mass.union, at a drawing resolution rather than the mass properties' one.
     """
-    from shapely.geometry import LineString, Point
-    from shapely.ops import unary_union
-    pieces = []
-    for x0, y0, x1, y1 in np.asarray(arms, dtype=np.float64).reshape(-1, 4):
-        if x0 == x1 and y0 == y1:
-            pieces.append(Point(x0, y0).buffer(0.5, quad_segs=quad_segs))
-        else:
-            pieces.append(LineString([(x0, y0), (x1, y1)]).buffer(0.5, quad_segs=quad_segs))
-    return unary_union(pieces)
+    from sheargear.model.mass import union
+    return union(np.asarray(arms, dtype=np.float64).reshape(-1, 4), quad_segs)
 
 
 def body_path(arms, quad_segs=OUTLINE_SEGS):
