@@ -56,6 +56,21 @@ def _put(row, name, value, err, reliable, notes, note=""):
     return reliable
 
 
+def run_parameters(config, transient):
+    """The first columns of a run's summary row: its parameters, from the config dict."""
+    return {
+        "shape": shape_label(config["shape"], config["mixture"]),
+        "shape_name": config["shape"]["name"],
+        "alpha": config["shape"].get("alpha", float("nan")),
+        "beta": config["shape"].get("beta", float("nan")),
+        "N": config["N"], "phi": config["phi"], "gamma_dot": float(config["gamma_dot"]),
+        "dt": config["dt"], "integrator": config["integrator"], "strain": config.get("strain"),
+        "time": config.get("time"),
+        "transient": transient, "seed": config["seed"],
+        "output": os.path.basename(str(config["output"])),
+    }
+
+
 def summarize(ts, config, transient):
     """Steady-state means and errors from a time series dict (output.read_timeseries).
 
@@ -65,19 +80,7 @@ def summarize(ts, config, transient):
     strain = np.asarray(ts["strain"])
     keep = strain >= transient - 1e-12
     n = int(keep.sum())
-    gd = float(config["gamma_dot"])
-    row = {
-        "shape": shape_label(config["shape"], config["mixture"]),
-        "shape_name": config["shape"]["name"],
-        "alpha": config["shape"].get("alpha", float("nan")),
-        "beta": config["shape"].get("beta", float("nan")),
-        "N": config["N"], "phi": config["phi"], "gamma_dot": gd, "dt": config["dt"],
-        "integrator": config["integrator"], "strain": config.get("strain"),
-        "time": config.get("time"),
-        "transient": transient, "seed": config["seed"],
-        "output": os.path.basename(str(config["output"])),
-    }
-    notes = []
+    row = run_parameters(config, transient)
     if n < 2:
         for name, _ in COLUMNS:
             row[name] = row[f"{name}_err"] = float("nan")
@@ -86,9 +89,27 @@ def summarize(ts, config, transient):
                    diagnostics="")
         return row
     x = {k: np.asarray(v, dtype=float)[keep] for k, v in ts.items()}
-    ok = True
-    tau = []
     sample_strain = (strain[keep][-1] - strain[keep][0]) / max(n - 1, 1)
+    notes, tau = [], []
+    ok = steady_means(row, x, row["gamma_dot"], sample_strain, notes, tau)
+    finite_tau = [t for t in tau if np.isfinite(t)]
+    row["n_samples"] = n
+    row["correlation_strain"] = float(max(finite_tau) * sample_strain) if finite_tau else float("nan")
+    row["reliable"] = bool(ok)
+    row["notes"] = "" if ok else advice(row["correlation_strain"], n * sample_strain,
+                                         transient, config.get("strain") is not None)
+    row["diagnostics"] = "; ".join(notes)
+    return row
+
+
+def steady_means(row, x, gd, sample_strain, notes, tau):
+    """Each of COLUMNS and its _err into row, in column order, from the steady-state series x
+    (a dict of (n,) arrays, n >= 2) at shear rate gd, samples sample_strain apart.
+
+    Appends to notes what makes an error unreliable and to tau the correlation time (in
+    samples) of each block-averaged series; returns whether every error is reliable.
+    """
+    ok = True
 
     def plain(name, series, scale=1.0):
         nonlocal ok
@@ -131,14 +152,7 @@ def summarize(ts, config, transient):
         S, th = order_parameter_error(x[f"cos{m}"], x[f"sin{m}"], m)
         ok &= _put(row, f"S{m}", S.value, S.stderr, S.reliable, notes, S.note)
         ok &= _put(row, f"theta{m}", th.value, th.stderr, th.reliable, notes, th.note)
-    finite_tau = [t for t in tau if np.isfinite(t)]
-    row["n_samples"] = n
-    row["correlation_strain"] = float(max(finite_tau) * sample_strain) if finite_tau else float("nan")
-    row["reliable"] = bool(ok)
-    row["notes"] = "" if ok else advice(row["correlation_strain"], n * sample_strain,
-                                         transient, config.get("strain") is not None)
-    row["diagnostics"] = "; ".join(notes)
-    return row
+    return ok
 
 
 def steady_span_needed(correlation_strain):
