@@ -32,9 +32,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from .jit import JIT, PJIT
 from .box import minimum_image_near, sheared_row
 from .geometry import SAT_MARGIN, arm_pair, arms_apart
+from .jit import JIT, PJIT
 from .layout import ARM_BITS, ARM_BLOCK, block_capacity
 
 # Work items of ARM_BLOCK arm pairs (kernels.layout). Rows of the half list hold j > i, so
@@ -220,7 +220,7 @@ def _arm_pairs(i, j, pos, world, body, n_arms, D, skin, L, offset, out, base):
                 continue
             if arms_apart(mx, my, hax, hay, ra, hbx, hby, rb, cut):
                 continue
-            pix, piy, qjx, qjy, s, t, br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
+            pix, piy, qjx, qjy, _s, _t, _br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
             ex = pix - qjx
             ey = piy - qjy
             if ex * ex + ey * ey >= lim * lim:
@@ -255,6 +255,41 @@ def _unmask(mask, n_a, n_b, A, out, base):
 def n_blocks(n_arm_pairs):
     """Work items of the pair kernels for n_arm_pairs listed arm pairs."""
     return (n_arm_pairs + ARM_BLOCK - 1) // ARM_BLOCK
+
+
+@njit(**JIT)
+def _work_items(n, arm_start, nbr_start, total, n_blk, blk_k, blk_i):
+    """The work items of lists built for n particles (module docstring): item b starts at the
+    first slot whose first arm pair is at or beyond b ARM_BLOCK, in row blk_i[b];
+    blk_k[n_blk] = total, the number of listed pairs."""
+    k = 0
+    i = 0
+    for b in range(n_blk):
+        while k < total and arm_start[k] < b * ARM_BLOCK:
+            k += 1
+        while i < n and k >= nbr_start[i + 1]:
+            i += 1
+        blk_k[b] = k
+        blk_i[b] = i
+    blk_k[n_blk] = total
+
+
+@njit(**JIT)
+def _reverse_index(n, nbr_start, nbr_j, total, rev_start, rev_k):
+    """The reverse index of lists built for n particles, total listed pairs: for each j, the
+    slots k with nbr_j[k] == j at rev_k[rev_start[j]:rev_start[j + 1]], in increasing i."""
+    for i in range(n + 1):
+        rev_start[i] = 0
+    for k in range(total):
+        rev_start[nbr_j[k] + 1] += 1
+    for i in range(n):
+        rev_start[i + 1] += rev_start[i]
+    fill = rev_start[:-1].copy()
+    for i in range(n):
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            j = nbr_j[k]
+            rev_k[fill[j]] = k
+            fill[j] += 1
 
 
 @njit(**PJIT)
@@ -319,30 +354,8 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
             pair_i[k] = i
             for c in range(arm_start[k], arm_start[k + 1]):
                 arm_k[c] = k
-    # work items: the first slot whose first arm pair is at or beyond b ARM_BLOCK, and its row
-    k = 0
-    i = 0
-    for b in range(n_blk):
-        while k < total and arm_start[k] < b * ARM_BLOCK:
-            k += 1
-        while i < n and k >= nbr_start[i + 1]:
-            i += 1
-        blk_k[b] = k
-        blk_i[b] = i
-    blk_k[n_blk] = total
-    # reverse index: for each j, the slots k with nbr_j[k] == j, in increasing i
-    for i in range(n + 1):
-        rev_start[i] = 0
-    for k in range(total):
-        rev_start[nbr_j[k] + 1] += 1
-    for i in range(n):
-        rev_start[i + 1] += rev_start[i]
-    fill = rev_start[:-1].copy()
-    for i in range(n):
-        for k in range(nbr_start[i], nbr_start[i + 1]):
-            j = nbr_j[k]
-            rev_k[fill[j]] = k
-            fill[j] += 1
+    _work_items(n, arm_start, nbr_start, total, n_blk, blk_k, blk_i)
+    _reverse_index(n, nbr_start, nbr_j, total, rev_start, rev_k)
     return total, total_arms, True
 
 
