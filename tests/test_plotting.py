@@ -231,3 +231,30 @@ def test_analysis_from_file_matches_on_the_fly(run_file, tmp_path):
         np.testing.assert_array_equal(stored[k], computed[k])
     fig = plotting.make_figure("contacts", [str(copy)])
     assert len(fig.axes) >= 2
+
+
+@pytest.mark.parametrize("figure", ["rotation", "rotation-order"])
+def test_rotation_figures_show_the_net_angle_estimator(figure):
+    """Figs. 9 and 11 draw rotation_net (net unwrapped angles) where every row has it, and
+    the time average of theta_dot, with a note, where some row lacks it: the curves' y values
+    are the column's, set apart here by an offset between the two columns."""
+    from sheargear.viz import orientation
+    rows = synthetic_rows(SYNTHETIC_SHAPES[:1])
+    for r in rows:
+        r["rotation_net"] = r["rotation"] + 1.0
+    draw = {"rotation": orientation.fig_rotation,
+            "rotation-order": orientation.fig_rotation_order}[figure]
+
+    def drawn_y(rows, notes):
+        fig = draw(rows, notes)
+        ys = [y for line in fig.axes[0].lines for y in np.atleast_1d(line.get_ydata())]
+        return ys
+    notes = []
+    ys = drawn_y(rows, notes)
+    assert notes == []
+    assert max(ys) > 1.0 + min(r["rotation"] for r in rows)   # the offset column is drawn
+    rows[0]["rotation_net"] = float("nan")
+    notes = []
+    ys = drawn_y(rows, notes)
+    assert any("rotation_net" in n for n in notes)
+    assert max(ys) < 1.0 + min(r["rotation"] for r in rows)

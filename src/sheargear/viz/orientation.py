@@ -6,6 +6,7 @@ import numpy as np
 
 from sheargear.analysis.shape_trends import (
     PAPER_ALPHA,
+    finite,
     is_fourfold,
     isolated_curves,
     jamming_estimates,
@@ -25,19 +26,33 @@ from .curves import (
 )
 from .data import need_columns, plain_number
 
-__all__ = ["fig_director", "fig_isolated", "fig_order", "fig_rotation", "fig_rotation_order"]
+__all__ = ["fig_director", "fig_isolated", "fig_order", "fig_rotation", "fig_rotation_order",
+           "rotation_column"]
+
+
+def rotation_column(rows, notes):
+    """The column that estimates -<theta_dot>/gamma_dot: ``rotation_net`` (each particle's net,
+    unwrapped rotation over the window, where the elastic oscillations of theta_dot telescope
+    away: the same mean with a smaller error) when every row has it, else ``rotation`` (the time
+    average of theta_dot), with a note."""
+    if rows and all(finite(r.get("rotation_net")) for r in rows):
+        return "rotation_net"
+    notes.append("rotation: some rows have no rotation_net; the time average of theta_dot shown")
+    return "rotation"
 
 
 def fig_rotation(rows, notes):
-    """Fig. 9: -<theta_dot>/gamma_dot vs phi; isolated particle at phi = 0 (Eq. 21); 1/2."""
+    """Fig. 9: -<theta_dot>/gamma_dot vs phi (net-angle estimator, `rotation_column`);
+    isolated particle at phi = 0 (Eq. 21); 1/2."""
     from sheargear.model.shapes import isolated_rotation
     need_columns(rows, ("rotation",), "rotation")
+    column = rotation_column(rows, notes)
     styles, est = shape_styles(rows), jamming_estimates(rows, [])
     fig = new_figure(4.4, 3.3)
     ax = fig.add_subplot()
     rates = {}
     for label, sub in rows_by_shape(rows).items():
-        rates[label] = draw_rates(ax, sub, styles[label], "rotation")
+        rates[label] = draw_rates(ax, sub, styles[label], column)
         shape = shape_of(sub[0])
         if shape is None:
             notes.append(f"{label}: shape not rebuilt (custom?): no isolated value at phi = 0")
@@ -91,6 +106,7 @@ def fig_rotation_order(rows, notes):
     -<theta_dot>/gamma_dot = (1 - S_2^2) / (2 (1 + S_2^2)).
     """
     need_columns(rows, ("rotation", "S2", "S4"), "rotation-order")
+    column = rotation_column(rows, notes)
     styles = shape_styles(rows)
     fig = new_figure(4.4, 3.3)
     ax = fig.add_subplot()
@@ -100,7 +116,7 @@ def fig_rotation_order(rows, notes):
     for label, sub in rows_by_shape(rows).items():
         col, suffix = _order_column(shape_of(sub[0]), "S")
         any4 |= bool(suffix)
-        rates[label] = draw_rates(ax, sub, styles[label], "rotation", xcol=col,
+        rates[label] = draw_rates(ax, sub, styles[label], column, xcol=col,
                                    label_suffix=suffix)
     ax.axhline(0.5, color="0.4", ls="--", lw=0.8)
     ax.set(xlabel="$S_2$" + (" ($S_4$ for 4-fold shapes)" if any4 else ""), ylabel=ROTATION)
