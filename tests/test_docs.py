@@ -1,0 +1,55 @@
+"""the documentation's examples run: every ```python block of README.md and docs/*.md, and the
+doctest of the `sheargear` package docstring.
+
+The blocks of one file run in order in one namespace (a later block may use what an earlier
+one made), in a fresh temporary directory, so that the files they write stay out of the
+repository. Shell blocks (```bash, ```text, ```yaml) are not run. The examples use small
+systems so that each file takes seconds once the kernels are compiled.
+"""
+
+import doctest
+import re
+from pathlib import Path
+
+import pytest
+
+import sheargear
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+# a fence opening a python block at the start of a line, up to the next closing fence
+FENCE = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.MULTILINE | re.DOTALL)
+
+
+def python_blocks(text):
+    """The source of every ```python block of a Markdown text, in order."""
+    return [m.group(1) for m in FENCE.finditer(text)]
+
+
+def test_python_blocks_are_found_and_nothing_else():
+    text = ("intro\n```python\nx = 1\n```\n```bash\nrm -rf /\n```\n"
+            "```python\ny = x + 1\n\n```\ntext ```python inline``` text\n")
+    assert python_blocks(text) == ["x = 1\n", "y = x + 1\n\n"]
+
+
+def test_the_readme_has_examples():
+    # the README's Python API section is the one every user reads
+    assert len(python_blocks((ROOT / "README.md").read_text())) >= 1
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_python_examples_run(warm, doc, tmp_path, monkeypatch):
+    blocks = python_blocks(doc.read_text())
+    if not blocks:
+        pytest.skip(f"{doc.name} has no python blocks")
+    monkeypatch.chdir(tmp_path)
+    namespace = {"__name__": "__docs__"}
+    for k, block in enumerate(blocks, 1):
+        code = compile(block, f"{doc.relative_to(ROOT)}, python block {k}", "exec")
+        exec(code, namespace)  # noqa: S102 - running the documentation's examples is the test
+
+
+def test_package_docstring(warm):
+    result = doctest.testmod(sheargear, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0
+    assert result.failed == 0
