@@ -19,6 +19,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 # a fence opening a python block at the start of a line, up to the next closing fence
 FENCE = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.MULTILINE | re.DOTALL)
+# an image, as Markdown ![alt](path) or HTML <img src="path">
+IMAGE = re.compile(r"!\[[^\]]*\]\(([^)\s]+)\)|<img[^>]*\ssrc=\"([^\"]+)\"")
 
 
 def python_blocks(text):
@@ -35,6 +37,13 @@ def test_python_blocks_are_found_and_nothing_else():
 def test_the_readme_has_examples():
     # the README's Python API section is the one every user reads
     assert len(python_blocks((ROOT / "README.md").read_text())) >= 1
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_every_image_shown_exists(doc):
+    shown = [a or b for a, b in IMAGE.findall(doc.read_text())]
+    missing = [s for s in shown if not (doc.parent / s).is_file()]
+    assert not missing, f"{doc.name} shows images that are not there: {missing}"
 
 
 @pytest.mark.parametrize("doc", DOCS, ids=lambda p: p.relative_to(ROOT).as_posix())
