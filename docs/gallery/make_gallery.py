@@ -101,7 +101,7 @@ def demo_summary(csv_path, seconds, load, path):
         f"machine: {os.cpu_count()} cores, load average {load:.1f} when the run started",
         (f"sheargear run, whole command: {seconds:.1f} s (including compilation when the "
          "kernel cache was empty)"),
-        f"time stepping alone (wall_seconds): {float(row['wall_seconds']):.1f} s",
+        f"the run loop, after compilation (wall_seconds): {float(row['wall_seconds']):.1f} s",
         (f"N = {row['N']}, phi = {row['phi']}, gamma_dot = {row['gamma_dot']}, "
          f"strain = {row['strain']}, integrator = {row['integrator']}"),
         "steady state (strain >= transient), mean +- standard error:",
