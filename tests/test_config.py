@@ -252,6 +252,13 @@ def test_relaxation_uses_time():
     assert err.value.key == "sample_interval"
 
 
+def test_a_null_run_length_counts_as_absent():
+    # `--set strain=` turns a sheared config into a relaxation; a null time is no time
+    relaxed = load_config(BASE, [("gamma_dot", 0.0), ("strain", None), ("time", 10.0)])
+    assert (relaxed.clock, relaxed.strain, relaxed.time) == ("time", None, 10.0)
+    assert load_config(BASE, [("time", None)]) == load_config(BASE)
+
+
 def test_new_integrators_are_allowed_automatically(monkeypatch):
     monkeypatch.setitem(layout.INTEGRATORS, "rk9", 99)
     cfg = load_config(with_(integrator="rk9"))

@@ -77,12 +77,13 @@ def box_holds_the_particles(raw, ctx) -> None:
 
 def one_run_length(raw, ctx) -> None:
     """A sheared run's length is strain, a relaxation's (gamma_dot = 0) is time: the other
-    key is refused."""
-    if ctx.shearing and "time" in raw:
+    key is refused (null stands for absent: `--set strain=` turns a sheared config into a
+    relaxation)."""
+    if ctx.shearing and raw.get("time") is not None:
         raise ConfigError("time", raw["time"],
                           "is only for gamma_dot = 0 (pure relaxation); a sheared run's "
                           "length is `strain`")
-    if not ctx.shearing and "strain" in raw:
+    if not ctx.shearing and raw.get("strain") is not None:
         raise ConfigError("strain", raw["strain"],
                           "is meaningless for gamma_dot = 0; give the run length as `time` "
                           "[t0] instead")
