@@ -153,6 +153,7 @@ DEMO = Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"
 @pytest.mark.parametrize("code", [
     f"import sheargear.run.config as c; c.load_config({str(DEMO)!r})",
     "import sheargear; sheargear.load_config",
+    "import sheargear.run.reference as r; r.reference_markdown()",
     "from sheargear.cli import main",
 ])
 def test_reading_a_config_loads_no_numba(code):

@@ -90,13 +90,13 @@ itself, when the run starts.
 
 
 def _key_rows(keys, prefix=""):
-    rows = ["| key | allowed | unit | default | doc | rules after it |",
+    rows = ["| key | what | allowed | unit | default | rules checked after it |",
             "|---|---|---|---|---|---|"]
     for key in keys:
-        rows.append(f"| `{prefix}{key.name}` | {_cell(allowed(key, unit=False))} | "
-                    f"{key.unit} | {_cell(_default_text(key))} | {_cell(key.doc)}"
-                    f"{' (integrator ' + key.only_for + ' only)' if key.only_for else ''} | "
-                    f"{_rules_text(key)} |")
+        only = f" (integrator {key.only_for} only)" if key.only_for else ""
+        rows.append(f"| `{prefix}{key.name}` | {_cell(key.doc)}{only} | "
+                    f"{_cell(allowed(key, unit=False))} | {key.unit} | "
+                    f"{_cell(_default_text(key))} | {_rules_text(key)} |")
     return rows
 
 
@@ -128,7 +128,8 @@ def reference_markdown() -> str:
 
 def resolved_rows(values: Mapping, given: Mapping):
     """(key, value text, unit, 'given' or 'default') for each key that applies, values a
-    RunConfig.to_dict() and given the mapping it was loaded from."""
+    RunConfig.to_dict() and given the mapping it was loaded from (a key given as null is
+    a default, unless null switches it off)."""
     rows = []
     for key in KEYS:
         if key.kind == "section":
@@ -138,13 +139,15 @@ def resolved_rows(values: Mapping, given: Mapping):
             continue   # strain of a relaxation, time of a sheared run
         text = _plain_text(value)
         if value is None and (key.null or key.off):
-            text += f" ({key.off or key.null})"
-        unit = values_unit(key, values)
-        rows.append((key.name, text, unit, "given" if lookup(given, key.name)[0] else "default"))
+            text += f": {key.off or key.null}"
+        unit = _values_unit(key, values)
+        present, as_given = lookup(given, key.name)   # null is the default, but for off keys
+        source = "given" if present and (as_given is not None or key.off) else "default"
+        rows.append((key.name, text, unit, source))
     return rows
 
 
-def values_unit(key: Key, values: Mapping) -> str:
+def _values_unit(key: Key, values: Mapping) -> str:
     """The unit of key, [clock] read as strain or time from values' gamma_dot."""
     if key.unit == "clock":
         return "strain" if values["gamma_dot"] > 0.0 else "t0"

@@ -263,11 +263,11 @@ KEYS = (
     Key("strain", "number", "the total strain gamma_max", range=POSITIVE, when=SHEARING),
     Key("time", "number", "the total time of a pure relaxation", unit="t0", range=POSITIVE,
         when=RELAXING),
-    Key("integrator", "choice", "the stepping scheme; heun with dt = 0.02 is the paper's, "
-        "adaptive (embedded Heun-Euler) the fastest at the paper's accuracy",
+    Key("integrator", "choice", "the stepping scheme: heun with dt = 0.02 is the paper's; "
+        "adaptive, embedded Heun-Euler, the recommended one (README, Performance)",
         choices=layout.INTEGRATORS, default=DEFAULT_INTEGRATOR),
     Key("skin", "number", "the neighbour-list skin", unit="D", range=POSITIVE, default=None,
-        null=f"the engine default ({layout.DEFAULT_SKIN:g} D, less in boxes close to 4 R_max)"),
+        null=f"the engine default, {layout.DEFAULT_SKIN:g} D or less in small boxes"),
     Key("dt", "number", "the step; for adaptive the largest step", unit="t0", range=POSITIVE,
         default=Derived(f"{DEFAULT_DT:g} for heun and euler; for adaptive the stability bound, "
                         "lowered to strain_step_bound / gamma_dot if above it", _default_dt),
