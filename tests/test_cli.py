@@ -136,6 +136,31 @@ def test_validate_accepts_every_shipped_config(path):
     assert "L" in res.output and "particle_steps" in res.output
 
 
+def test_validate_prints_every_resolved_key(tmp_path):
+    from sheargear.run.schema import KEYS
+    cfg_path = write_config(tmp_path, dt=None)    # heun's default step
+    res = cli("validate", cfg_path, "--phi", "0.55", "--set", "checkpoint.minutes=5")
+    assert res.exit_code == 0, res.output
+    cfg = load_config(cfg_path, [("phi", 0.55), ("checkpoint.minutes", 5.0)])
+    block = res.output.split("config (resolved", 1)[1].split("derived:", 1)[0]
+    rows = {line.split()[0]: line.split() for line in block.splitlines()[1:] if line.strip()}
+    # every key that applies to a sheared run, none of its sections
+    assert set(rows) == {k.name for k in KEYS if k.kind != "section" and k.name != "time"}
+    assert rows["phi"] == ["phi", "0.55", "given"]            # the option overrides the file
+    assert rows["dt"] == ["dt", "0.02", "t0", "default"] and cfg.dt == 0.02
+    assert rows["checkpoint.minutes"][1] == "5.0" and rows["checkpoint.minutes"][-1] == "given"
+    assert rows["seed"] == ["seed", "4", "given"] and rows["threads"][-1] == "default"
+    assert "L" in res.output.split("derived:", 1)[1]
+
+
+@pytest.mark.parametrize("option", [["-o", "x.h5"], ["--output", "x.h5"], ["--threads", "2"]])
+def test_validate_refuses_the_options_of_a_run(tmp_path, option):
+    # a check writes nothing and starts no threads: the options would be silently unused
+    res = cli("validate", write_config(tmp_path), *option)
+    assert res.exit_code == 2 and "No such option" in res.output
+    assert len(res.output.strip().splitlines()) == 1 and not (tmp_path / "x.h5").exists()
+
+
 def test_demo_config_is_the_embedded_default():
     from importlib import resources
     shipped = open(os.path.join(ROOT, "configs", "demo.yaml")).read()

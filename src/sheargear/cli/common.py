@@ -13,35 +13,48 @@ def fail(msg, code=2):
     sys.exit(code)
 
 
-def load(config_path, overrides):
-    from sheargear.run.config import ConfigError, load_config, parse_set_option
+def load(config_path, overrides, with_raw=False):
+    """The checked RunConfig of config_path (None: the embedded demo) with the --set style
+    overrides; with_raw: (RunConfig, the mapping it was checked from). Bad input: fail."""
+    from sheargear.run.config import (
+        ConfigError,
+        load_config,
+        load_raw,
+        parse_set_option,
+    )
     try:
         pairs = [parse_set_option(s) for s in overrides]
         if config_path is None:
             import yaml
             text = resources.files("sheargear").joinpath("data", DEMO).read_text()
-            return load_config(yaml.safe_load(text), pairs)
-        return load_config(config_path, pairs)
+            raw = load_raw(yaml.safe_load(text), pairs)
+        else:
+            raw = load_raw(config_path, pairs)
+        cfg = load_config(raw)
     except ConfigError as e:
         fail(str(e))
+    return (cfg, raw) if with_raw else cfg
 
 
-def common_overrides(phi, gamma_dot, seed, output, threads, sets):
-    pairs = []
-    for key, value in (("phi", phi), ("gamma_dot", gamma_dot), ("seed", seed),
-                       ("output", output), ("threads", threads)):
-        if value is not None:
-            pairs.append(f"{key}={value}")
-    return pairs + list(sets)
+def common_overrides(sets, **options):
+    """KEY=VALUE texts of the options given (None: not given), then the --set ones."""
+    return [f"{key}={value}" for key, value in options.items() if value is not None] + \
+        list(sets)
 
 
 def override_options(f):
+    """--phi, --gamma-dot, --seed and --set: options of every command that reads a config."""
     f = click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
                      help="Override any config key (dotted for nested keys, e.g. "
                           "shape.beta=0.25; values parsed as YAML). Repeatable.")(f)
-    f = click.option("--threads", type=int, default=None, help="Numba threads (0: all cores).")(f)
-    f = click.option("-o", "--output", default=None, help="Output HDF5 file.")(f)
     f = click.option("--seed", type=int, default=None, help="Seed of the initial state.")(f)
     f = click.option("--gamma-dot", type=float, default=None, help="Strain rate [1/t0].")(f)
     f = click.option("--phi", type=float, default=None, help="Packing fraction.")(f)
+    return f
+
+
+def output_options(f):
+    """-o and --threads: options of the commands that run (a check writes nothing)."""
+    f = click.option("--threads", type=int, default=None, help="Numba threads (0: all cores).")(f)
+    f = click.option("-o", "--output", default=None, help="Output HDF5 file.")(f)
     return f

@@ -5,12 +5,13 @@ import sys
 
 import click
 
-from .common import DEMO, common_overrides, fail, load, override_options
+from .common import DEMO, common_overrides, fail, load, output_options, override_options
 
 
 @click.command()
 @click.argument("config", required=False, type=click.Path(dir_okay=False))
 @override_options
+@output_options
 @click.option("--resume", is_flag=True,
               help="Continue the interrupted run found at the output (not with --force).")
 @click.option("--force", is_flag=True,
@@ -30,7 +31,8 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quie
     from sheargear.run.config import ConfigError
     from sheargear.run.driver import RunError
     from sheargear.run.driver import run as run_config
-    cfg = load(config, common_overrides(phi, gamma_dot, seed, output, threads, sets))
+    cfg = load(config, common_overrides(sets, phi=phi, gamma_dot=gamma_dot, seed=seed,
+                                        output=output, threads=threads))
     if config is None and not quiet:
         click.echo(f"no config given: running the embedded demo ({DEMO}) to {cfg.output}",
                    err=True)
@@ -47,16 +49,24 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quie
 @click.command()
 @click.argument("config", type=click.Path(dir_okay=False))
 @override_options
-def validate(config, phi, gamma_dot, seed, output, threads, sets):
-    """Check CONFIG without running it, and print what follows from it.
+def validate(config, phi, gamma_dot, seed, sets):
+    """Check CONFIG without running it: print every key's resolved value and what follows.
 
     \b
     Example:
       sheargear validate configs/rods_alpha4.yaml --set N=2048
     """
-    cfg = load(config, common_overrides(phi, gamma_dot, seed, output, threads, sets))
-    d = cfg.derived()
+    from sheargear.run.reference import resolved_rows
+    cfg, raw = load(config, common_overrides(sets, phi=phi, gamma_dot=gamma_dot, seed=seed),
+                    with_raw=True)
     click.echo(f"{config}: valid")
+    click.echo("config (resolved; unit; given or default):")
+    rows = resolved_rows(cfg.to_dict(), raw)
+    widths = [max(len(row[i]) for row in rows) for i in range(3)]
+    for row in rows:
+        click.echo("  " + "  ".join(f"{c:<{w}}" for c, w in zip(row, widths)) + "  " + row[3])
+    click.echo("derived:")
+    d = cfg.derived()
     width = max(len(k) for k in d)
     for k, v in d.items():
         click.echo(f"  {k:<{width}}  {v:.6g}" if isinstance(v, float) else f"  {k:<{width}}  {v}")
