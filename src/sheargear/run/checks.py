@@ -157,7 +157,7 @@ def check_mixture(key: Key, raw, ctx) -> tuple:
         if "fraction" in entry:
             f = check_value(fraction, entry["fraction"], ctx, f"{where}.fraction")
         elif len(raw) == 1:
-            f = 1.0
+            f = fraction.default.value(ctx)
         else:
             raise _required(fraction, ctx, f"{where}.fraction")
         species.append(Species(D, f))

@@ -249,7 +249,7 @@ def _default_dt(c):
 # ----------------------------------------------------------------------------------------------
 
 KEYS = (
-    Key("shape", "shape", "the particle shape: a name and its parameters",
+    Key("shape", "shape", "the particle shape, by name and parameters",
         form="a mapping such as {name: cross, alpha: 4.0, beta: 0.5}"),
     Key("mixture", "mixture", "the species: width D and number fraction of each",
         form="a non-empty list of {D: ..., fraction: ...} mappings",
@@ -313,8 +313,9 @@ KEYS = (
 # the keys of each mixture entry, mixture[i].D and mixture[i].fraction
 MIXTURE_KEYS = (
     Key("D", "number", "the width of this species", unit="D", range=POSITIVE),
-    Key("fraction", "number", "the number fraction of this species; may be left out when "
-        "there is one species", range=Range(0, 1, lo_open=True)),
+    Key("fraction", "number", "the number fraction of this species",
+        range=Range(0, 1, lo_open=True),
+        default=Derived("1.0 for a single species, else required", lambda c: 1.0)),
 )
 
 TOP_KEYS = tuple(k.name for k in KEYS if "." not in k.name)
