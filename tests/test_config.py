@@ -1,6 +1,6 @@
 """config: round trips, defaults, overrides, one test per rejected input, derived values, dt bound.
 
-Expected values come from: the config reference itself (defaults), Eq. (15) for L, the
+Expected values come from: the config reference, docs/config.md (defaults), Eq. (15) for L, the
 shapes module's Eqs. (21)-(22) for the isolated values, system.System and
 simulation.min_box_length for the box rule (independent of config's own arithmetic), and a
 brute-force eigenvalue computation for the dt bound's inequality.

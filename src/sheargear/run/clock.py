@@ -3,11 +3,11 @@
 The clock is the strain gamma = gamma_dot t when shearing, the time t [t0] when relaxing
 (gamma_dot = 0), and it counts whole ticks. For euler and heun a tick is a step, gamma_dot dt
 of strain (dt of time); for the adaptive scheme it is 10^-p of the clock, the largest such
-decimal quantum that is at most a 4096th (layout.TICKS) of the largest step: any interval
-written with at most p decimals is a whole number of ticks, so samples and snapshots land
-exactly on the strains asked for. Every conversion uses the decimal values of the keys (exact
-rational arithmetic: 100 / (1e-4 x 0.02) is 5e7, not 49999999.99999999). The run has at most
-2^63 - 1 ticks (STEP_LIMIT: the clock is an int64).
+decimal quantum that is at most the largest step / TICKS (layout.TICKS): any interval written
+with at most p decimals is a whole number of ticks, so samples and snapshots land exactly on
+the strains asked for. Every conversion uses the decimal values of the keys (exact rational
+arithmetic: 100 / (1e-4 x 0.02) is 5e7, not 49999999.99999999). The run has at most 2^63 - 1
+ticks (STEP_LIMIT: the clock is an int64).
 """
 
 from __future__ import annotations

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 
+from sheargear.kernels.layout import TICKS
 from sheargear.model import shapes
 
 from . import clock
@@ -121,7 +122,8 @@ def reference_markdown() -> str:
         for rule in key.rules:
             doc = " ".join(rule.__doc__.split("\n\n")[0].split())
             out.append(f"- `{rule.__name__}` (after `{key.name}`): {doc}")
-    out += ["", "## The clock", "", " ".join(clock.__doc__.split("\n\n", 1)[1].split()), "",
+    out += ["", "## The clock", "", " ".join(clock.__doc__.split("\n\n", 1)[1].split())
+            + f" Here TICKS = {TICKS}.", "",
             REFERENCE_ERRORS]
     return "\n".join(out)
 
