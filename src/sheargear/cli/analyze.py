@@ -41,7 +41,7 @@ def analyze(run_file, transient, bins, dr):
 @click.option("--k", "k", type=float, default=2.0, show_default=True,
               help="p/gamma_dot of two rates agree if within k combined standard errors.")
 def jamming(summaries, output, k):
-    """The paper's jamming estimate per shape from run summaries (Sec. 5.1).
+    """phi_J per shape from run summaries, as the paper estimates it (Section 5.1).
 
     phi_1: the largest phi at which p/gamma_dot agrees within errors for the two smallest rates;
     phi_2: where Z crosses Z_iso = 6 (interpolated); phi_J = (phi_1 + phi_2)/2.
