@@ -35,7 +35,8 @@ def hit():
 
 
 if point == "nospacecheck":
-    output.SPACE_MARGIN = -(1 << 62)
+    from sheargear.run import transaction as tx
+    tx.SPACE_MARGIN = -(1 << 62)
 elif point == "append":
     real_append = output._append
 

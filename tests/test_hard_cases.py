@@ -613,7 +613,8 @@ def test_a_commit_waits_for_a_foreign_reader_to_release_the_file(tmp_path):
 
 def test_a_commit_gives_up_on_a_file_locked_for_good(tmp_path, monkeypatch):
     path, pos = _committed_file(tmp_path)
-    monkeypatch.setattr(output, "LOCK_WAIT", 0.3)
+    from sheargear.run import transaction
+    monkeypatch.setattr(transaction, "LOCK_WAIT", 0.3)
     proc = _reader(path, "plain", 30)
     with pytest.raises(BlockingIOError, match="locked by another program"):
         output.commit(path, [], [], pos + 1.0, NO_TURNS, _state(pos + 1.0, 9), 0)

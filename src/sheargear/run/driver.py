@@ -11,7 +11,7 @@ then is a plain loop. In this order, until the planned number of steps is done:
      SIGTERM, commit the buffered rows and the state to the file (output.commit);
   5. at the end, commit, summarise the steady state, write the CSV, then mark the file
      complete (so that a complete file always has its CSV).
-The whole run holds the output's lock (output.lock): one writer per file. A transaction that
+The whole run holds the output's lock (transaction.lock): one writer per file. A transaction that
 cannot be written (disk full, the file moved or deleted) stops the run with RunError, the file
 keeping its last checkpoint.
 The run's clock is the integer tick counter (config.RunConfig.per_step); the strain (time for
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import output
+from . import output, transaction
 from .config import ConfigError
 from sheargear.model.initial import PlacementError
 from sheargear.model.preparation import prepare_state
@@ -99,16 +99,16 @@ def _check_dir(path):
 
 
 def _take_lock(path):
-    """The output's lock (output.lock), or ConfigError naming the process that holds it."""
+    """The output's lock (transaction.lock), or ConfigError naming the process that holds it."""
     from sheargear.run.lock import Busy, describe
     try:
-        held = output.lock(path).acquire()
+        held = transaction.lock(path).acquire()
     except Busy as e:
         raise ConfigError("output", path, f"is being written by another sheargear process "
                           f"({describe(e.owner)}); wait for it to end or stop it (two writers "
                           "would mix their samples)") from None
     except OSError as e:
-        raise ConfigError("output", path, f"its lock file {output.lock_path(path)} cannot be "
+        raise ConfigError("output", path, f"its lock file {transaction.lock_path(path)} cannot be "
                           f"created ({e.strerror}); remove what is there") from None
     return held
 
@@ -283,7 +283,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     """Run the config's strain ramp to its output file; see the module docstring for the order.
 
     Raises ConfigError for anything wrong with the input or the output path (nothing written;
-    also when another process writes the output: its lock, output.lock, is held for the whole
+    also when another process writes the output: its lock, transaction.lock, is held for the whole
     run), RunError when the integration goes unstable or the file cannot be written (disk
     full, moved or deleted: it keeps its last checkpoint).
     initial_pos: (N, 3) [D, D, rad] state inside the box that a new run starts from at step 0
@@ -356,7 +356,7 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held):
               tick=config.tick if config.integrator == "adaptive" else None)
     # read and checked before the file is touched
     ck = _checkpoint_to_resume(config, system, path) if mode == "resume" else None
-    ident = output.identity(path) if mode == "resume" else None
+    ident = transaction.identity(path) if mode == "resume" else None
     # kernels compile (or load from the cache) here, before anything is written: Ctrl-C during
     # a first run's minute of compilation stops at once, the file not yet created or changed
     note = threading.Timer(COMPILE_NOTE_S, log, (
@@ -408,7 +408,7 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held):
             finally:
                 if os.path.exists(tmp):
                     os.remove(tmp)
-            ident = output.identity(path)
+            ident = transaction.identity(path)
         else:
             try:
                 if output.begin_resume(path, ident, log):
