@@ -67,6 +67,8 @@ UNITS = {
 UNIT_SYSTEM = "lengths in D (small particle width), energies in k_e, times in t0 = D^2 k_d/k_e"
 CHUNK = 1024
 N_META = 8  # checkpoint meta entries (module docstring)
+# the status attribute of a run file that no longer runs (it is "running" while one does)
+COMPLETE, INTERRUPTED, FAILED = "complete", "interrupted", "failed"
 
 
 class CorruptCheckpoint(ValueError):
