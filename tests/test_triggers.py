@@ -2,9 +2,11 @@
 
 import math
 
+import numpy as np
 import pytest
 
-from sheargear.run import triggers
+from sheargear.run import driver, output, triggers
+from sheargear.run.config import load_config
 from sheargear.run.triggers import Never, Periodic, WallClock, every
 
 
@@ -68,3 +70,40 @@ def test_wall_clock_of_infinite_seconds_never_fires(monkeypatch):
     t = WallClock(math.inf)
     now[0] = 1e300
     assert not t()
+
+
+class _JitteryClock:
+    """A wall clock whose every reading jumps by 0.001-1 s: wall-time checkpoints then fall
+    at random ticks, every few chunks."""
+
+    def __init__(self, seed):
+        self.t = 0.0
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self):
+        self.t += 10.0 ** self.rng.uniform(-3, 0)
+        return self.t
+
+
+def test_clock_checkpoints_fall_on_the_multiples_of_their_period(warm, tmp_path, monkeypatch):
+    """checkpoint.strain 0.05 of a 0.2 strain ramp of 1000 steps: the clock checkpoints at
+    steps 250, 500 and 750 (and the first and last commits at 0 and 1000), whatever the
+    wall-time checkpoints that fall between them."""
+    cfg = load_config({"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16,
+                       "phi": 0.5, "gamma_dot": 0.01, "dt": 0.02, "integrator": "heun",
+                       "strain": 0.2, "transient": 0.05, "sample_interval": 0.002,
+                       "checkpoint": {"strain": 0.05, "minutes": 0.05},
+                       "output": str(tmp_path / "run.h5")})
+    assert cfg.n_steps == 1000 and cfg.checkpoint_steps == 250
+    steps = []
+    real_commit = output.commit
+
+    def commit(path, samples, snapshots, pos, turns, state, *args, **kw):
+        steps.append(state.shown_step)
+        real_commit(path, samples, snapshots, pos, turns, state, *args, **kw)
+    monkeypatch.setattr(output, "commit", commit)
+    monkeypatch.setattr(triggers.time, "monotonic", _JitteryClock(2))
+    driver.run(cfg, quiet=True)
+    assert steps[0] == 0 and steps[-1] == 1000 and steps == sorted(steps)
+    assert {250, 500, 750} <= set(steps)
+    assert len(steps) > 5   # wall-time checkpoints came too
