@@ -302,11 +302,11 @@ KEYS = (
         default=None, null="auto", null_alias="auto"),
     Key("checkpoint", "section", "when the run writes its checkpoint (either trigger)",
         form="a mapping {strain: ..., minutes: ...}", default={}, null="the defaults"),
-    Key("checkpoint.strain", "number", "the span between checkpoints", unit="clock",
+    Key("checkpoint.strain", "number", "checkpoints at every multiple of this clock span", unit="clock",
         range=POSITIVE, inf="never",
         default=Derived("1.0 when shearing, total / 10 when relaxing (at least one step)",
                         lambda c: 1.0 if c.shearing else max(c.per_step, c.total / 10))),
-    Key("checkpoint.minutes", "number", "the wall time between checkpoints",
+    Key("checkpoint.minutes", "number", "a checkpoint when this much wall time has passed since the last one",
         unit="wall minutes", range=POSITIVE, inf="never", default=DEFAULT_CHECKPOINT_MINUTES),
 )
 
