@@ -8,14 +8,13 @@ directory, so the user's cache is neither used nor touched:
   - warm: the same cache again; start-up is loading the kernels;
   - speed: Heun particle-steps/s (N = 512 beta = 0.5 crosses, phi = 0.75, sheared) of the code
     compiled in that process (cold) and of the code loaded from the cache (warm), alternated;
-    numba issue #8085 reports cached parallel=True code 1.3-1.9x slower than fresh;
+    numba's report #8085 finds cached parallel=True code 1.3-1.9x slower than fresh;
   - the CLI: `sheargear run` on a tiny config, wall time of the whole command, warm cache.
 Writes benchmarks/results/compile_cache.json and .md.
 
     python benchmarks/compile_cache.py [--pairs 2] [--steps 1000]
 """
 
-import argparse
 import json
 import os
 import shutil
@@ -24,16 +23,14 @@ import sys
 import tempfile
 import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+from common import HERE, machine, machine_line, parser, table, write_result
 
 CHILD = r"""
 import json, sys, time
 t0 = time.perf_counter()
-import numpy as np, numba
 from sheargear.model import shapes
 from sheargear.model.simulation import Simulation
 from sheargear.model.system import Species, System
-from sheargear.kernels import layout
 t_import = time.perf_counter() - t0
 steps, reps, kernel = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 t1 = time.perf_counter()
@@ -45,19 +42,12 @@ for integrator in ("heun", "adaptive"):  # the paper's scheme and the default
 t_first = time.perf_counter() - t1
 out = {"import_s": t_import, "first_run_s": t_first, "startup_s": time.perf_counter() - t0}
 if steps:
-    system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=512, phi=0.75)
-    prep = Simulation(system, gamma_dot=1e-2, seed=1)
-    prep.run(2000)
-    sim = Simulation(system, gamma_dot=1e-4, pos=prep.pos, step=0)
-    sim.run(50)
-    best = {1: 0.0, 2: 0.0}
-    for _ in range(reps):
-        for t in (1, 2):
-            numba.set_num_threads(t)
-            w = time.perf_counter()
-            sim.run(steps)
-            best[t] = max(best[t], steps * 512 / (time.perf_counter() - w))
-    out["rate_1"], out["rate_2"] = best[1], best[2]
+    sys.path.insert(0, sys.argv[4])  # benchmarks/, after the timed start-up
+    from common import best_times, sheared
+    sim = sheared(System(shapes.cross(4.0, beta=0.5), (Species(),), N=512, phi=0.75),
+                  prep_steps=2000)
+    best = best_times({"run": lambda: sim.run(steps)}, reps, warm=False)
+    out["rate_1"], out["rate_2"] = (steps * 512 / best["run", t] for t in (1, 2))
 print(json.dumps(out))
 """
 
@@ -77,8 +67,8 @@ output: tiny.h5
 def child(cache, steps, reps, kernel="auto"):
     env = dict(os.environ, NUMBA_CACHE_DIR=cache)
     t = time.perf_counter()
-    res = subprocess.run([sys.executable, "-c", CHILD, str(steps), str(reps), kernel], env=env,
-                         capture_output=True, text=True, check=True)
+    res = subprocess.run([sys.executable, "-c", CHILD, str(steps), str(reps), kernel, HERE],
+                         env=env, capture_output=True, text=True, check=True)
     out = json.loads(res.stdout.strip().splitlines()[-1])
     out["wall_s"] = time.perf_counter() - t
     return out
@@ -101,11 +91,10 @@ def cli(cache, work):
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = parser(__doc__)
     ap.add_argument("--pairs", type=int, default=2, help="cold/warm pairs for the speed test")
-    ap.add_argument("--steps", type=int, default=1000)
-    ap.add_argument("--reps", type=int, default=4)
-    ap.add_argument("--out", default=os.path.join(HERE, "results"))
+    ap.add_argument("--steps", type=int, default=1000, help="timed steps per repetition")
+    ap.add_argument("--reps", type=int, default=4, help="interleaved repetitions, best kept")
     args = ap.parse_args()
     rows = []
     tmp = tempfile.mkdtemp(prefix="sheargear-cache-bench-")
@@ -137,8 +126,7 @@ def main():
             cli_walls.append(w)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    best = {k: max(r[c][k] for r in rows) for c, k in
-            [("cold", "rate_1"), ("cold", "rate_2")]}
+    best = {k: max(r["cold"][k] for r in rows) for k in ("rate_1", "rate_2")}
     bestw = {k: max(r["warm"][k] for r in rows) for k in ("rate_1", "rate_2")}
     summary = {
         "cold_compile_s": min(r["cold"]["first_run_s"] for r in rows),
@@ -152,36 +140,37 @@ def main():
         "cli_warm_s": min(cli_walls) if cli_walls else None,
         "cli_error": err if not cli_walls else None,
     }
-    sys.path.insert(0, HERE)
-    from throughput import machine
-    result = {"machine": machine(), "steps": args.steps, "reps": args.reps, "runs": rows,
-              "large": large, "summary": summary}
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "compile_cache.json"), "w") as f:
-        json.dump(result, f, indent=1)
-    s, m = summary, result["machine"]
+    result = {"machine": machine(), "pairs": args.pairs, "steps": args.steps, "reps": args.reps,
+              "runs": rows, "large": large, "summary": summary}
+    text = markdown(result)
+    write_result("compile_cache", result, text, args.out)
+    print(text, end="")
+
+
+def markdown(res):
+    s = res["summary"]
+    pairs = res.get("pairs", len(res["runs"]))
     cli_line = (f"{s['cli_warm_s']:.2f} s (target <= 3 s)" if s["cli_warm_s"] is not None
                 else f"failed: {s['cli_error']}")
     lines = ["# Compile time and the numba cache", "",
-             f"Machine: {m['cpu']}, {m['cores']} cores, numba {m['numba']}. Fresh subprocesses, "
-             f"NUMBA_CACHE_DIR a temporary directory; {args.pairs} cold/warm pairs, best values.",
-             "",
-             "| quantity | value |", "|---|---|",
-             "| cold compile (first tiny runs, Heun and adaptive: every kernel a run uses) | "
-             f"{s['cold_compile_s']:.1f} s (target <= 60 s) |",
-             "| the same with the large-system kernel (N >= 4096; one run) | "
-             f"{s['cold_compile_large_s']:.1f} s |",
-             f"| warm start-up (import + tiny run + measure) | {s['warm_startup_s']:.2f} s |",
-             f"| warm `sheargear run` on a 32-particle config (whole command) | {cli_line} |",
-             f"| fresh code, particle-steps/s, 1 / 2 threads | {s['fresh_rate_1']:.3g} / "
-             f"{s['fresh_rate_2']:.3g} |",
-             f"| cached code, particle-steps/s, 1 / 2 threads | {s['cached_rate_1']:.3g} / "
-             f"{s['cached_rate_2']:.3g} |",
-             f"| cached / fresh, 1 / 2 threads | {s['cached_over_fresh_1']:.2f} / "
-             f"{s['cached_over_fresh_2']:.2f} |"]
-    with open(os.path.join(args.out, "compile_cache.md"), "w") as f:
-        f.write("\n".join(lines) + "\n")
-    print("\n".join(lines))
+             machine_line(res["machine"]) + " Fresh subprocesses, NUMBA_CACHE_DIR a temporary "
+             f"directory; {pairs} cold/warm pairs, best values.", "",
+             f"Regenerate: `python benchmarks/compile_cache.py --pairs {pairs} --steps "
+             f"{res['steps']} --reps {res['reps']}`.", ""]
+    lines += table(["quantity", "value"], [
+        ["cold compile (first tiny runs, Heun and adaptive: every kernel a run uses)",
+         f"{s['cold_compile_s']:.1f} s (target <= 60 s)"],
+        ["the same with the large-system kernel (N >= 4096; one run)",
+         f"{s['cold_compile_large_s']:.1f} s"],
+        ["warm start-up (import + tiny run + measure)", f"{s['warm_startup_s']:.2f} s"],
+        ["warm `sheargear run` on a 32-particle config (whole command)", cli_line],
+        ["fresh code, particle-steps/s, 1 / 2 threads",
+         f"{s['fresh_rate_1']:.3g} / {s['fresh_rate_2']:.3g}"],
+        ["cached code, particle-steps/s, 1 / 2 threads",
+         f"{s['cached_rate_1']:.3g} / {s['cached_rate_2']:.3g}"],
+        ["cached / fresh, 1 / 2 threads",
+         f"{s['cached_over_fresh_1']:.2f} / {s['cached_over_fresh_2']:.2f}"]])
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -7,23 +7,20 @@ places or stalls), the compression from the non-overlapping placement at PHI0 th
 prepare_state falls back on (and that phi0 = PHI0 asks for), and the largest and mean overlap
 1 - r/D_ij of each state.
 
-    python benchmarks/prepare_states.py [--seed 1] [--out benchmarks/results/prepare_states]
+Writes benchmarks/results/prepare_states.json and .md.
+
+    python benchmarks/prepare_states.py [--seed 1]
 """
 
-import argparse
-import json
-import os
-import platform
 import time
 
 import numba
+from common import BIDISPERSE, MONO, machine, machine_line, parser, table, write_result
 
 from sheargear.model import initial, preparation, shapes
 from sheargear.model.simulation import Simulation
-from sheargear.model.system import Species, System
+from sheargear.model.system import System
 
-MONO = (Species(),)
-BIDISPERSE = (Species(1.0, 0.5), Species(1.4, 0.5))
 SCENES = [("cross beta = 0.25", shapes.cross(4.0, beta=0.25), MONO, 512, 0.85),
           ("cross beta = 0.5", shapes.cross(4.0, beta=0.5), MONO, 512, 0.85),
           ("cross beta = 1", shapes.cross(4.0, beta=1.0), MONO, 512, 0.85),
@@ -39,10 +36,8 @@ def overlaps(system, pos):
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = parser(__doc__)
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
-                                                  "prepare_states"))
     args = ap.parse_args()
     numba.set_num_threads(1)
     # compile (or load) every kernel the preparation uses, thinned relaxations included
@@ -74,23 +69,28 @@ def main():
                 round(v, 3) for v in overlaps(system, pos))
         rows.append(row)
         print(row, flush=True)
-    machine = (f"{platform.processor() or platform.machine()}, 1 thread of "
-               f"{numba.config.NUMBA_NUM_THREADS}, numba {numba.__version__}, load average "
-               f"{os.getloadavg()[0]:.1f}")
-    with open(args.out + ".json", "w") as fh:
-        json.dump(dict(machine=machine, seed=args.seed, rows=rows), fh, indent=1)
-    with open(args.out + ".md", "w") as fh:
-        fh.write(f"# prepare_state, seed {args.seed} ({machine})\n\n"
-                 "| scene | N | phi | random placement | s | compression from PHI0 s | "
-                 "box steps (rejected) | final width | prepare_state s | largest / mean "
-                 "overlap, compressed | random |\n|---|---|---|---|---|---|---|---|---|---|---|\n")
-        for r in rows:
-            rnd = (f"{r['random_overlap_max']} / {r['random_overlap_mean']}"
-                   if "random_overlap_max" in r else "-")
-            fh.write(f"| {r['scene']} | {r['N']} | {r['phi']} | {r['random']} | "
-                     f"{r['random_s']} | {r['compress_s']} | {r['steps']} ({r['rejected']}) | "
-                     f"{r['width']:g} | {r['prepare_state_s']} | "
-                     f"{r['compressed_overlap_max']} / {r['compressed_overlap_mean']} | {rnd} |\n")
+    result = {"machine": machine(), "threads": 1, "seed": args.seed, "rows": rows}
+    write_result("prepare_states", result, markdown(result), args.out)
+
+
+def markdown(res):
+    lines = [f"# Preparing initial states (preparation.prepare_state, seed {res['seed']}, "
+             "1 thread)", "", machine_line(res["machine"]) + " Random placement at phi (the "
+             "first rule of prepare_state), and the compression from a non-overlapping "
+             f"placement at phi0 = {preparation.PHI0} that it falls back on where placement "
+             "stalls; seconds, compile excluded, and the overlaps 1 - r/D_ij the states leave.",
+             "", f"Regenerate: `python benchmarks/prepare_states.py --seed {res['seed']}`.", ""]
+    rows = []
+    for r in res["rows"]:
+        rnd = (f"{r['random_overlap_max']} / {r['random_overlap_mean']}"
+               if "random_overlap_max" in r else "-")
+        rows.append([r["scene"], r["N"], r["phi"], r["random"], r["random_s"], r["compress_s"],
+                     f"{r['steps']} ({r['rejected']})", f"{r['width']:g}", r["prepare_state_s"],
+                     f"{r['compressed_overlap_max']} / {r['compressed_overlap_mean']}", rnd])
+    lines += table(["scene", "N", "phi", "random placement", "s", "compression from phi0, s",
+                    "box steps (rejected)", "final width", "prepare_state, s",
+                    "largest / mean overlap, compressed", "random"], rows)
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """What 2 threads give a 512-particle Heun step on this machine, against what they can give.
 
-Issue 6 asks for 2 threads >= 1.7x 1 thread at N = 512. A step there is ~75 us on 2 threads,
+The target is 2 threads >= 1.7x 1 thread at N = 512. A step there is ~75 us on 2 threads,
 four parallel regions (two force evaluations, predictor, corrector), so each region is a
 fork-join of 8-25 us. In one process, for --seconds, windows of each kind are alternated
 (1 thread, then 2) and the 2/1 ratio is taken window by window, so slow spells of a shared
@@ -21,21 +21,17 @@ benchmarks/results/two_threads.json and two_threads.md.
     python benchmarks/two_threads.py [--seconds 300]
 """
 
-import argparse
-import json
-import os
 import time
 
+import common
 import numba
 import numpy as np
+from common import Steal, machine, machine_line, parser, sheared, table, write_result
 from numba import njit, prange
 
-from sheargear.kernels import contacts, dynamics
-
+from sheargear.kernels import contacts, dynamics, layout
 from sheargear.model import shapes
 from sheargear.model.system import Species, System
-from sheargear.kernels import layout
-from throughput import HERE, Steal, machine, sheared
 
 TARGET = 1.7
 
@@ -75,10 +71,8 @@ def _stage(which, reps, pos, world, pos_c, world_c, body, pdata, n_arms, lists, 
 
 
 def timed(f, threads):
-    numba.set_num_threads(threads)
-    t0 = time.perf_counter()
-    f()
-    return time.perf_counter() - t0
+    """Seconds of one call of f on threads numba threads."""
+    return common.timed(f, threads)[0]
 
 
 def summary(t1, t2, unit_1):
@@ -92,14 +86,13 @@ def summary(t1, t2, unit_1):
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = parser(__doc__)
     ap.add_argument("--seconds", type=float, default=300.0,
                     help="time spent alternating windows (stages get a quarter more)")
-    ap.add_argument("--out", default=os.path.join(HERE, "results"))
     args = ap.parse_args()
 
     system = System(shapes.cross(4.0, beta=0.5), (Species(1.0, 1.0),), N=512, phi=0.75)
-    sim = sheared(system, 5000)
+    sim = sheared(system, prep_steps=5000)
     steps = 500
     run = lambda: sim.run(steps)  # noqa: E731
     timed(run, 2), timed(run, 1)
@@ -157,11 +150,7 @@ def main():
         print(f"{k:10s} 2/1 median {r['median']:.2f} (q25 {r['q25']:.2f}, q75 {r['q75']:.2f}), "
               f"best/best {r['best_over_best']:.2f}, windows at >= {TARGET}: "
               f"{100 * r['share_at_target']:.0f} %", flush=True)
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "two_threads.json"), "w") as f:
-        json.dump(res, f, indent=1)
-    with open(os.path.join(args.out, "two_threads.md"), "w") as f:
-        f.write(markdown(res))
+    write_result("two_threads", res, markdown(res), args.out)
 
 
 LABELS = {"step": "Heun step (500 steps per window)",
@@ -173,22 +162,21 @@ LABELS = {"step": "Heun step (500 steps per window)",
 
 
 def markdown(res):
-    m = res["machine"]
     lines = ["# Two threads at N = 512 (beta = 0.5 crosses, phi = 0.75, sheared)", "",
-             f"Machine: {m['cpu']}, {m['cores']} cores, numba {m['numba']} "
-             f"({m['threading_layer']}), Python {m['python']}. One process, {res['seconds']:.0f} s "
-             "of alternated 1- and 2-thread windows; ratios taken window by window. CPU stolen "
-             f"by the hypervisor meanwhile: {res['steal_percent']:.1f} %. A fork-join region "
-             f"of the step lasts about {res['fork_join_region_us_1']:.0f} us on 1 thread.", "",
-             "| work | 1 thread, median | 2/1 median | q25 | q75 | best / best | windows "
-             f"at >= {res['target']} |", "|---|---|---|---|---|---|---|"]
-    for k, r in res["rows"].items():
-        unit = "ms" if k == "ceiling" else "us"
-        lines.append(f"| {LABELS[k]} | {r['one_thread_median']:.1f} {unit} | {r['median']:.2f} | "
-                     f"{r['q25']:.2f} | {r['q75']:.2f} | {r['best_over_best']:.2f} | "
-                     f"{100 * r['share_at_target']:.0f} % ({r['windows']}) |")
-    lines += ["", "Step and fork-join: us per step / per region; stages: us per call.", ""]
-    return "\n".join(lines)
+             machine_line(res["machine"]) + f" One process, {res['seconds']:.0f} s of alternated "
+             "1- and 2-thread windows; ratios taken window by window. CPU stolen by the "
+             f"hypervisor meanwhile: {res['steal_percent']:.1f} %. A fork-join region of the "
+             f"step lasts about {res['fork_join_region_us_1']:.0f} us on 1 thread. Step and "
+             "fork-join: us per step / per region; stages: us per call.", "",
+             f"Regenerate: `python benchmarks/two_threads.py --seconds {res['seconds']:.0f}`.",
+             ""]
+    rows = [[LABELS[k], f"{r['one_thread_median']:.1f} {'ms' if k == 'ceiling' else 'us'}",
+             f"{r['median']:.2f}", f"{r['q25']:.2f}", f"{r['q75']:.2f}",
+             f"{r['best_over_best']:.2f}", f"{100 * r['share_at_target']:.0f} % ({r['windows']})"]
+            for k, r in res["rows"].items()]
+    lines += table(["work", "1 thread, median", "2/1 median", "q25", "q75", "best / best",
+                    f"windows at >= {res['target']}"], rows)
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -1,8 +1,11 @@
 """Work-precision study: trajectory and steady-state errors against force evaluations and wall
 time, for Euler, Heun at fixed dt and the adaptive embedded Heun-Euler scheme.
 
-    python benchmarks/speed_vs_error.py              # the study in README "Performance"
-    python benchmarks/speed_vs_error.py --quick      # minutes: fewer settings, shorter ramps
+    python benchmarks/studies/speed_vs_error.py           # every setting, strain-6 ramps
+    python benchmarks/studies/speed_vs_error.py --quick   # fewer settings, shorter ramps
+    python benchmarks/studies/speed_vs_error.py --quick --strain 2 --gamma-dot 1e-4 1e-5
+                                    # the stored results (about 10 min per scene at 1e-4,
+                                    # 50 at 1e-5); --reuse adds settings to stored scenes
 
 Two error measures, both from the same sheared dense starting state of each scene:
 1. trajectory: positions and angles after a fixed strain, against Heun dt = 0.001 (max and rms
@@ -14,41 +17,29 @@ Writes benchmarks/results/speed_vs_error.json and .md, and speed_vs_error.png wh
 is there. Force evaluations are counted by the engine (Simulation.force_evaluations).
 """
 
-import argparse
 import json
 import os
-import platform
+import sys
 import time
 
 import numpy as np
 
-from sheargear.model import shapes
-from sheargear.analysis.observables import sample
-from sheargear.model.limits import stability_bound
-from sheargear.model.simulation import Simulation, Unstable
-from sheargear.analysis.statistics import block_average, jackknife_blocks
-from sheargear.model.system import Species, System
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # common
+from common import at_rate, machine, machine_line, parser, prepared, sci, table  # noqa: E402
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-RESULTS = os.path.join(HERE, "results")
+from sheargear.analysis.observables import sample  # noqa: E402
+from sheargear.analysis.statistics import block_average, jackknife_blocks  # noqa: E402
+from sheargear.kernels import layout  # noqa: E402
+from sheargear.model import shapes  # noqa: E402
+from sheargear.model.limits import stability_bound  # noqa: E402
+from sheargear.model.simulation import Simulation, Unstable  # noqa: E402
+from sheargear.model.system import Species, System  # noqa: E402
 
 SCENES = {
     "cross0.5_phi0.65": (lambda: shapes.cross(4.0, beta=0.5), (Species(),), 0.65),
     "cross0.5_phi0.78": (lambda: shapes.cross(4.0, beta=0.5), (Species(),), 0.78),
     "rods4_phi0.85": (lambda: shapes.rod(4.0), (Species(1.0, 0.5), Species(1.4, 0.5)), 0.85),
 }
-
-
-def machine():
-    model = platform.machine()
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} cores"
 
 
 def settings(quick):
@@ -90,10 +81,8 @@ def resolve(setups, system):
 def prepared_state(scene, N, gamma_dot, seed=1):
     make, mixture, phi = SCENES[scene]
     system = System(make(), mixture, N=N, phi=phi)
-    sim = Simulation(system, gamma_dot=1e-2, seed=seed)
-    sim.run(int(round(1.0 / (1e-2 * 0.02))))  # strain 1 at a fast rate
-    sim = Simulation(system, gamma_dot=gamma_dot, pos=sim.pos)
-    sim.run(int(round(0.2 / (gamma_dot * 0.02))))  # strain 0.2 at the study's rate
+    pos = prepared(system, seed=seed)  # strain 1 at a fast rate
+    sim = at_rate(system, pos, gamma_dot, int(round(0.2 / (gamma_dot * 0.02))))  # 0.2 at the rate
     return system, sim.pos.copy()
 
 
@@ -161,8 +150,8 @@ def steady_observables(system, pos, gamma_dot, strain, every, s, fourfold):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true")
+    ap = parser(__doc__)
+    ap.add_argument("--quick", action="store_true", help="fewer settings, shorter ramps")
     ap.add_argument("--N", type=int, default=256)
     ap.add_argument("--gamma-dot", type=float, nargs="+", default=[1e-4])
     ap.add_argument("--strain", type=float, default=None, help="steady-state ramp per setting")
@@ -175,20 +164,20 @@ def main():
                          "starting state)")
     args = ap.parse_args()
     if args.plot_only:
-        with open(os.path.join(RESULTS, "speed_vs_error.json")) as fh:
+        with open(os.path.join(args.out, "speed_vs_error.json")) as fh:
             report = json.load(fh)
         for sc in report["scenes"].values():
             for r in sc["trajectory"] + sc["steady"]:
                 r["setting"] = label(r)
-        write_markdown(report)
-        plot(report)
+        write_markdown(report, args.out)
+        plot(report, args.out)
         return
     strain = args.strain or (1.0 if args.quick else 6.0)
     report = dict(machine=machine(), N=args.N, strain=strain, scenes={})
     stored = {}
     if args.reuse:
         try:
-            with open(os.path.join(RESULTS, "speed_vs_error.json")) as fh:
+            with open(os.path.join(args.out, "speed_vs_error.json")) as fh:
                 old = json.load(fh)
             if old.get("N") == args.N and old.get("strain") == strain:
                 stored = old["scenes"]
@@ -230,14 +219,15 @@ def main():
             print(f"{key}: fastest setting within error bars of Heun dt=0.02: "
                   f"{best['setting']} ({best['force_eval_ratio']:.1f}x fewer force evaluations)",
                   flush=True)
-            save(report)  # after every scene: a long study that is stopped keeps what it has
-    plot(report)
+            save(report, args.out)  # after every scene: a long study that is stopped keeps what it has
+    plot(report, args.out)
 
 
-def save(report):
-    """Write the report, keeping scenes of earlier invocations that this one did not rerun."""
-    os.makedirs(RESULTS, exist_ok=True)
-    path = os.path.join(RESULTS, "speed_vs_error.json")
+def save(report, out):
+    """Write the report to out, keeping scenes of earlier invocations that this one did not
+    rerun."""
+    os.makedirs(out, exist_ok=True)
+    path = os.path.join(out, "speed_vs_error.json")
     try:
         with open(path) as fh:
             old = json.load(fh)
@@ -248,35 +238,93 @@ def save(report):
                                if k not in report["scenes"]}, **report["scenes"]}
     with open(path, "w") as fh:
         json.dump(report, fh, indent=1)
-    write_markdown(report)
+    write_markdown(report, out)
 
 
-def write_markdown(report):
-    lines = [f"# Work-precision study\n\nMachine: {report['machine']}; N = {report['N']}; "
-             f"steady-state ramp: strain {report['strain']:g} per setting.\n"]
+def write_markdown(report, out):
+    with open(os.path.join(out, "speed_vs_error.md"), "w") as fh:
+        fh.write(markdown(report))
+
+
+def header(report):
+    return [machine_line(report["machine"]) + f" N = {report['N']}; steady-state ramp: strain "
+            f"{report['strain']:g} per setting, from one sheared state per scene (strain 1 at "
+            "gamma_dot = 1e-2, then 0.2 at the study's rate).", "",
+            f"Regenerate: `python benchmarks/studies/speed_vs_error.py --quick --strain "
+            f"{report['strain']:g} --gamma-dot "
+            + " ".join(sci(g) for g in sorted({gd for _, gd in scene_keys(report)},
+                                              reverse=True)) + "`.", ""]
+
+
+def markdown(report):
+    """Every table of the study: per scene, trajectory errors and steady-state observables."""
+    lines = ["# Work-precision study", ""] + header(report)
     for key, sc in report["scenes"].items():
-        lines.append(f"\n## {key}\n\n| setting | force evals | wall [s] | max dr [D] | "
-                     "rms dr [D] | max dtheta |\n|---|---|---|---|---|---|")
-        for r in sc["trajectory"]:
-            if r.get("unstable"):
-                lines.append(f"| {r['setting']} | unstable | | | | |")
-                continue
-            lines.append(f"| {r['setting']} | {r['force_evals']} | {r['wall']:.2f} | "
-                         f"{r['max_dr']:.2e} | {r['rms_dr']:.2e} | {r['max_dtheta']:.2e} |")
+        lines += [f"## {key}", ""]
+        lines += table(["setting", "force evals", "wall [s]", "max dr [D]", "rms dr [D]",
+                        "max dtheta"],
+                       [[r["setting"], "unstable", "", "", "", ""] if r.get("unstable") else
+                        [r["setting"], r["force_evals"], f"{r['wall']:.2f}", f"{r['max_dr']:.2e}",
+                         f"{r['rms_dr']:.2e}", f"{r['max_dtheta']:.2e}"]
+                        for r in sc["trajectory"]])
         names = list(next(r for r in sc["steady"] if "observables" in r)["observables"])
-        lines.append("\n| setting | force evals | x fewer than Heun 0.02 | " +
-                     " | ".join(names) + " | within errors |")
-        lines.append("|---" * (len(names) + 4) + "|")
+        rows = []
         for r in sc["steady"]:
             if r.get("unstable"):
-                lines.append(f"| {r['setting']} | unstable |" + " |" * (len(names) + 2))
+                rows.append([r["setting"], "unstable"] + [""] * (len(names) + 2))
                 continue
-            obs = " | ".join(f"{v:.4g} ± {e:.2g}" for v, e in r["observables"].values())
-            lines.append(f"| {r['setting']} | {r['force_evals']} | "
-                         f"{r['force_eval_ratio']:.1f} | {obs} | "
-                         f"{'yes' if r['agrees_with_reference'] else 'NO'} |")
-    with open(os.path.join(RESULTS, "speed_vs_error.md"), "w") as fh:
-        fh.write("\n".join(lines) + "\n")
+            rows.append([r["setting"], r["force_evals"], f"{r['force_eval_ratio']:.1f}"]
+                        + [f"{v:.4g} ± {e:.2g}" for v, e in r["observables"].values()]
+                        + ["yes" if r["agrees_with_reference"] else "NO"])
+        lines += [""] + table(["setting", "force evals", "x fewer than Heun 0.02"] + names
+                              + ["within errors"], rows) + [""]
+    return "\n".join(lines)
+
+
+def scene_keys(report):
+    """[(scene, gamma_dot)] of the stored scenes, in the order of their keys."""
+    return [(k.rsplit("_gd", 1)[0], float(k.rsplit("_gd", 1)[1])) for k in report["scenes"]]
+
+
+def family_label(r):
+    """A setting's label with an adaptive dt_max at the scene's bound written "bound"."""
+    if r["integrator"] != "adaptive":
+        return label(r)
+    dt = "0.5" if r["dt"] == 0.5 else "bound"
+    default = (r.get("norm", "max") == layout.DEFAULT_NORM and r["tol"] == layout.DEFAULT_TOL
+               and dt == "bound")
+    return (f"adaptive {r.get('norm', 'max')} tol={r['tol']:g} dt<={dt}"
+            + (" (default)" if default else ""))
+
+
+def summary(report):
+    """One table: force evaluations saved against Heun dt = 0.02 per setting and scene, and
+    whether every observable agreed; the settings that agreed everywhere."""
+    keys = sorted(report["scenes"], key=lambda k: (-float(k.rsplit("_gd", 1)[1]), k))
+    cells, agreed = {}, {}
+    for k in keys:
+        for r in report["scenes"][k]["steady"]:
+            name = family_label(r)
+            if name == "heun dt=0.02":
+                continue
+            ok = bool(r.get("agrees_with_reference"))
+            cells.setdefault(name, {})[k] = ("unstable" if r.get("unstable") else
+                                             f"{r['force_eval_ratio']:.1f}x "
+                                             + ("agrees" if ok else "**no**"))
+            agreed.setdefault(name, []).append(ok)
+    lines = ["# Work-precision: force evaluations saved against the paper's Heun dt = 0.02",
+             ""] + header(report) + [
+             "Agrees: every observable (p/gamma_dot, Z, -<theta_dot>/gamma_dot, S2) within two "
+             "combined block-averaging standard errors of Heun dt = 0.02. One strain ramp per "
+             "scene: near jamming its error bars are too small (the correlation strain is of "
+             "order 1), so a single disagreement is as likely noise as bias. Every table: "
+             "benchmarks/results/speed_vs_error.md; plot: speed_vs_error.png beside it.", ""]
+    lines += table(["setting"] + [f"{sc}, gamma_dot = {sci(gd)}" for sc, gd in
+                                  (scene_keys({"scenes": dict.fromkeys(keys)}))],
+                   [[name] + [row.get(k, "-") for k in keys] for name, row in cells.items()])
+    everywhere = [n for n, oks in agreed.items() if all(oks) and len(oks) == len(keys)]
+    lines += ["", "Agreed on every scene: " + (", ".join(everywhere) or "none") + "."]
+    return "\n".join(lines) + "\n"
 
 
 def deviation(r, ref):
@@ -285,7 +333,7 @@ def deviation(r, ref):
                for k, (v, e) in r["observables"].items())
 
 
-def plot(report):
+def plot(report, out):
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -330,7 +378,7 @@ def plot(report):
         axes[0, c].set_title(key)
         axes[0, c].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(RESULTS, "speed_vs_error.png"), dpi=60)
+    fig.savefig(os.path.join(out, "speed_vs_error.png"), dpi=60)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """The recommended default against the paper's scheme, with error bars from independent runs.
 
 The work-precision study (speed_vs_error.py) compares every setting on one ramp per scene,
-whose block-averaging error bars are too small near jamming (its README section says so).
+whose block-averaging error bars are too small near jamming.
 Here the two settings that matter, the paper's Heun dt = 0.02 and the default (adaptive, max
 norm, tol 0.03, dt up to the scene's stability bound: what a config without a scheme runs),
 run from `--seeds` independently prepared states of each scene (seed k: random placement,
@@ -15,21 +15,22 @@ Runs one (scene, seed) per worker process, 1 thread each.
 Writes benchmarks/results/default_vs_paper.json and .md.
 
     # 34 min on 2 cores
-    python benchmarks/default_vs_paper.py [--seeds 16] [--strain 2] [--gamma-dot 1e-4]
+    python benchmarks/studies/default_vs_paper.py [--seeds 16] [--strain 2] [--gamma-dot 1e-4]
 """
 
-import argparse
-import json
 import multiprocessing
 import os
 import sys
 import time
 
 import numpy as np
-from sheargear.kernels import layout
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
+sys.path.insert(0, HERE)  # speed_vs_error
+sys.path.insert(0, os.path.dirname(HERE))  # common
+from common import machine, machine_line, parser, sci, signed, table, write_result  # noqa: E402
+
+from sheargear.kernels import layout  # noqa: E402
 
 OBSERVABLES = ("p_over_gamma_dot", "Z", "rotation")  # and S2 or S4, by the shape
 
@@ -88,12 +89,8 @@ def summarise(results):
 
 
 def markdown(report):
-    lines = ["# The default scheme against the paper's, over independent runs", "",
-             f"Machine: {report['machine']}; N = {report['N']}; gamma_dot = "
-             f"{report['gamma_dot']:g}; strain {report['strain']:g} per run after the "
-             f"preparation; {report['seeds']} seeds per scene, 1 thread per run. Mean over "
-             "seeds +- its standard error (seed-to-seed spread); the paired difference "
-             "default - paper over seeds, in units of its standard error (z).", ""]
+    lines = ["# The default scheme against the paper's, over independent runs", ""]
+    lines += header(report)
     for scene, s in report["scenes"].items():
         lines += [f"## {scene}", "",
                   f"Default: {s['default_setting']}; {s['seeds']} seeds"
@@ -111,8 +108,46 @@ def markdown(report):
     return "\n".join(lines)
 
 
+def header(report):
+    return [machine_line(report["machine"]) + f" N = {report['N']}; gamma_dot = "
+            f"{sci(report['gamma_dot'])}; strain {report['strain']:g} per run after the "
+            f"preparation; {report['seeds']} seeds per scene, 1 thread per run. Mean over "
+            "seeds +- its standard error (seed-to-seed spread); the paired difference "
+            "default - paper over seeds, in units of its standard error (z).", "",
+            f"Regenerate: `python benchmarks/studies/default_vs_paper.py --seeds "
+            f"{report['seeds']} --strain {report['strain']:g} --gamma-dot "
+            f"{sci(report['gamma_dot'])} --N {report['N']} --scenes "
+            + " ".join(report["scenes"]) + "`.", ""]
+
+
+def summary(report):
+    """One table: per scene, the force evaluations saved and each observable's paired
+    difference default - paper in units of its standard error, and relative to the paper's."""
+    names = []
+    for s in report["scenes"].values():
+        names += [n for n in s["observables"] if n not in names]
+    rows = []
+    for scene, s in report["scenes"].items():
+        lo, hi = f"{s['force_eval_ratio_min']:.1f}", f"{s['force_eval_ratio_max']:.1f}"
+        saved = f"{lo}x" if lo == hi else f"{lo}-{hi}x"
+        cells = []
+        for n in names:
+            o = s["observables"].get(n)
+            cells.append("-" if o is None else
+                         f"{signed(o['z_paired'], 2)} sigma "
+                         f"({signed(100 * o['diff'] / o['paper'])} %)")
+        rows.append([scene, s["seeds"], saved] + cells)
+    z = [abs(o["z_paired"]) for s in report["scenes"].values() for o in s["observables"].values()]
+    lines = ["# The default scheme against the paper's Heun dt = 0.02, over independent runs",
+             ""] + header(report)
+    lines += table(["scene", "seeds", "force evaluations saved"] + names, rows)
+    lines += ["", f"{sum(v < 2 for v in z)} of {len(z)} differences lie within 2 sigma. Every "
+              "mean and error: benchmarks/results/default_vs_paper.md."]
+    return "\n".join(lines) + "\n"
+
+
 def main():
-    ap = argparse.ArgumentParser()
+    ap = parser(__doc__)
     ap.add_argument("--seeds", type=int, default=16)
     ap.add_argument("--strain", type=float, default=2.0)
     ap.add_argument("--gamma-dot", type=float, default=1e-4)
@@ -120,9 +155,8 @@ def main():
     ap.add_argument("--scenes", nargs="+",
                     default=["cross0.5_phi0.65", "cross0.5_phi0.78", "rods4_phi0.85"])
     ap.add_argument("--workers", type=int, default=os.cpu_count())
-    ap.add_argument("--out", default=os.path.join(HERE, "results"))
     args = ap.parse_args()
-    from speed_vs_error import SCENES, machine
+    from speed_vs_error import SCENES
     for sc in args.scenes:
         if sc not in SCENES:
             ap.error(f"--scenes: {sc!r} is not one of {', '.join(SCENES)}")
@@ -138,12 +172,8 @@ def main():
                   f"({len(results)}/{len(tasks)}, {time.perf_counter() - t0:.0f} s)", flush=True)
     report = dict(machine=machine(), N=args.N, gamma_dot=args.gamma_dot, strain=args.strain,
                   seeds=args.seeds, scenes=summarise(results), runs=results)
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "default_vs_paper.json"), "w") as fh:
-        json.dump(report, fh, indent=1)
     text = markdown(report)
-    with open(os.path.join(args.out, "default_vs_paper.md"), "w") as fh:
-        fh.write(text)
+    write_result("default_vs_paper", report, text, args.out)
     print(text)
 
 

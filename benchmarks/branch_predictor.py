@@ -1,4 +1,4 @@
-"""Why N = 8192 and up cost twice N = 2048 per particle-step: branch history, not memory.
+"""Why the general kernel costs twice as much per pair in large systems: branch outcomes.
 
 On one sheared state of beta = 0.5 crosses at phi = 0.72 (N = 65536, prepared as in
 scaling.py), the force kernel of the step loop is timed per pair over parts of its list, on
@@ -15,29 +15,34 @@ learns the outcome sequence of the segment geometry (contact or not, end clamps)
 few thousand particles; in a run the state changes little between steps, so small systems
 profit from that in production too. Both experiments also time the unbranched kernel that
 large systems get (layout.KIND_LARGE): it should not care about C. Writes
-results/branch_history.json.
+benchmarks/results/branch_predictor.json and .md.
 
-    python benchmarks/branch_history.py [--N 65536]
+    python benchmarks/branch_predictor.py [--N 65536]
 """
 
-import argparse
-import json
-import os
-import time
 
 import numba
 import numpy as np
+from common import (
+    best_times,
+    machine,
+    machine_line,
+    parser,
+    scaling_scene,
+    table,
+    write_result,
+)
 from numba import njit
 
-from sheargear.model import shapes
-from sheargear.kernels.layout import KIND_GENERAL
 from sheargear.kernels.contacts import branched_item
-from sheargear.kernels.unbranched import N_GATHER, N_TERMS, unbranched_item, unbranched_rows
-from sheargear.kernels.layout import ARM_BLOCK
-from sheargear.model.simulation import Simulation
-from sheargear.model.system import Species, System
+from sheargear.kernels.layout import ARM_BLOCK, KIND_GENERAL
+from sheargear.kernels.unbranched import (
+    N_GATHER,
+    N_TERMS,
+    unbranched_item,
+    unbranched_rows,
+)
 
-HERE = os.path.dirname(os.path.abspath(__file__))
 ITEMS = 16  # work items of ARM_BLOCK arm pairs per chunk
 
 
@@ -57,30 +62,26 @@ def forces_over_items(pos, world, pdata, lists, L, offset, pslot, b0, b1, large)
 
 def ns_per_pair(runs, blk_k, reps):
     """Best over 5 repetitions of visiting every (arrays, b0, b1) of runs reps times, for the
-    general and the unbranched kernel (interleaved)."""
-    best = [np.inf, np.inf]
+    general and the unbranched kernel (interleaved): (general, unbranched) ns per pair."""
     pairs = sum(int(blk_k[b1] - blk_k[b0]) for _, b0, b1 in runs) * reps
-    for _ in range(5):
-        for large in (False, True):
-            t0 = time.perf_counter()
-            for _ in range(reps):
-                for arrays, b0, b1 in runs:
-                    forces_over_items(*arrays, b0, b1, large)
-            best[large] = min(best[large], (time.perf_counter() - t0) / pairs * 1e9)
-    return best
+
+    def visit(large):
+        for _ in range(reps):
+            for arrays, b0, b1 in runs:
+                forces_over_items(*arrays, b0, b1, large)
+
+    best = best_times({False: lambda: visit(False), True: lambda: visit(True)}, 5,
+                      threads=(1,), warm=False)
+    return best[False, 1] / pairs * 1e9, best[True, 1] / pairs * 1e9
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = parser(__doc__)
     ap.add_argument("--N", type=int, default=65536)
-    ap.add_argument("--out", default=os.path.join(HERE, "results"))
     args = ap.parse_args()
     numba.set_num_threads(1)
-    system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=args.N, phi=0.72)
-    prep = Simulation(system, gamma_dot=5e-2, seed=1)
-    prep.run(1000)
-    sim = Simulation(system, gamma_dot=1e-4, pos=prep.pos, step=0)
-    sim.run(20)
+    sim = scaling_scene(args.N)
+    system = sim.system
     lists, pslot = sim._lists, sim._slots[0].copy()
     blk_k, arm_start = lists[6], lists[4]
     n_items = -(-int(arm_start[lists[0][-1]]) // ARM_BLOCK)
@@ -93,7 +94,7 @@ def main():
                     + 8 * int(arm_start[n_pairs])) / args.N
     forces_over_items(*arrays, 0, 1, False)
     forces_over_items(*arrays, 0, 1, True)
-    rows = {"N": args.N, "arm_pairs_per_item": ARM_BLOCK * ITEMS, "chunks": [], "copies": []}
+    rows = {"machine": machine(), "N": args.N, "arm_pairs_per_item": ARM_BLOCK * ITEMS, "chunks": [], "copies": []}
     counts = [c for c in (1, 2, 4, 8, 16, 32, 64, 256) if c * ITEMS <= n_items]
     for c in counts + [n_items // ITEMS]:
         runs = [(arrays, q * ITEMS, (q + 1) * ITEMS) for q in range(c)]
@@ -110,7 +111,7 @@ def main():
         for _ in range(K):
             p = sim.pos.copy()
             copies.append(((p, sim.world.copy(), system.pdata.copy(),
-                            tuple(a.copy() for a in lists), system.L, sim.offset,
+                            type(lists)(*(a.copy() for a in lists)), system.L, sim.offset,
                             pslot.copy()), 0, base))
         t, t_large = ns_per_pair(copies, blk_k, max(1, 250 // K))
         mb = K * particles * per_particle / 2**20
@@ -118,9 +119,24 @@ def main():
                                "ns_per_pair_large": t_large, "approx_MB": mb})
         print(f"{K:5d} copies of 8 chunks (~{K * particles:6d} particles, ~{mb:.1f} MB): "
               f"{t:6.1f} ns per pair, unbranched kernel {t_large:6.1f}", flush=True)
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "branch_history.json"), "w") as f:
-        json.dump(rows, f, indent=1)
+    write_result("branch_predictor", rows, markdown(rows), args.out)
+
+
+def markdown(res):
+    lines = ["# The general kernel per pair: branch outcomes, not memory (1 thread)", "",
+             machine_line(res["machine"]) + f" One sheared state of N = {res['N']} beta = 0.5 "
+             "crosses at phi = 0.72. Runs: C consecutive chunks of the pair list (each "
+             f"{res['arm_pairs_per_item']} arm pairs), repeated; copies: the first 8 chunks in "
+             "K copies at other addresses, visited in turn (the data grow, the branch outcomes "
+             "repeat). Best of 5, ns per pair.", "",
+             f"Regenerate: `python benchmarks/branch_predictor.py --N {res['N']}`.", ""]
+    rows = [[f"{c['chunks']} chunk" + ("s" if c["chunks"] > 1 else ""), f"{c['particles']}", f"{c['ns_per_pair']:.1f}",
+             f"{c['ns_per_pair_large']:.1f}"] for c in res["chunks"]]
+    rows += [[f"{c['copies']} cop" + ("ies" if c["copies"] > 1 else "y") + " of 8 chunks ({c['approx_MB']:.1f} MB)", f"{c['particles']}",
+              f"{c['ns_per_pair']:.1f}", f"{c['ns_per_pair_large']:.1f}"] for c in res["copies"]]
+    lines += table(["visited", "particles", "general kernel", "unbranched (large-system) kernel"],
+                   rows)
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":
