@@ -20,28 +20,14 @@ benchmarks/results/branch_predictor.json and .md.
     python benchmarks/branch_predictor.py [--N 65536]
 """
 
-
 import numba
 import numpy as np
-from common import (
-    best_times,
-    machine,
-    machine_line,
-    parser,
-    scaling_scene,
-    table,
-    write_result,
-)
 from numba import njit
 
+from common import best_times, machine, machine_line, parser, scaling_scene, table, write_result
 from sheargear.kernels.contacts import branched_item
 from sheargear.kernels.layout import ARM_BLOCK, KIND_GENERAL
-from sheargear.kernels.unbranched import (
-    N_GATHER,
-    N_TERMS,
-    unbranched_item,
-    unbranched_rows,
-)
+from sheargear.kernels.unbranched import N_GATHER, N_TERMS, unbranched_item, unbranched_rows
 
 ITEMS = 16  # work items of ARM_BLOCK arm pairs per chunk
 
@@ -94,7 +80,8 @@ def main():
                     + 8 * int(arm_start[n_pairs])) / args.N
     forces_over_items(*arrays, 0, 1, False)
     forces_over_items(*arrays, 0, 1, True)
-    rows = {"machine": machine(), "N": args.N, "arm_pairs_per_item": ARM_BLOCK * ITEMS, "chunks": [], "copies": []}
+    rows = {"machine": machine(), "N": args.N, "arm_pairs_per_item": ARM_BLOCK * ITEMS,
+            "chunks": [], "copies": []}
     counts = [c for c in (1, 2, 4, 8, 16, 32, 64, 256) if c * ITEMS <= n_items]
     for c in counts + [n_items // ITEMS]:
         runs = [(arrays, q * ITEMS, (q + 1) * ITEMS) for q in range(c)]
@@ -122,6 +109,10 @@ def main():
     write_result("branch_predictor", rows, markdown(rows), args.out)
 
 
+def plural(n, one, many):
+    return f"{n} {one if n == 1 else many}"
+
+
 def markdown(res):
     lines = ["# The general kernel per pair: branch outcomes, not memory (1 thread)", "",
              machine_line(res["machine"]) + f" One sheared state of N = {res['N']} beta = 0.5 "
@@ -130,10 +121,11 @@ def markdown(res):
              "K copies at other addresses, visited in turn (the data grow, the branch outcomes "
              "repeat). Best of 5, ns per pair.", "",
              f"Regenerate: `python benchmarks/branch_predictor.py --N {res['N']}`.", ""]
-    rows = [[f"{c['chunks']} chunk" + ("s" if c["chunks"] > 1 else ""), f"{c['particles']}", f"{c['ns_per_pair']:.1f}",
+    rows = [[plural(c["chunks"], "chunk", "chunks"), c["particles"], f"{c['ns_per_pair']:.1f}",
              f"{c['ns_per_pair_large']:.1f}"] for c in res["chunks"]]
-    rows += [[f"{c['copies']} cop" + ("ies" if c["copies"] > 1 else "y") + " of 8 chunks ({c['approx_MB']:.1f} MB)", f"{c['particles']}",
-              f"{c['ns_per_pair']:.1f}", f"{c['ns_per_pair_large']:.1f}"] for c in res["copies"]]
+    rows += [[plural(c["copies"], "copy", "copies") + f" of 8 chunks ({c['approx_MB']:.1f} MB)",
+              c["particles"], f"{c['ns_per_pair']:.1f}", f"{c['ns_per_pair_large']:.1f}"]
+             for c in res["copies"]]
     lines += table(["visited", "particles", "general kernel", "unbranched (large-system) kernel"],
                    rows)
     return "\n".join(lines) + "\n"

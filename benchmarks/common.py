@@ -29,7 +29,7 @@ MONO = (Species(1.0, 1.0),)
 BIDISPERSE = (Species(1.0, 0.5), Species(1.4, 0.5))
 
 
-# --- the machine --------------------------------------------------------------------------
+# --- the machine -----------------------------------------------------------------------------
 
 def cpu_model():
     """The CPU's model name (/proc/cpuinfo), or the architecture off Linux."""
@@ -74,7 +74,7 @@ def machine_line(m):
     return line + "."
 
 
-# --- CPU time stolen by the hypervisor -----------------------------------------------------
+# --- CPU time stolen by the hypervisor -------------------------------------------------------
 
 def cpu_ticks():
     """(stolen, all) CPU ticks of this machine so far (/proc/stat), or None off Linux."""
@@ -109,7 +109,7 @@ class Steal:
         return 100.0 * self.stolen / self.total if self.total else float("nan")
 
 
-# --- states --------------------------------------------------------------------------------
+# --- states ----------------------------------------------------------------------------------
 
 def prepared(system, gamma_dot=1e-2, steps=5000, seed=1, skin=None):
     """(N, 3) positions: the random placement of seed sheared for steps Heun steps
@@ -141,7 +141,7 @@ def scaling_scene(N, prep_steps=1000):
     return at_rate(system, prepared(system, gamma_dot=5e-2, steps=prep_steps), 1e-4, 20)
 
 
-# --- timing --------------------------------------------------------------------------------
+# --- timing ----------------------------------------------------------------------------------
 
 def timed(f, threads=None):
     """(seconds, value) of one call of f on threads numba threads (None: as set)."""
@@ -184,7 +184,7 @@ def best_times(runs, reps, threads=(1, 2), warm=True, steal=None):
             for kt, w in windows(runs, reps, threads, warm, steal).items()}
 
 
-# --- command line and result files ----------------------------------------------------------------------------
+# --- command line and result files -----------------------------------------------------------
 
 def parser(doc):
     """An argument parser described by the first paragraph of doc, with --out."""

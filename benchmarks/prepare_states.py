@@ -15,8 +15,8 @@ Writes benchmarks/results/prepare_states.json and .md.
 import time
 
 import numba
-from common import BIDISPERSE, MONO, machine, machine_line, parser, table, write_result
 
+from common import BIDISPERSE, MONO, machine, machine_line, parser, table, write_result
 from sheargear.model import initial, preparation, shapes
 from sheargear.model.simulation import Simulation
 from sheargear.model.system import System

@@ -22,17 +22,8 @@ import resource
 import subprocess
 import sys
 
-from common import (
-    Steal,
-    best_times,
-    machine,
-    machine_line,
-    parser,
-    scaling_scene,
-    table,
-    write_result,
-)
-
+from common import (Steal, best_times, machine, machine_line, parser, scaling_scene, table,
+                    write_result)
 from sheargear.kernels import layout
 
 NS = (512, 2048, 4096, 8192, 32768, 65536, 131072)

@@ -14,16 +14,8 @@ evaluations, one predictor, one corrector, and a build on a fraction of the step
 
 import numba
 import numpy as np
-from common import (
-    best_times,
-    machine,
-    machine_line,
-    parser,
-    scaling_scene,
-    table,
-    write_result,
-)
 
+from common import best_times, machine, machine_line, parser, scaling_scene, table, write_result
 from sheargear.kernels import contacts, dynamics, layout, neighbours
 
 KERNELS = {layout.KIND_GENERAL: "general", layout.KIND_LARGE: "large"}

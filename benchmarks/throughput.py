@@ -33,22 +33,9 @@ import time
 
 import numba
 import numpy as np
-from common import (
-    BIDISPERSE,
-    MONO,
-    Steal,
-    at_rate,
-    best_times,
-    machine,
-    machine_line,
-    parser,
-    prepared,
-    sheared,
-    table,
-    windows,
-    write_result,
-)
 
+from common import (BIDISPERSE, MONO, Steal, at_rate, best_times, machine, machine_line, parser,
+                    prepared, sheared, table, windows, write_result)
 from sheargear.kernels import contacts, layout
 from sheargear.model import shapes
 from sheargear.model.limits import stability_bound
@@ -333,8 +320,8 @@ def markdown(res):
               f"per pair, which only sampled steps use ({e['scene']}, phi = {e['phi']:.2f}, "
               f"{e['pairs']} listed pairs).", ""]
     rows = [[f"{r['specialised']} kernel, {r['scene']}, phi = {r['phi']:.2f}",
-             "particle-steps/s", f"{r['specialised_1']:.3g}", f"{r['general_1']:.3g}", f"{r['gain_1']:.2f}",
-             f"{r['gain_2']:.2f}"] for r in res["specialisations"]]
+             "particle-steps/s", f"{r['specialised_1']:.3g}", f"{r['general_1']:.3g}",
+             f"{r['gain_1']:.2f}", f"{r['gain_2']:.2f}"] for r in res["specialisations"]]
     rows.append(["forces only, without the sampled observables", "force evaluations/s",
                  f"{e['forces_evals_per_s_1']:.0f}", f"{e['extras_evals_per_s_1']:.0f}",
                  f"{e['gain_1']:.2f}", f"{e['gain_2']:.2f}"])

@@ -23,12 +23,12 @@ benchmarks/results/two_threads.json and two_threads.md.
 
 import time
 
-import common
 import numba
 import numpy as np
-from common import Steal, machine, machine_line, parser, sheared, table, write_result
 from numba import njit, prange
 
+import common
+from common import Steal, machine, machine_line, parser, sheared, table, write_result
 from sheargear.kernels import contacts, dynamics, layout
 from sheargear.model import shapes
 from sheargear.model.system import Species, System

@@ -29,7 +29,6 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)  # speed_vs_error
 sys.path.insert(0, os.path.dirname(HERE))  # common
 from common import machine, machine_line, parser, sci, signed, table, write_result  # noqa: E402
-
 from sheargear.kernels import layout  # noqa: E402
 
 OBSERVABLES = ("p_over_gamma_dot", "Z", "rotation")  # and S2 or S4, by the shape

@@ -26,7 +26,6 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # common
 from common import at_rate, machine, machine_line, parser, prepared, sci, table  # noqa: E402
-
 from sheargear.analysis.observables import sample  # noqa: E402
 from sheargear.analysis.statistics import block_average, jackknife_blocks  # noqa: E402
 from sheargear.kernels import layout  # noqa: E402
@@ -219,7 +218,7 @@ def main():
             print(f"{key}: fastest setting within error bars of Heun dt=0.02: "
                   f"{best['setting']} ({best['force_eval_ratio']:.1f}x fewer force evaluations)",
                   flush=True)
-            save(report, args.out)  # after every scene: a long study that is stopped keeps what it has
+            save(report, args.out)  # after every scene: a stopped study keeps what it has
     plot(report, args.out)
 
 
