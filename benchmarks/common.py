@@ -3,8 +3,8 @@
 A benchmark prepares its state apart from what it times, calls every timed function once
 before timing it (compilation, the thread pool, the first list build), alternates what it
 compares so that a slow spell of a shared machine hits all of it, and writes one result:
-benchmarks/results/<name>.json (every number) and <name>.md (its tables, the text that
-benchmarks/report.py puts into docs/performance.md).
+benchmarks/results/<name>.json (every number) and <name>.md (its tables, rendered from the
+JSON); benchmarks/report.py assembles docs/performance.md from the JSON files.
 """
 
 import argparse

@@ -66,7 +66,7 @@ def trajectory_only():
 
 def label(s):
     if s["integrator"] == "adaptive":
-        # results stored before the rms norm existed used the max norm
+        # a setting without a norm is the max norm
         return f"adaptive {s.get('norm', 'max')} tol={s['tol']:g} dt<={s['dt']}"
     return f"{s['integrator']} dt={s['dt']:g}"
 

@@ -32,11 +32,11 @@ from .dynamics import (first_non_finite, stage_correct,
                        stage_predict, ensure_list, velocity)
 
 # The norm of the per-particle errors that the controller holds at tol: the largest (every
-# particle's local error below tol; the default, the one benchmarks/speed_vs_error.py
+# particle's local error below tol; the default, the one benchmarks/studies/speed_vs_error.py
 # validates on every scene) or the root mean square (the usual norm of ODE solvers). In dense
 # nematic rods the max norm keeps steps short (a torque that jumps as two rods pass through
 # parallel makes one particle's Euler-Heun difference O(dt), not O(dt^2), somewhere in the
-# system at nearly every step); rms there runs at the stability bound (README, Performance).
+# system at nearly every step); rms there runs at the stability bound (docs/performance.md).
 SAFETY = 0.9
 GROW_MAX = 2.0
 SHRINK_MIN = 0.2

@@ -18,7 +18,7 @@ below is measured in it.
     strain: 100.0           # total strain gamma_max; required iff gamma_dot > 0
     time: 1000.0            # total time [t0]; required iff gamma_dot = 0, forbidden otherwise
     integrator: adaptive    # one of INTEGRATORS (euler, heun, adaptive); default
-                            # adaptive (embedded Heun-Euler; README "Performance" has the
+                            # adaptive (embedded Heun-Euler; docs/performance.md has the
                             # evidence); heun with dt 0.02 is the paper's scheme
     dt: null                # step [t0], in (0, stability_bound], and gamma_dot*dt at most
                             # strain_step_bound (0.04 for crosses); for adaptive the largest
@@ -126,7 +126,7 @@ _MIXTURE_KEYS = ("D", "fraction")
 _CHECKPOINT_KEYS = ("strain", "minutes")
 
 DEFAULT_DT = 0.02           # [t0], the paper's Heun step (Sec. 3); heun and euler default
-# The recommended scheme (benchmarks/speed_vs_error.py): adaptive, dt_max = the stability bound.
+# The recommended scheme (benchmarks/studies/speed_vs_error.py): adaptive, dt_max = the bound.
 DEFAULT_INTEGRATOR = "adaptive"
 DEFAULT_SEED = 1
 DEFAULT_OUTPUT = "run.h5"
