@@ -246,13 +246,14 @@ def write_markdown(report, out):
 
 
 def header(report):
+    keys = scene_keys(report)
     return [machine_line(report["machine"]) + f" N = {report['N']}; steady-state ramp: strain "
             f"{report['strain']:g} per setting, from one sheared state per scene (strain 1 at "
             "gamma_dot = 1e-2, then 0.2 at the study's rate).", "",
-            f"Regenerate: `python benchmarks/studies/speed_vs_error.py --quick --strain "
-            f"{report['strain']:g} --gamma-dot "
-            + " ".join(sci(g) for g in sorted({gd for _, gd in scene_keys(report)},
-                                              reverse=True)) + "`.", ""]
+            f"Regenerate: `python benchmarks/studies/speed_vs_error.py --quick --N {report['N']} "
+            f"--strain {report['strain']:g} --gamma-dot "
+            + " ".join(sci(g) for g in sorted({gd for _, gd in keys}, reverse=True))
+            + " --scenes " + " ".join(sorted({sc for sc, _ in keys})) + "`.", ""]
 
 
 def markdown(report):
