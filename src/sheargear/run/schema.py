@@ -43,7 +43,7 @@ __all__ = [
 ]
 
 DEFAULT_DT = 0.02           # [t0], the paper's Heun step (Sec. 3); heun and euler default
-# The recommended scheme (benchmarks/speed_vs_error.py): adaptive, dt_max = the stability bound.
+# The recommended scheme (benchmarks/studies/speed_vs_error.py, docs/performance.md): adaptive, dt_max = the stability bound.
 DEFAULT_INTEGRATOR = "adaptive"
 DEFAULT_SEED = 1
 DEFAULT_OUTPUT = "run.h5"
