@@ -1,6 +1,6 @@
 """config: round trips, defaults, overrides, one test per rejected input, derived values, dt bound.
 
-Expected values come from: the config reference itself (defaults), Eq. (15) for L, the
+Expected values come from: the config reference, docs/config.md (defaults), Eq. (15) for L, the
 shapes module's Eqs. (21)-(22) for the isolated values, system.System and
 simulation.min_box_length for the box rule (independent of config's own arithmetic), and a
 brute-force eigenvalue computation for the dt bound's inequality.
@@ -14,17 +14,14 @@ import numpy as np
 import pytest
 import yaml
 
-from sheargear.run import config
-
-
-from sheargear.model import shapes
-from sheargear.run.config import ConfigError, load_config, parse_set_option
+from sheargear.kernels import layout
+from sheargear.model import limits, shapes
 from sheargear.model.limits import Z_MAX, min_particles, stability_bound
 from sheargear.model.shapes import MISSING
 from sheargear.model.simulation import min_box_length
 from sheargear.model.system import Species, System
-from sheargear.kernels import layout
-from sheargear.model import limits
+from sheargear.run import config
+from sheargear.run.config import ConfigError, load_config, parse_set_option
 
 FULL_YAML = """\
 shape: {name: cross, alpha: 4.0, beta: 0.5}
@@ -250,6 +247,13 @@ def test_relaxation_uses_time():
     with pytest.raises(ConfigError) as err:
         load_config(with_(gamma_dot=0.0, strain=DROP, time=10.0, sample_interval=0.01))
     assert err.value.key == "sample_interval"
+
+
+def test_a_null_run_length_counts_as_absent():
+    # `--set strain=` turns a sheared config into a relaxation; a null time is no time
+    relaxed = load_config(BASE, [("gamma_dot", 0.0), ("strain", None), ("time", 10.0)])
+    assert (relaxed.clock, relaxed.strain, relaxed.time) == ("time", None, 10.0)
+    assert load_config(BASE, [("time", None)]) == load_config(BASE)
 
 
 def test_new_integrators_are_allowed_automatically(monkeypatch):
