@@ -7,7 +7,9 @@ numba):
     >>> system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=64, phi=0.6)
     >>> sim = Simulation(system, gamma_dot=1e-3, seed=1)
     >>> sim.run(100)
-    >>> run = sheargear.open("demo.h5")   # a run file: config, time series, snapshots
+
+`sheargear.open(path)` reads a run file: its config, time series (xarray or pandas),
+snapshots, summary and boxes (run/reader.py).
 
 Sub-packages, one layer each (ARCHITECTURE.md): kernels, model, analysis, run, sweep, viz, cli.
 """
