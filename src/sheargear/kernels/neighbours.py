@@ -354,8 +354,8 @@ def build(pos, world, body, n_arms, D, R, skin, L, offset, lists):
             pair_i[k] = i
             for c in range(arm_start[k], arm_start[k + 1]):
                 arm_k[c] = k
-    _work_items(n, arm_start, nbr_start, total, n_blk, blk_k, blk_i)
-    _reverse_index(n, nbr_start, nbr_j, total, rev_start, rev_k)
+    _work_items(np.int64(n), arm_start, nbr_start, np.int64(total), np.int64(n_blk), blk_k, blk_i)
+    _reverse_index(np.int64(n), nbr_start, nbr_j, np.int64(total), rev_start, rev_k)
     return total, total_arms, True
 
 
