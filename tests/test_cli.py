@@ -401,3 +401,14 @@ def test_the_run_reports_integration_steps_not_clock_ticks(warm, tmp_path, integ
         assert ticks == round(0.2 / tick)   # the clock covers the strain
         largest = int(0.3 // (tick / 0.01))  # dt_max in ticks (Simulation.max_ticks)
         assert ticks / largest <= steps < ticks
+
+
+def test_the_command_list_shows_whole_summaries():
+    """`sheargear --help` at 80 columns: every command's one-line summary whole (click cuts a
+    line too long for the column, or at its first full stop, with '...')."""
+    from sheargear.cli import main
+    res = CliRunner().invoke(main, ["--help"], terminal_width=80)
+    commands = res.output.split("Commands:")[1].strip().splitlines()
+    assert len(commands) >= 8
+    for line in commands:
+        assert not line.rstrip().endswith("..."), line

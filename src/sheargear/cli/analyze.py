@@ -5,7 +5,7 @@ import click
 from .common import fail
 
 
-@click.command()
+@click.command(short_help="Correlations and contact maps of a run's snapshots.")
 @click.argument("run_file", metavar="RUN.h5", type=click.Path(dir_okay=False))
 @click.option("--transient", type=float, default=None,
               help="Discard snapshots below this strain (default: the run's transient).")
@@ -36,7 +36,7 @@ def analyze(run_file, transient, bins, dr):
                f"theta_ref = {res['theta_ref']:.4g} rad; wrote /analysis")
 
 
-@click.command()
+@click.command(short_help="phi_1, phi_2, phi_J per shape from summaries.")
 @click.argument("summaries", metavar="SUMMARY.csv...", nargs=-1, required=True,
                 type=click.Path(dir_okay=False, exists=True))
 @click.option("-o", "--output", default="jamming.csv", show_default=True, help="CSV to write.")

@@ -7,7 +7,7 @@ import click
 from .common import fail
 
 
-@click.command("export")
+@click.command("export", short_help="Snapshots as GSD or extended XYZ (OVITO, freud).")
 @click.argument("run_file", metavar="RUN.h5", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", default=None,
               help="Trajectory to write (.gsd or .xyz); default RUN.gsd.")

@@ -10,7 +10,7 @@ from sheargear.viz.figures import FIGURES
 from .common import fail
 
 
-@click.command("plot")
+@click.command("plot", short_help="One of the paper's figures from summaries or runs.")
 @click.argument("sources", metavar="[SUMMARY.csv... | RUN.h5...]", nargs=-1,
                 type=click.Path(exists=True, dir_okay=False))
 @click.option("-f", "--figure", "figure", required=True, type=click.Choice(list(FIGURES)),
@@ -55,7 +55,7 @@ def plot(sources, figure, output, dpi):
     click.echo(f"wrote {output}")
 
 
-@click.command("render")
+@click.command("render", short_help="Particle outlines of a snapshot, or a movie.")
 @click.argument("run_file", metavar="RUN.h5", type=click.Path(exists=True, dir_okay=False))
 @click.option("--frame", type=int, default=None,
               help="Snapshot index (Python indexing; default the last).")

@@ -8,7 +8,7 @@ import click
 from .common import DEMO, common_overrides, fail, load, output_options, override_options
 
 
-@click.command()
+@click.command(short_help="Run a config (default: the demo) into an HDF5 file.")
 @click.argument("config", required=False, type=click.Path(dir_okay=False))
 @override_options
 @output_options
@@ -46,7 +46,7 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quie
         sys.exit(130)
 
 
-@click.command()
+@click.command(short_help="Check a config; print its resolved keys and costs.")
 @click.argument("config", type=click.Path(dir_okay=False))
 @override_options
 def validate(config, phi, gamma_dot, seed, sets):

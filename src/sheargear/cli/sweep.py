@@ -5,7 +5,8 @@ import sys
 import click
 
 
-@click.command("sweep", context_settings={"help_option_names": ["-h", "--help"]})
+@click.command("sweep", short_help="Run (or resume) every point of a sweep file.",
+               context_settings={"help_option_names": ["-h", "--help"]})
 @click.argument("sweep_file", type=click.Path(dir_okay=False))
 @click.option("--dry-run", "dry", is_flag=True,
               help="Print the points and a cost estimate; run nothing.")
