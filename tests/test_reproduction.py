@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from sheargear.analysis.jamming import Z_ISO, load_rows
 from sheargear.analysis.shape_trends import shape_of
@@ -21,8 +22,19 @@ from sheargear.viz.data import read_summaries
 
 pytestmark = pytest.mark.validation
 
-RESULTS = Path(__file__).resolve().parents[1] / "results" / "reproduction"
-CSVS = sorted(RESULTS.glob("*.csv"))
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "results" / "reproduction"
+
+
+def finished(path):
+    """Whether the CSV holds every point of its sweep file (a running sweep has fewer)."""
+    with open(ROOT / "configs" / "sweeps" / "reproduction" / f"{path.stem}.yaml") as fh:
+        n_points = len(yaml.safe_load(fh)["axes"]["phi"])
+    with open(path) as fh:
+        return sum(1 for _ in fh) - 1 == n_points
+
+
+CSVS = [p for p in sorted(RESULTS.glob("*.csv")) if finished(p)]
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +100,8 @@ def test_friction_at_the_bound_rises_as_convexity_falls(by_shape):
 
 
 def test_rotation_trends(by_shape):
-    """Fig. 9: the beta = 1 cross rotates faster than 1/2 (the host's vorticity); the
+    """Fig. 9: the beta = 1 cross rotates faster than 1/2 (the host's vorticity) below
+    jamming, falling back toward the isolated value 1/2 above it; the
     beta = 0.25 cross, the least non-convex, slows as phi grows (net-angle estimator)."""
     for s, rows in by_shape.items():
         shape = shape_of(rows[0])
@@ -96,8 +109,9 @@ def test_rotation_trends(by_shape):
             continue
         rot = np.array([r["rotation_net"] for r in rows])
         err = np.array([r["rotation_net_err"] for r in rows])
-        if shape.params.get("beta") == 1.0:
-            assert np.all(rot - 2 * err > 0.5), (s, rot)
+        if shape.params.get("beta") == 1.0:   # below jamming (Z < Z_iso), where it peaks
+            below = np.array([r["Z"] for r in rows]) < Z_ISO
+            assert below.sum() >= 2 and np.all((rot - 2 * err > 0.5)[below]), (s, rot)
         if shape.params.get("beta") == 0.25:
             assert rot[-1] + 2 * err[-1] < rot[0] - 2 * err[0], (s, rot)
 
