@@ -48,8 +48,8 @@ def warm():
 @pytest.fixture(scope="session")
 def run_file(tmp_path_factory, warm):
     """A tiny complete run (16 crosses, strain 0.2, snapshots every 0.05) for the file readers."""
-    from sheargear.run.config import load_config
-    from sheargear.run.driver import run
+    from sheargear.config import load_config
+    from sheargear.runs.driver import run
     path = tmp_path_factory.mktemp("run") / "tiny.h5"
     cfg = load_config({"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16,
                        "phi": 0.5, "gamma_dot": 0.01, "dt": 0.02, "strain": 0.2,
@@ -63,7 +63,7 @@ def wait_for_checkpoint(path, min_step, proc, timeout=120):
     """Poll a running `sheargear run` subprocess's file until its checkpoint reaches min_step.
 
     Fails at once, with the run's stderr, if the process ends first."""
-    from sheargear.run import output
+    from sheargear.runs import output
     t = time.time()
     while time.time() - t < timeout:
         if proc.poll() is not None:
@@ -82,7 +82,7 @@ def wait_for_checkpoint(path, min_step, proc, timeout=120):
 def assert_same_run(a, b):
     """Two run files hold the same run bit for bit: every committed sample and snapshot, and
     the checkpoint with the integrator's state."""
-    from sheargear.run import output
+    from sheargear.runs import output
 
     def contents(path):
         ts = output.read_timeseries(path)

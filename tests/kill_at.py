@@ -20,7 +20,7 @@ import signal
 import sys
 import time
 
-from sheargear.run import output
+from sheargear.runs import output
 
 WHAT = {"checkpoint": "a checkpoint", "status": "the run's status", "analysis": "the analysis"}
 point, n = sys.argv[1], int(sys.argv[2])
@@ -35,7 +35,7 @@ def hit():
 
 
 if point == "nospacecheck":
-    from sheargear.run import transaction as tx
+    from sheargear.runs import transaction as tx
     tx.SPACE_MARGIN = -(1 << 62)
 elif point == "append":
     real_append = output._append

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from conftest import make_sim
 
-from sheargear.model.simulation import Simulation
 from sheargear.kernels import layout
+from sheargear.model.simulation import Simulation
 
 
 @pytest.fixture(scope="module")
@@ -78,8 +78,8 @@ def test_adaptive_run_through_the_cli(warm, tmp_path):
     import yaml
     from click.testing import CliRunner
 
-    from sheargear.run import output
     from sheargear.cli import main
+    from sheargear.runs import output
     cfg = dict(shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5,
                gamma_dot=0.01, dt=0.2, integrator="adaptive", tol=1e-3, strain=0.2,
                transient=0.05, sample_interval=0.002, snapshot_interval=None, seed=4,

@@ -21,13 +21,12 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
-from sheargear.run import output
-
-from sheargear.model import shapes
 from sheargear.cli import main
-from sheargear.run.config import load_config
+from sheargear.config import load_config
+from sheargear.model import shapes
 from sheargear.model.limits import min_particles, stability_bound
 from sheargear.model.system import Species
+from sheargear.runs import output
 
 TINY = dict(
     shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,

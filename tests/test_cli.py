@@ -16,10 +16,10 @@ import yaml
 from click.testing import CliRunner
 from conftest import wait_for_checkpoint
 
-from sheargear.run import output
-from sheargear.cli import main
-from sheargear.run.config import load_config
 from sheargear.analysis.observables import SAMPLE_FIELDS
+from sheargear.cli import main
+from sheargear.config import load_config
+from sheargear.runs import output
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -137,7 +137,7 @@ def test_validate_accepts_every_shipped_config(path):
 
 
 def test_validate_prints_every_resolved_key(tmp_path):
-    from sheargear.run.schema import KEYS
+    from sheargear.config.schema import KEYS
     cfg_path = write_config(tmp_path, dt=None)    # heun's default step
     res = cli("validate", cfg_path, "--phi", "0.55", "--set", "checkpoint.minutes=5")
     assert res.exit_code == 0, res.output
@@ -273,8 +273,8 @@ def test_ctrl_c_before_the_first_step_leaves_the_output_as_it_was(warm, tmp_path
 
 
 def test_a_slow_start_says_that_it_compiles(warm, tmp_path, monkeypatch):
-    from sheargear.run import driver
     from sheargear.model.simulation import Simulation
+    from sheargear.runs import driver
     cfg = write_config(tmp_path)
     res = cli("run", cfg)   # warm kernels: a start far below COMPILE_NOTE_S, no note
     assert res.exit_code == 0 and "compiling the kernels" not in res.output
@@ -297,7 +297,7 @@ def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypa
     """SIGINT that lands while the file is being made (after compilation) is a flag like any
     later one: the run stops after its first chunk with a checkpoint, and resumes. The message
     names the run's clock (an adaptive run counts ticks of dt_max / TICKS, not steps)."""
-    from sheargear.run import driver
+    from sheargear.runs import driver
     create = driver.output.create
 
     def create_then_sigint(*args, **kw):

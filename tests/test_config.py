@@ -14,14 +14,14 @@ import numpy as np
 import pytest
 import yaml
 
+from sheargear import config
+from sheargear.config import ConfigError, load_config, parse_set_option
 from sheargear.kernels import layout
 from sheargear.model import limits, shapes
 from sheargear.model.limits import Z_MAX, min_particles, stability_bound
 from sheargear.model.shapes import MISSING
 from sheargear.model.simulation import min_box_length
 from sheargear.model.system import Species, System
-from sheargear.run import config
-from sheargear.run.config import ConfigError, load_config, parse_set_option
 
 FULL_YAML = """\
 shape: {name: cross, alpha: 4.0, beta: 0.5}

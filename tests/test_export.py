@@ -11,10 +11,10 @@ from click.testing import CliRunner
 
 from sheargear.analysis.correlations import PairCorrelation
 from sheargear.cli import main
+from sheargear.config import load_config
 from sheargear.kernels.box import minimum_image
-from sheargear.run import export, reader
-from sheargear.run.config import load_config
-from sheargear.run.driver import run as run_config
+from sheargear.runs import export, reader
+from sheargear.runs.driver import run as run_config
 
 # 48 bidisperse crosses sheared to strain 0.5: snapshot tilts 0, 0.05, ..., 0.45 and, at
 # strain 0.5, -0.5 (the box strain wraps into [-1/2, 1/2))

@@ -22,11 +22,9 @@ import numpy as np
 import pytest
 from conftest import assert_same_run, wait_for_checkpoint
 
-from sheargear.run import driver, output
-
-from sheargear.run import superblock
-from sheargear.run.config import load_config
-from sheargear.run.lock import PathLock
+from sheargear.config import load_config
+from sheargear.runs import driver, output, superblock
+from sheargear.runs.lock import PathLock
 
 HERE = os.path.dirname(__file__)
 

@@ -28,18 +28,21 @@ import pytest
 import yaml
 from click.testing import CliRunner
 from conftest import wait_for_checkpoint
-from reference import _segments_intersect, energy_forces_stress, segment_distance, world_arms
+from reference import (
+    _segments_intersect,
+    energy_forces_stress,
+    segment_distance,
+    world_arms,
+)
 
-from sheargear.kernels import box
-
-from sheargear.run import driver, output
-
-from sheargear.model import shapes
 from sheargear.cli import main
-from sheargear.run.config import load_config
+from sheargear.config import load_config
+from sheargear.kernels import box
 from sheargear.kernels.geometry import BRANCH_PARALLEL, segment_closest
+from sheargear.model import shapes
 from sheargear.model.simulation import IntegratorState, Simulation
 from sheargear.model.system import Species, System
+from sheargear.runs import driver, output
 
 MONO = (Species(),)
 ROD = shapes.rod(4.0)
@@ -411,9 +414,9 @@ def test_unstable_run_stops_keeping_its_last_checkpoint(warm, one_thread, tmp_pa
 
 FAR_TOO_LARGE_DT = textwrap.dedent("""
     import dataclasses, sys
-    from sheargear.run import driver
+    from sheargear.runs import driver
     from sheargear.model import shapes
-    from sheargear.run.config import load_config
+    from sheargear.config import load_config
     from sheargear.model.simulation import Simulation, Unstable
     from sheargear.model.system import Species, System
     system = System(shapes.cross(4.0, beta=0.5), (Species(),), N=64, phi=0.9)
@@ -576,7 +579,7 @@ def _state(pos, step):
 def _reader(path, how, hold):
     """Another process that opens path (how: "sheargear" = output.open_run, "plain" =
     h5py.File(path, "r"), which takes HDF5's file lock) and holds it for `hold` seconds."""
-    opener = {"sheargear": "from sheargear.run import output; f = output.open_run(p)",
+    opener = {"sheargear": "from sheargear.runs import output; f = output.open_run(p)",
               "plain": "import h5py; f = h5py.File(p, 'r')"}[how]
     code = f"import sys, time; p = sys.argv[1]; {opener}; print('open', flush=True); " \
            f"time.sleep({hold}); f.close()"
@@ -613,7 +616,7 @@ def test_a_commit_waits_for_a_foreign_reader_to_release_the_file(tmp_path):
 
 def test_a_commit_gives_up_on_a_file_locked_for_good(tmp_path, monkeypatch):
     path, pos = _committed_file(tmp_path)
-    from sheargear.run import transaction
+    from sheargear.runs import transaction
     monkeypatch.setattr(transaction, "LOCK_WAIT", 0.3)
     proc = _reader(path, "plain", 30)
     with pytest.raises(BlockingIOError, match="locked by another program"):

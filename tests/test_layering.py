@@ -1,9 +1,9 @@
 """the package's layers: imports run one way, from kernels up to the command line.
 
-kernels -> model -> analysis -> run -> sweep -> viz -> cli: a module may import modules of its
-own layer and of the layers before it, never after (ARCHITECTURE.md). Also: no import cycle
-between modules, no private name imported from another module, matplotlib only in viz, and
-reading a config imports no numba.
+kernels -> model -> config -> analysis -> runs -> sweep -> viz -> cli: a module may import
+modules of its own layer and of the layers before it, never after (ARCHITECTURE.md). Also: no
+import cycle between modules, no private name imported from another module, matplotlib only in
+viz, and reading a config imports no numba.
 """
 
 import ast
@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1] / "src" / "sheargear"
-LAYERS = ("kernels", "model", "analysis", "run", "sweep", "viz", "cli")
+LAYERS = ("kernels", "model", "config", "analysis", "runs", "sweep", "viz", "cli")
 # top-level modules: _startup (runs first) and _version import nothing of the package; the
 # package itself and __main__ stand above every layer (the public API, the command line)
 TOP = {"sheargear._startup": -1, "sheargear._version": -1, "sheargear": len(LAYERS),
@@ -151,9 +151,9 @@ DEMO = Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"
 
 
 @pytest.mark.parametrize("code", [
-    f"import sheargear.run.config as c; c.load_config({str(DEMO)!r})",
+    f"import sheargear.config as c; c.load_config({str(DEMO)!r})",
     "import sheargear; sheargear.load_config",
-    "import sheargear.run.reference as r; r.reference_markdown()",
+    "import sheargear.config.reference as r; r.reference_markdown()",
     "from sheargear.cli import main",
 ])
 def test_reading_a_config_loads_no_numba(code):

@@ -5,8 +5,8 @@ import pytest
 from conftest import MONO, make_sim
 from reference import energy_forces_stress
 
-from sheargear.model import shapes
 from sheargear.analysis.order import deviatoric_stress, pressure
+from sheargear.model import shapes
 from sheargear.model.simulation import Simulation
 from sheargear.model.system import System
 
@@ -72,8 +72,8 @@ def test_pressure_and_deviatoric_stress_against_brute_force(warm):
 def test_dilute_run_reproduces_the_isolated_particle(warm, tmp_path):
     # 32 rods at phi = 0.002 hardly ever touch: -<theta_dot>/gamma_dot and S2 of the run must
     # agree with Eqs. (21)-(22) within the run's own error bars
-    from sheargear.run.config import load_config
-    from sheargear.run.driver import run
+    from sheargear.config import load_config
+    from sheargear.runs.driver import run
     cfg = load_config(dict(shape={"name": "rod", "alpha": 4.0}, N=32, phi=0.002,
                            gamma_dot=0.01, dt=0.1, strain=40.0, transient=8.0,
                            sample_interval=0.05, snapshot_interval=None, seed=2,

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import sheargear
-from sheargear.run import output, reader
-from sheargear.run.config import load_config
+from sheargear.config import load_config
+from sheargear.runs import output, reader
 
 
 def _committed(path):
@@ -113,7 +113,7 @@ def test_summary_is_the_files(run_file):
 
 def test_a_relaxation_runs_clock_is_time(warm, tmp_path):
     pytest.importorskip("xarray")
-    from sheargear.run.driver import run
+    from sheargear.runs.driver import run
     path = tmp_path / "relax.h5"
     run(load_config({"shape": {"name": "rod", "alpha": 4.0}, "N": 16, "phi": 0.5,
                      "gamma_dot": 0.0, "dt": 0.02, "integrator": "heun", "time": 2.0,

@@ -18,12 +18,12 @@ import numpy as np
 import pytest
 from conftest import assert_same_run, make_sim, wait_for_checkpoint
 
-from sheargear.run import driver, output
-from sheargear.run.config import load_config
+from sheargear.config import load_config
 from sheargear.model.limits import stability_bound
 from sheargear.model.shapes import rod
 from sheargear.model.simulation import Simulation
 from sheargear.model.system import Species
+from sheargear.runs import driver, output
 
 INTEGRATORS = ["adaptive", "heun", "euler"]   # the default first
 

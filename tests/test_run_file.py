@@ -6,10 +6,10 @@ import h5py
 import numpy as np
 import pytest
 
+from sheargear.config import load_config
 from sheargear.model.simulation import Simulation
-from sheargear.run import analyze, output
-from sheargear.run.config import load_config
-from sheargear.run.driver import run
+from sheargear.runs import analyze, output
+from sheargear.runs.driver import run
 
 BASE = {"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 24, "phi": 0.5,
         "gamma_dot": 0.01, "strain": 0.3, "transient": 0.05, "sample_interval": 0.01,

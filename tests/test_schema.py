@@ -14,10 +14,16 @@ from pathlib import Path
 
 import pytest
 
+from sheargear.config import (
+    ConfigError,
+    RunConfig,
+    load_config,
+    reference,
+    rules,
+    schema,
+)
+from sheargear.config.yamlfile import split_key
 from sheargear.kernels import layout
-from sheargear.run import reference, rules, schema
-from sheargear.run.config import ConfigError, RunConfig, load_config
-from sheargear.run.yamlfile import split_key
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = {"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 512, "phi": 0.72,
@@ -27,12 +33,12 @@ BASE = {"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 512, "phi": 
 def test_docs_config_md_is_the_generated_reference():
     committed = (ROOT / "docs" / "config.md").read_text(encoding="utf-8")
     assert committed == reference.reference_markdown(), (
-        "docs/config.md differs from the schema: python -m sheargear.run.reference > "
+        "docs/config.md differs from the schema: python -m sheargear.config.reference > "
         "docs/config.md")
 
 
 def test_the_reference_module_writes_the_reference():
-    res = subprocess.run([sys.executable, "-m", "sheargear.run.reference"], capture_output=True,
+    res = subprocess.run([sys.executable, "-m", "sheargear.config.reference"], capture_output=True,
                          text=True, env=dict(os.environ, PYTHONPATH=str(ROOT / "src")),
                          check=False)
     assert res.returncode == 0, res.stderr

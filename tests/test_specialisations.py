@@ -2,12 +2,11 @@
 
 import numpy as np
 import pytest
-from numba import njit
 from conftest import BIDISPERSE, MONO, make_sim
+from numba import njit
 
-from sheargear.kernels import arms, contacts, pair, unbranched
+from sheargear.kernels import arms, contacts, layout, pair, unbranched
 from sheargear.kernels.layout import KIND_LARGE
-from sheargear.kernels import layout
 
 
 @pytest.mark.parametrize("shape,kind", [
@@ -247,8 +246,8 @@ def test_turned_orientation_matches_libm():
 
 
 def test_config_pair_kernel_reaches_the_simulation(tmp_path, monkeypatch, warm):
-    from sheargear.run import driver
-    from sheargear.run.config import load_config
+    from sheargear.config import load_config
+    from sheargear.runs import driver
     kinds = []
 
     class Recording(driver.Simulation):

@@ -23,9 +23,9 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
-from sheargear import sweep
+from sheargear import config, sweep
 from sheargear.cli.sweep import sweep as sweep_command
-from sheargear.run import config, driver, output
+from sheargear.runs import driver, output
 
 TINY = {
     "shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16, "phi": 0.5,

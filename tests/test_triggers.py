@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from sheargear.run import driver, output, triggers
-from sheargear.run.config import load_config
-from sheargear.run.triggers import Never, Periodic, WallClock, every
+from sheargear.config import load_config
+from sheargear.runs import driver, output, triggers
+from sheargear.runs.triggers import Never, Periodic, WallClock, every
 
 
 @pytest.mark.parametrize("period, phase", [(1, 0), (3, 0), (7, 2), (5, 11), (64, 63)])

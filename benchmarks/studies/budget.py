@@ -20,10 +20,21 @@ import numba
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # common
 from common import (  # noqa: E402
-    ROOT, at_rate, machine, machine_line, parser, prepared, sci, table, timed, write_result)
+    ROOT,
+    at_rate,
+    machine,
+    machine_line,
+    parser,
+    prepared,
+    sci,
+    table,
+    timed,
+    write_result,
+)
+
+from sheargear.config import load_config  # noqa: E402
 from sheargear.model.limits import stability_bound  # noqa: E402
 from sheargear.model.simulation import Simulation  # noqa: E402
-from sheargear.run.config import load_config  # noqa: E402
 
 
 def cost(system, pos, gamma_dot, strain, **scheme):

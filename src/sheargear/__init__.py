@@ -9,9 +9,10 @@ numba):
     >>> sim.run(100)
 
 `sheargear.open(path)` reads a run file: its config, time series (xarray or pandas),
-snapshots, summary and boxes (run/reader.py).
+snapshots, summary and boxes (runs/reader.py).
 
-Sub-packages, one layer each (ARCHITECTURE.md): kernels, model, analysis, run, sweep, viz, cli.
+Sub-packages, one layer each (ARCHITECTURE.md): kernels, model, config, analysis, runs, sweep,
+viz, cli.
 """
 
 import importlib
@@ -43,11 +44,11 @@ _API = {
     "Species": ("sheargear.model.system", "Species"),
     "Simulation": ("sheargear.model.simulation", "Simulation"),
     "IntegratorState": ("sheargear.model.simulation", "IntegratorState"),
-    "load_config": ("sheargear.run.config", "load_config"),
-    "RunConfig": ("sheargear.run.config", "RunConfig"),
-    "ConfigError": ("sheargear.run.config", "ConfigError"),
-    "run": ("sheargear.run.driver", "run"),
-    "open": ("sheargear.run.reader", "open"),
+    "load_config": ("sheargear.config", "load_config"),
+    "RunConfig": ("sheargear.config", "RunConfig"),
+    "ConfigError": ("sheargear.config", "ConfigError"),
+    "run": ("sheargear.runs.driver", "run"),
+    "open": ("sheargear.runs.reader", "open"),
 }
 
 

@@ -23,9 +23,9 @@ def analyze(run_file, transient, bins, dr):
     """
     import os
 
-    from sheargear.run.analyze import analyze_run
-    from sheargear.run.config import ConfigError
-    from sheargear.run.output import NotARun
+    from sheargear.config import ConfigError
+    from sheargear.runs.analyze import analyze_run
+    from sheargear.runs.output import NotARun
     if not os.path.exists(run_file):
         fail(f"RUN = {run_file!r}: no such file")
     try:

@@ -16,7 +16,7 @@ def fail(msg, code=2):
 def load(config_path, overrides, with_raw=False):
     """The checked RunConfig of config_path (None: the embedded demo) with the --set style
     overrides; with_raw: (RunConfig, the mapping it was checked from). Bad input: fail."""
-    from sheargear.run.config import (
+    from sheargear.config import (
         ConfigError,
         load_config,
         load_raw,

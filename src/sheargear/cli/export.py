@@ -29,9 +29,9 @@ def export(run_file, output, fmt, frames):
       sheargear export demo.h5 -o demo.gsd
       sheargear export demo.h5 -o demo.xyz --frames -10:
     """
-    from sheargear.run.export import MissingGsd
-    from sheargear.run.export import export as write
-    from sheargear.run.output import NotARun
+    from sheargear.runs.export import MissingGsd
+    from sheargear.runs.export import export as write
+    from sheargear.runs.output import NotARun
     if output is None:
         output = os.path.splitext(run_file)[0] + (".xyz" if fmt == "xyz" else ".gsd")
     try:

@@ -28,9 +28,9 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quie
     if resume and force:   # before anything is read: --force would discard the checkpoint
         fail("--force = given with --resume: use one of them (--resume continues the run at "
               "the output from its checkpoint; --force discards the output and starts over)")
-    from sheargear.run.config import ConfigError
-    from sheargear.run.driver import RunError
-    from sheargear.run.driver import run as run_config
+    from sheargear.config import ConfigError
+    from sheargear.runs.driver import RunError
+    from sheargear.runs.driver import run as run_config
     cfg = load(config, common_overrides(sets, phi=phi, gamma_dot=gamma_dot, seed=seed,
                                         output=output, threads=threads))
     if config is None and not quiet:
@@ -56,7 +56,7 @@ def validate(config, phi, gamma_dot, seed, sets):
     Example:
       sheargear validate configs/rods_alpha4.yaml --set N=2048
     """
-    from sheargear.run.reference import resolved_rows
+    from sheargear.config.reference import resolved_rows
     cfg, raw = load(config, common_overrides(sets, phi=phi, gamma_dot=gamma_dot, seed=seed),
                     with_raw=True)
     click.echo(f"{config}: valid")

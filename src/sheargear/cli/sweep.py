@@ -36,7 +36,7 @@ def sweep(sweep_file, dry, force, scheduler, scheduler_file, workers,
     Exit codes: 0 every point done, 1 some point failed, 2 a bad sweep file or a refused
     change, 130 stopped by Ctrl-C, 143 stopped by SIGTERM (rerun to continue).
     """
-    from sheargear.run.config import ConfigError
+    from sheargear.config import ConfigError
     from sheargear.sweep import dry_run, load_sweep, run_sweep
     if scheduler and scheduler_file:
         click.echo("error: --scheduler and --scheduler-file: give one of them", err=True)

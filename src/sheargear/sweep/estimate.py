@@ -8,7 +8,7 @@ import time
 
 import click
 
-from sheargear.run.config import ConfigError
+from sheargear.config import ConfigError
 from sheargear.sweep.executor import DaskExecutor, available_cores
 from sheargear.sweep.plan import (
     ACTION,

@@ -18,7 +18,7 @@ import sys
 import time
 from typing import Protocol
 
-from sheargear.run.config import ConfigError, load_config
+from sheargear.config import ConfigError, load_config
 from sheargear.sweep.files import LOG, log_line
 
 __all__ = [
@@ -74,7 +74,7 @@ def _initial_state(spec, cfg):
     this box for a phi ladder), or None for a random placement."""
     import numpy as np
 
-    from sheargear.run import output
+    from sheargear.runs import output
     ck = output.read_checkpoint(spec["initial_from"])
     if ck is None:
         raise RuntimeError(f"{spec['initial_from']} has no checkpoint to start from")
@@ -100,7 +100,7 @@ def execute_point(spec):
     try:
         log_line(log_path, f"{name}: started on {socket.gethostname()} (pid {os.getpid()}), "
                            f"attempt {spec['attempt']}, {spec['mode']}")
-        from sheargear.run import driver
+        from sheargear.runs import driver
         cfg = load_config(spec["config"])
         initial = None
         if spec["mode"] != "resume" and spec.get("initial_from"):
@@ -109,7 +109,7 @@ def execute_point(spec):
                          quiet=True, log=lambda m: log_line(log_path, f"{name}: {m}"),
                          initial_pos=initial)
     except Exception as e:  # noqa: BLE001 - a point's failure is reported, never raised
-        from sheargear.run.driver import RunError
+        from sheargear.runs.driver import RunError
         kind = ("config" if isinstance(e, ConfigError) else
                 "unstable" if isinstance(e, RunError) else "error")
         msg = str(e) if kind != "error" else f"{type(e).__name__}: {e}"

@@ -6,8 +6,8 @@ import os
 import time
 from contextlib import contextmanager
 
-from sheargear.run.config import ConfigError
-from sheargear.run.lock import Busy, PathLock, describe
+from sheargear.config import ConfigError
+from sheargear.runs.lock import Busy, PathLock, describe
 
 __all__ = [
     "LOCK",

@@ -9,7 +9,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from sheargear.run.config import ConfigError, load_config, read_yaml
+from sheargear.config import ConfigError, load_config, read_yaml
 from sheargear.sweep.files import MANIFEST, atomic_write, now
 from sheargear.sweep.spec import LADDER_FIXED, Point, Sweep, point_name
 
@@ -159,7 +159,7 @@ def diff_text(diff, there="there", here="here", limit=3):
 def _check_run_file(path, attrs):
     """(state, detail) of a run file whose config matches (attrs: its root attributes):
     corrupt, complete, resumable or failed."""
-    from sheargear.run import output
+    from sheargear.runs import output
     status = attrs.get("status", "")
     try:
         ck = output.read_checkpoint(path)
@@ -183,7 +183,7 @@ def inspect_file(point: Point):
     conflict (detail: the list of differing keys). Reads only."""
     import yaml
 
-    from sheargear.run import output
+    from sheargear.runs import output
     path = point.file
     if not os.path.exists(path):
         return "missing", None

@@ -21,7 +21,7 @@ from collections import deque
 
 import click
 
-from sheargear.run.config import ConfigError
+from sheargear.config import ConfigError
 from sheargear.sweep.executor import (
     DaskExecutor,
     LocalExecutor,
@@ -87,7 +87,7 @@ def write_summary(sw: Sweep, points, states):
 def _stored_row(point):
     """The summary row of a complete file: its .summary.csv, or recomputed from the file."""
     from sheargear.analysis import summary
-    from sheargear.run import driver, output
+    from sheargear.runs import driver, output
     try:
         with open(driver.summary_path(point.file), newline="") as fh:
             rows = list(csv.DictReader(fh))

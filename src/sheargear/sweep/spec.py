@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
-from sheargear.run.config import TOP_KEYS, ConfigError, parse_set_option, read_yaml
+from sheargear.config import TOP_KEYS, ConfigError, parse_set_option, read_yaml
 
 __all__ = [
     "SWEEP_KEYS",

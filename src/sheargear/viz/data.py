@@ -1,6 +1,6 @@
 """what the figures read: summary CSVs, run files' metadata and analysis, legend labels.
 
-Summary CSVs hold one row per run (analysis.summary); run files follow the run.output layout.
+Summary CSVs hold one row per run (analysis.summary); run files follow the runs.output layout.
 """
 
 import csv
@@ -101,7 +101,7 @@ def run_meta(path):
     import yaml
 
     from sheargear.analysis.summary import shape_label
-    from sheargear.run import output
+    from sheargear.runs import output
     attrs = output.read_attrs(path)
     cfg = yaml.safe_load(attrs["config"])
     with output.open_run(path) as f:
@@ -120,7 +120,7 @@ def run_analysis(path, notes=None):
     (all snapshots if none is). Adds ``source``: "file" or "computed"."""
     import yaml
 
-    from sheargear.run import output
+    from sheargear.runs import output
     notes = [] if notes is None else notes
     with output.open_run(path) as f:
         if "analysis" in f and "contact_g" in f["analysis"]:
@@ -130,7 +130,7 @@ def run_analysis(path, notes=None):
             out["source"] = "file"
             return out
     from sheargear.analysis.correlations import analyze_frames
-    from sheargear.run.config import load_config
+    from sheargear.config import load_config
     attrs = output.read_attrs(path)
     cfg = load_config(yaml.safe_load(attrs["config"]))
     pos, strain, _ = output.read_snapshots(path)

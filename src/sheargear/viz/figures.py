@@ -96,7 +96,7 @@ def make_figure(name, sources=(), notes=None):
         if not sources or len(runs) != len(sources):
             raise ValueError(f"--figure {name}: give one or more run files (.h5), got "
                              f"{sources or 'none'}")
-        from sheargear.run.output import check_run_file
+        from sheargear.runs.output import check_run_file
         for path in runs:
             check_run_file(path)   # NotARun, a ValueError naming the file
         return spec.build(runs, notes)

@@ -133,7 +133,7 @@ def read_run(path):
     """The snapshots and tables of a run file (output.py layout) as a Run."""
     import yaml
 
-    from sheargear.run import output
+    from sheargear.runs import output
     output.check_run_file(path)   # NotARun (a ValueError) for a file that is not a run
     pos, strain, _ = output.read_snapshots(path)
     attrs = output.read_attrs(path)

@@ -16,7 +16,7 @@ def fig_timeseries(paths, notes):
     """p, Z, S_m and -theta_dot/gamma_dot vs strain; the discarded transient shaded, the
     steady-state means dashed (S_m from the averaged moments, Eq. 18)."""
     from sheargear.analysis.order import order_parameter
-    from sheargear.run import output
+    from sheargear.runs import output
     fig = new_figure(6.0, 7.0)
     axes = fig.subplots(4, 1, sharex=True)
     transients = set()
@@ -72,7 +72,7 @@ def fig_contacts(paths, notes):
     from matplotlib.patches import PathPatch
     from matplotlib.path import Path
 
-    from sheargear.run import output
+    from sheargear.runs import output
 
     from .render import body_path
     fig = new_figure(7.4, 3.3 * len(paths))

@@ -1,7 +1,7 @@
 """the run config's keys in one table: type, allowed values, default, unit, one-line doc.
 
 Validation (config.load_config), the resolved values that `sheargear validate` prints and
-the reference docs/config.md (``python -m sheargear.run.reference > docs/config.md``) all
+the reference docs/config.md (``python -m sheargear.config.reference > docs/config.md``) all
 read KEYS, in its order. Allowed integrators, norms and pair kernels are layout's own
 collections, read when a config is checked: a new entry there needs no edit here. A rule
 between keys that a range cannot say is a small function of rules.py, named by the key after

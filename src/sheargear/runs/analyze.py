@@ -14,9 +14,9 @@ import numpy as np
 import yaml
 
 from sheargear.analysis.correlations import analyze_frames
+from sheargear.config import ConfigError, load_config
 
 from . import output
-from .config import ConfigError, load_config
 
 # Units of what analyze_frames returns, by name (first match; a pattern names its group)
 _ANALYSIS_UNITS = (
@@ -61,7 +61,7 @@ def analyze_run(path, transient=None, **kw):
     while a run writes the file, output.NotARun for a file that is not a run. The write creates groups, which HDF5's SWMR mode forbids, so
     it runs outside it: killed then, the file keeps HDF5's 'open for writing' flag, which
     readers see through and the next writer clears (output.open_run, clear_stale_flags)."""
-    from sheargear.run.lock import Busy, describe
+    from sheargear.runs.lock import Busy, describe
 
     from .driver import summary_path
     output.check_run_file(path)   # before the lock: no lock file beside a file that is no run

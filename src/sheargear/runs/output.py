@@ -203,7 +203,7 @@ def _layout(f, config_dict, system, n_steps):
 
 def _run_config(config_dict):
     """The RunConfig of a config dict (RunConfig.to_dict), or None for a partial one."""
-    from .config import ConfigError, load_config
+    from sheargear.config import ConfigError, load_config
     try:
         return load_config(config_dict)
     except (ConfigError, TypeError, ValueError):

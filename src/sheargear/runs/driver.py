@@ -38,12 +38,12 @@ import numpy as np
 
 from sheargear.analysis.observables import sample
 from sheargear.analysis.summary import summarize, write_csv
+from sheargear.config import ConfigError
 from sheargear.model.initial import PlacementError
 from sheargear.model.preparation import prepare_state
 from sheargear.model.simulation import BoxTooSmall, Simulation, Unstable
 
 from . import output, preflight, progress, transaction, triggers
-from .config import ConfigError
 from .output import COMPLETE, FAILED, INTERRUPTED
 
 # Seconds of start-up (placement, compilation or cache load) after which a run says that it is
@@ -436,7 +436,7 @@ def _ramp(config, sim, writer, sigs, fresh, quiet):
 def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held):
     """run() with the output's lock held: set-up, the ramp (_ramp, its loop _loop), the
     closing lines."""
-    from sheargear.run.lock import describe
+    from sheargear.runs.lock import describe
     path = str(config.output)
     mode = preflight.check_output(config, resume, force, summary_path(path))
     if held.previous and held.previous.get("pid") != os.getpid():

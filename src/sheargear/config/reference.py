@@ -1,7 +1,7 @@
 """the config in words: the reference docs/config.md and the resolved values of a config,
 both read from schema.KEYS.
 
-``python -m sheargear.run.reference > docs/config.md`` writes the reference.
+``python -m sheargear.config.reference > docs/config.md`` writes the reference.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ pure relaxation (γ̇ = 0). Every key can also be set from the command line,
 `--set KEY=VALUE` (dotted for nested keys: `shape.beta=0.25`, `mixture[1].D=1.4`,
 `checkpoint.minutes=30`; VALUE is read as YAML).
 
-Generated from `src/sheargear/run/schema.py` by `python -m sheargear.run.reference`; edit the
+Generated from `src/sheargear/config/schema.py` by `python -m sheargear.config.reference`; edit the
 table there, not this file.
 """
 

@@ -91,7 +91,7 @@ class RunFile:
 
     @cached_property
     def config(self):
-        from .config import load_config
+        from sheargear.config import load_config
         return load_config(yaml.safe_load(self.attrs["config"]))
 
     @cached_property

@@ -11,8 +11,9 @@ import tempfile
 
 import numpy as np
 
+from sheargear.config import ConfigError
+
 from . import output, transaction
-from .config import ConfigError
 
 # What h5py raises for a file that is not HDF5, truncated or corrupted.
 _UNREADABLE = (OSError, RuntimeError, KeyError, ValueError)
@@ -49,7 +50,7 @@ def check_dir(path, csv_path):
 
 def take_lock(path):
     """The output's lock (transaction.lock), or ConfigError naming the process that holds it."""
-    from sheargear.run.lock import Busy, describe
+    from sheargear.runs.lock import Busy, describe
     try:
         held = transaction.lock(path).acquire()
     except Busy as e:
@@ -108,7 +109,7 @@ def check_output(config, resume, force, csv_path):
 def _check_same_config(config, attrs, path):
     import yaml
 
-    from .config import load_config
+    from sheargear.config import load_config
     try:
         stored = yaml.safe_load(attrs["config"])
         old = load_config(stored).result_key()
