@@ -32,7 +32,8 @@ PAIR_KERNELS = ("auto", "branched", "unbranched")
 EULER = 0
 HEUN = 1
 ADAPTIVE = 2   # embedded Heun-Euler with error control (adaptive.advance_adaptive)
-INTEGRATORS = {"euler": EULER, "heun": HEUN, "adaptive": ADAPTIVE}
+RKC = 3        # stabilised Runge-Kutta-Chebyshev with error control (rkc.advance_rkc)
+INTEGRATORS = {"euler": EULER, "heun": HEUN, "adaptive": ADAPTIVE, "rkc": RKC}
 
 # status codes of the step loops
 OK = 0
@@ -41,6 +42,12 @@ UNSTABLE = 2   # a non-finite or runaway value: the state of the last good step 
 
 # the adaptive scheme
 TICKS = 4096               # ticks per largest step when the caller does not choose the tick
+# the schemes whose steps a controller chooses, counted in ticks: ticks per largest step
+# (rkc's largest step is hundreds of t0, its shortest ones below 0.1 t0: a finer clock)
+TICKED = {"adaptive": TICKS, "rkc": 1 << 20}
+# the RKC scheme (kernels.rkc): damping and the most stages of a step
+RKC_DAMPING = 2.0 / 13.0
+RKC_STAGES_MAX = 64
 NORMS = {"rms": 0, "max": 1}   # norms of the per-particle errors held at tol
 DEFAULT_NORM = "max"
 # [D] local error per step: with the max norm and dt_max at the stability bound, the loosest

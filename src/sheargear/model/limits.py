@@ -11,7 +11,8 @@ import os
 import numpy as np
 
 from sheargear.kernels.layout import (DEFAULT_SKIN, INTEGRATORS, MOTION_BLOCK, N_EXT, N_MOTION,
-                                      N_PDATA, N_SLOT, block_capacity)
+                                      N_PDATA, N_SLOT, RKC_DAMPING, RKC_STAGES_MAX,
+                                      block_capacity)
 
 from .shapes import Shape
 from .system import DEFAULT_MIXTURE, box_length, species_counts
@@ -30,9 +31,25 @@ LIST_MIN = 16
 
 # Contacts per particle assumed by the dt bound (see stability_bound).
 Z_MAX = 6
+
+
+def rkc_stage_bound(s: int, eps: float = RKC_DAMPING) -> float:
+    """β(s) = (1 + w₀)/w₁, the real-axis stability interval of an s-stage RKC2 step with
+    damping eps (w₀ = 1 + eps/s², w₁ = T_s'(w₀)/T_s''(w₀); ≈ (2/3)(s² − 1)(1 − 2 eps/15)):
+    the bound that kernels.rkc.stage_bound computes in compiled code."""
+    w0 = 1.0 + eps / (s * s)
+    t1 = w0 * w0 - 1.0
+    t2 = math.sqrt(t1)
+    arg = s * math.log(w0 + t2)
+    w1 = math.sinh(arg) * t1 / (math.cosh(arg) * s * t2 - w0 * math.sinh(arg))
+    return (1.0 + w0) / w1
+
+
 # Real-axis stability interval [-c, 0] of hλ for each integrator: |R(-x)| <= 1 for x in
-# [0, c], with R the amplification factor (Euler 1 + z, Heun 1 + z + z²/2: both c = 2).
-REAL_AXIS_LIMIT = {"euler": 2.0, "heun": 2.0}
+# [0, c], with R the amplification factor (Euler 1 + z, Heun 1 + z + z²/2: both c = 2; RKC2
+# with its largest stage count: its largest step stable at the a-priori λ_max, while its
+# steps are chosen per step from the measured spectral radius, kernels.rkc).
+REAL_AXIS_LIMIT = {"euler": 2.0, "heun": 2.0, "rkc": rkc_stage_bound(RKC_STAGES_MAX)}
 # An integrator added to INTEGRATORS without an entry above gets 2, the smallest
 # interval of the explicit Runge-Kutta methods of order <= 4 (2, 2, 2.51, 2.79), which is
 # conservative for any of them.
@@ -85,9 +102,15 @@ def stability_bound(shape: Shape, mixture=DEFAULT_MIXTURE, integrator: str = "he
         raise ValueError(f"integrator = {integrator!r}: must be one of "
                          + ", ".join(map(repr, INTEGRATORS)))
     c = REAL_AXIS_LIMIT.get(integrator, DEFAULT_REAL_AXIS_LIMIT)
+    return c / spectral_bound(shape, mixture)
+
+
+def spectral_bound(shape: Shape, mixture=DEFAULT_MIXTURE) -> float:
+    """λ_max = 2 Z_MAX λ₁ [1/t0], the a-priori bound on the spectral radius of the elastic
+    Jacobian that stability_bound derives (the cap of the RKC scheme's measured estimate)."""
     D_min = min(float(m.D) for m in mixture)
     lam1 = (1.0 + shape.radius**2 / shape.inertia) / (shape.area * D_min**4)
-    return c / (2.0 * Z_MAX * lam1)
+    return 2.0 * Z_MAX * lam1
 
 
 def strain_step_bound(shape: Shape, mixture=DEFAULT_MIXTURE, skin=None) -> float:

@@ -16,12 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sheargear.kernels import adaptive, dynamics
+from sheargear.kernels import adaptive, dynamics, rkc
 from sheargear.kernels.box import box_strain
 from sheargear.kernels.arms import update_world
 from sheargear.kernels.contacts import Slots, contact_list, pair_kind
 from sheargear.kernels.layout import DEFAULT_SKIN, KIND_LARGE, N_EXT, N_SLOT, P_D, P_R
 from .initial import random_state
+from .limits import spectral_bound
 from sheargear.kernels.layout import (I_BAD, I_BUILD_STEP, I_NEED_ARMS, I_NEED_PAIRS, I_PAIRS,
                                      I_REBUILDS, N_INTS)
 from sheargear.kernels.neighbours import build, make_lists
@@ -73,9 +74,11 @@ class IntegratorState:
     """Everything that decides how a Simulation goes on: a checkpoint holds it.
 
     pos: (N, 3) [D, D, rad] the trajectory's state at clock `step`; shown_step: the clock of
-    the state the simulation shows, >= step (the adaptive scheme reaches a requested tick by a
-    branch off its trajectory, Simulation.run); controller: the adaptive controller's next
-    step [ticks] (0 for fixed-step schemes); force_evaluations, rejected_steps: the counters.
+    the state the simulation shows, >= step (the adaptive schemes reach a requested tick by a
+    branch off their trajectory, Simulation.run); controller: the adaptive controller's next
+    step [ticks], or the RKC controller's word (kernels.rkc: step, spectral radius, steps since
+    its estimate, last error), 0 for fixed-step schemes; force_evaluations, rejected_steps:
+    the counters.
     """
 
     pos: np.ndarray
@@ -126,25 +129,31 @@ class Simulation:
         self.gamma_dot = float(gamma_dot)
         self.integrator = integrator
         self._code = layout.INTEGRATORS[integrator]
-        self.adaptive = self._code == layout.ADAPTIVE
+        # steps chosen by a controller, the clock in ticks: the adaptive and the RKC scheme
+        self.adaptive = integrator in layout.TICKED
         self.dt_max = float(dt)
         if not self.adaptive:
             self.dt = self.dt_max
         elif tick is None:
-            self.dt = self.dt_max / layout.TICKS
+            self.dt = self.dt_max / layout.TICKED[integrator]
         else:
             self.dt = float(tick)
             if not 0.0 < self.dt <= self.dt_max:
                 raise ValueError(f"tick = {tick!r}: must be in (0, dt = {self.dt_max!r}]")
         # the adaptive scheme's largest step in ticks
-        self.max_ticks = (layout.TICKS if tick is None else int(self.dt_max // self.dt)) \
-            if self.adaptive else 1
+        self.max_ticks = (layout.TICKED[integrator] if tick is None
+                          else int(self.dt_max // self.dt)) if self.adaptive else 1
         self.tol = float(layout.DEFAULT_TOL if tol is None else tol)
         self.error_norm = layout.DEFAULT_NORM if error_norm is None else error_norm
         self._norm = layout.NORMS[self.error_norm]
-        # adaptive controller state: ticks per step (start at dt_max / 16), force evaluations,
-        # rejected steps; fixed-step schemes count their force evaluations in [1]
-        self._actl = np.array([max(1, self.max_ticks // 16), 0, 0], dtype=np.int64)
+        # controller state: the adaptive scheme's ticks per step (start at dt_max / 16) or the
+        # RKC controller's word (first step dt_max / 1024), force evaluations, rejected steps,
+        # accepted RKC steps; fixed-step schemes count their force evaluations in [1]
+        first = (rkc.initial_word(self.max_ticks >> 10) if self._code == layout.RKC
+                 else max(1, self.max_ticks // 16))
+        self._actl = np.array([first, 0, 0, 0], dtype=np.int64)
+        # the a-priori spectral bound [1/t0], the cap of the RKC scheme's estimate
+        self._rho_bound = spectral_bound(system.shape, system.mixture)
         # the trajectory's own state while the shown one is an exact branch off it (run)
         self._base = None
         free = 0.5 * system.L - 2.0 * system.R_max  # the list cut must stay below L/2
@@ -168,6 +177,7 @@ class Simulation:
         self._ints = np.zeros(N_INTS, dtype=np.int64)   # kernels.layout I_*
         self._ints[I_PAIRS] = -1
         self._err = np.zeros((N, 4))  # adaptive._stage_error
+        self._rw = rkc.make_rkc_work(N if self._code == layout.RKC else 0)
         # the pair kernel: disks get a specialised path (same results), large systems the
         # unbranched one (same to round-off; layout.KIND_LARGE)
         self._kind = pair_kind(system.body, system.n_arms, pair_kernel or "auto")
@@ -315,6 +325,13 @@ class Simulation:
         s = self.system
         # the large-system kernel has entries of its own (contacts.pair_forces)
         large = self._kind == KIND_LARGE
+        if self._code == layout.RKC:
+            args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
+                    self._slots, self._work, self._rw, self._ints, self._actl, s.L,
+                    self.gamma_dot, self.dt, self.tol, self.skin, self.step_count, n_steps,
+                    self.max_ticks, int(exact))
+            return (rkc.advance_rkc_large(*args, self._norm, self._rho_bound) if large else
+                    rkc.advance_rkc(*args, self._kind, self._norm, self._rho_bound))
         if self.adaptive:
             args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
                     self._slots, self._work, self._err, self._ints, self._actl, s.L,
@@ -339,21 +356,26 @@ class Simulation:
 
     @property
     def force_evaluations(self):
-        """Force evaluations so far (two per Heun step; rejected adaptive tries count)."""
+        """Force evaluations so far (two per Heun step; rejected adaptive tries count, and the
+        RKC scheme's spectral-radius estimates)."""
         return int(self._actl[1])
 
     @property
     def steps_taken(self):
         """Integration steps so far in this object: accepted adaptive steps (each costs two force
         evaluations, a rejected try one: force_evaluations = 2 steps + rejected_steps), or the
-        fixed-step scheme's steps. For adaptive runs step_count is the clock, in ticks."""
+        fixed-step scheme's steps; accepted RKC steps of this object (its stage counts vary,
+        so they are counted, not derived). For adaptive runs step_count is the clock, in
+        ticks."""
+        if self._code == layout.RKC:
+            return int(self._actl[3])
         if self.adaptive:
             return (self.force_evaluations - self.rejected_steps) // 2
         return self.force_evaluations // (2 if self._code == layout.HEUN else 1)
 
     @property
     def rejected_steps(self):
-        """Adaptive steps rejected and retried shorter."""
+        """Adaptive (and RKC) steps rejected and retried shorter."""
         return int(self._actl[2])
 
     def _ensure_list(self):

@@ -17,12 +17,13 @@ below is measured in it.
     gamma_dot: 1.0e-4       # required; strain rate [1/t0], >= 0 (0 = pure relaxation)
     strain: 100.0           # total strain gamma_max; required iff gamma_dot > 0
     time: 1000.0            # total time [t0]; required iff gamma_dot = 0, forbidden otherwise
-    integrator: adaptive    # one of INTEGRATORS (euler, heun, adaptive); default
+    integrator: adaptive    # one of INTEGRATORS (euler, heun, adaptive, rkc); default
                             # adaptive (embedded Heun-Euler; README "Performance" has the
-                            # evidence); heun with dt 0.02 is the paper's scheme
+                            # evidence); heun with dt 0.02 is the paper's scheme; rkc a
+                            # stabilised Runge-Kutta-Chebyshev scheme with error control
     dt: null                # step [t0], in (0, stability_bound], and gamma_dot*dt at most
-                            # strain_step_bound (0.04 for crosses); for adaptive the largest
-                            # step; null = 0.02 (heun, euler), or for adaptive the stability
+                            # strain_step_bound (0.04 for crosses); for adaptive and rkc the
+                            # largest step; null = 0.02 (heun, euler), or their stability
                             # bound, lowered to strain_step_bound / gamma_dot if above it
     transient: 10.0         # [clock] discarded before sampling, in [0, total); default 10 %
     sample_interval: 0.01   # [clock] between samples, one step .. total; default below
@@ -31,8 +32,8 @@ below is measured in it.
     output: run.h5          # HDF5 output path, non-empty; default run.h5
     threads: 0              # numba threads, integer >= 0; 0 = all cores; default 0
     skin: null              # neighbour-list skin [D] > 0; null = engine default
-    tol: null               # adaptive only: local error per step [D] > 0; null = 0.03
-    error_norm: max         # adaptive only: the norm over particles held at tol, max or rms;
+    tol: null               # adaptive, rkc: local error per step [D] > 0; null = 0.03
+    error_norm: max         # adaptive, rkc: the norm over particles held at tol, max or rms;
                             # default max
     pair_kernel: auto       # force kernel: auto (unbranched from N = 4096 on), branched or
                             # unbranched; results agree to round-off; default auto
@@ -105,7 +106,7 @@ from typing import Iterable, Mapping
 
 import yaml
 
-from sheargear.kernels.layout import INTEGRATORS, NORMS, PAIR_KERNELS, TICKS
+from sheargear.kernels.layout import INTEGRATORS, NORMS, PAIR_KERNELS, TICKED
 from sheargear.model import shapes
 from sheargear.model.limits import (bytes_text, box_fits, memory_estimate, min_box,
                                     min_particles, physical_memory, stability_bound,
@@ -430,11 +431,12 @@ def _decimal(x) -> Fraction:
 def clock_quantum(gamma_dot: float, dt: float, integrator: str) -> Fraction:
     """The clock's tick [clock] as an exact rational: gamma_dot dt (dt when gamma_dot = 0) for
     fixed-step schemes; for the adaptive scheme (dt its largest step) the largest 10^-p, p an
-    integer, that is at most gamma_dot dt / TICKS (dt / TICKS when gamma_dot = 0)."""
+    integer, that is at most gamma_dot dt / TICKS (dt / TICKS when gamma_dot = 0); TICKS is
+    layout.TICKED's (the RKC scheme's clock is finer)."""
     largest = _decimal(gamma_dot) * _decimal(dt) if gamma_dot > 0.0 else _decimal(dt)
-    if integrator != "adaptive":
+    if integrator not in TICKED:
         return largest
-    bound = largest / TICKS
+    bound = largest / TICKED[integrator]
     p = 0
     while Fraction(1, 10**p) > bound:
         p += 1
@@ -510,7 +512,7 @@ def _validate(raw) -> "RunConfig":
     dt_max = stability_bound(shape, mixture, integrator)
     strain_max = strain_step_bound(shape, mixture, skin)
     dt_raw = raw.get("dt")
-    if dt_raw is None and integrator == "adaptive":
+    if dt_raw is None and integrator in TICKED:
         dt = min(dt_max, strain_max / gamma_dot) if shearing else dt_max
     elif dt_raw is None:
         dt = DEFAULT_DT
@@ -539,11 +541,11 @@ def _validate(raw) -> "RunConfig":
 
     # the adaptive scheme's clock counts decimal ticks below dt / TICKS (clock_quantum)
     per_step = float(clock_quantum(gamma_dot, dt, integrator))
-    step_name = ("the adaptive tick" if integrator == "adaptive" else
+    step_name = ("the adaptive tick" if integrator in TICKED else
                  "gamma_dot*dt" if shearing else "dt")
     _check_step_count(raw, length_key, total, per_step, gamma_dot, dt,
-                      dt_max if integrator == "adaptive" else DEFAULT_DT,
-                      integrator == "adaptive")
+                      dt_max if integrator in TICKED else DEFAULT_DT,
+                      integrator in TICKED)
     if "transient" in raw:
         transient = _real("transient", raw["transient"], f"a number in [0, {total:g})")
         if not 0.0 <= transient < total:
@@ -582,15 +584,16 @@ def _validate(raw) -> "RunConfig":
         if not tol > 0.0:
             raise ConfigError("tol", raw["tol"], "must be a number > 0 [D], or null for the "
                               "default")
-        if integrator != "adaptive":
-            raise ConfigError("tol", raw["tol"], "only applies to integrator: adaptive")
+        if integrator not in TICKED:
+            raise ConfigError("tol", raw["tol"], "only applies to integrator: adaptive, rkc")
     error_norm = raw.get("error_norm")
     if error_norm is not None:
         if not isinstance(error_norm, str) or error_norm not in NORMS:
             raise ConfigError("error_norm", error_norm,
                               "must be one of " + ", ".join(map(repr, NORMS)) + ", or null")
-        if integrator != "adaptive":
-            raise ConfigError("error_norm", error_norm, "only applies to integrator: adaptive")
+        if integrator not in TICKED:
+            raise ConfigError("error_norm", error_norm,
+                              "only applies to integrator: adaptive, rkc")
 
     pair_kernel = raw.get("pair_kernel")
     if pair_kernel is not None and (not isinstance(pair_kernel, str)
@@ -770,7 +773,7 @@ class RunConfig:
     def tick(self) -> float:
         """Time of one tick [t0]: dt for the fixed-step schemes, the adaptive clock's quantum
         over gamma_dot (or the quantum itself when gamma_dot = 0)."""
-        if self.integrator != "adaptive":
+        if self.integrator not in TICKED:
             return self.dt
         q = self.quantum
         return float(q / _decimal(self.gamma_dot)) if self.gamma_dot > 0.0 else float(q)

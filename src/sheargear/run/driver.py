@@ -37,6 +37,8 @@ from .config import ConfigError
 from sheargear.model.initial import PlacementError
 from sheargear.model.preparation import prepare_state
 from sheargear.analysis.observables import sample
+from sheargear.kernels import rkc
+from sheargear.kernels.layout import TICKED
 from sheargear.model.simulation import BoxTooSmall, Simulation, Unstable
 from sheargear.analysis.summary import format_table, summarize, write_csv
 
@@ -196,9 +198,11 @@ def _checkpoint_to_resume(config, system, path):
     if step > config.n_steps:
         raise corrupted(f"step {step} is beyond the run's {config.n_steps} steps")
     largest = int(config.dt // config.tick)   # Simulation.max_ticks
-    if config.integrator == "adaptive" and not 1 <= ck["state"].controller <= largest:
-        raise corrupted(f"an adaptive step of {ck['state'].controller} ticks, outside "
-                        f"[1, {largest}]")
+    k = ck["state"].controller
+    if config.integrator == "rkc":   # the step is one field of the RKC controller's word
+        k = int(rkc.unpack(k)[0])
+    if config.integrator in TICKED and not 1 <= k <= largest:
+        raise corrupted(f"an adaptive step of {k} ticks, outside [1, {largest}]")
     # a checkpoint at step s holds every sample and snapshot of the steps 0..s
     snap = config.snapshot_steps
     expected = (step // config.sample_steps + 1, step // snap + 1 if snap else 0)
@@ -353,7 +357,7 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held):
     kw = dict(gamma_dot=config.gamma_dot, dt=config.dt, integrator=config.integrator,
               skin=config.skin, tol=config.tol, error_norm=config.error_norm,
               pair_kernel=config.pair_kernel,
-              tick=config.tick if config.integrator == "adaptive" else None)
+              tick=config.tick if config.integrator in TICKED else None)
     # read and checked before the file is touched
     ck = _checkpoint_to_resume(config, system, path) if mode == "resume" else None
     ident = output.identity(path) if mode == "resume" else None

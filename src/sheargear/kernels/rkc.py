@@ -1,0 +1,547 @@
+"""the stabilised explicit integrator: second-order Runge-Kutta-Chebyshev (RKC2) with error control.
+
+Why RKC2. The Jacobian of Eqs. (13)-(14) is -M H plus O(gamma_dot) flow terms, with M H
+similar to a positive semi-definite matrix (limits.stability_bound): its spectrum is real and
+dissipative, the case Chebyshev methods are built for. An s-stage RKC2 step (Sommeijer,
+Shampine and Verwer, J. Comput. Appl. Math. 88, 315 (1997); Verwer, Sommeijer and Hundsdorfer,
+J. Comput. Phys. 201, 61 (2004)) is stable for h rho <= beta(s) ~ 0.653 (s^2 - 1) with damping
+eps = 2/13, so the force evaluations per unit time fall like 1/s where the physics allows long
+steps. ROCK2 (Abdulle and Medovikov, Numer. Math. 90, 1 (2001)) reaches ~0.81 s^2, 20 % more
+per stage, but its coefficients are tabulated per stage count (orthogonal polynomials computed
+once, offline) and its embedded estimate needs one more evaluation per step; RKC2's three-term
+recurrence is closed-form at any s and its error estimate comes from the end values that the
+next step reuses. RKC2 is the simpler one to keep exact and reproducible.
+
+A step of h = k ticks from y_n (rkc.f's recurrence, F(Y) the velocities of Eqs. (13)-(14)):
+    Y_0 = y_n, Y_1 = Y_0 + mu~_1 h F(Y_0),
+    Y_j = (1 - mu_j - nu_j) Y_0 + mu_j Y_{j-1} + nu_j Y_{j-2} + mu~_j h F(Y_{j-1})
+          + gamma~_j h F(Y_0),   j = 2..s,     y_{n+1} = Y_s.
+Stage j sees the Lees-Edwards offset of its own time t_n + c_j h; the stages are not wrapped
+(positions unwrapped from y_n, so the host-flow velocity never jumps), and y_{n+1} is wrapped
+once. The error estimate is 0.8 (y_n - y_{n+1}) + 0.4 h (F(y_n) + F(y_{n+1})), per particle
+as the adaptive scheme's (displacement, and rotation times the bounding radius R_i [D]), under
+the max or rms norm at tol [D]; F(y_{n+1}) is the next step's F(y_n) when no coordinate
+wrapped and the neighbour list was not rebuilt (then the bits are the same: the forces depend
+only on the state), so a step costs s force evaluations.
+
+Stage count: the smallest s >= 2 with beta(s) = (1 + w_0)/w_1 >= h rho (the exact boundary of
+the stability polynomial), at most RKC_STAGES_MAX; the step is shortened where even that is
+not enough. rho, the spectral radius, comes from a few nonlinear power iterations on force
+differences at the state, (F(y + delta v) - F(y)) / delta, in the norm in which -M H is
+self-adjoint (each iteration one force evaluation), times SAFETY_RHO, capped by the a-priori
+bound 2 Z_MAX lambda_1 of limits.stability_bound (passed in as rho_bound). It is refreshed
+every REFRESH accepted steps and after a rejected step (once per state: the same state gives
+the same estimate).
+
+Steps are chosen by a PI controller (Gustafsson; Hairer and Wanner, Solving ODEs II, IV.2):
+h_new = h SAFETY err^-PI_ALPHA err_prev^PI_BETA, growth at most GROW_MAX, after a rejection
+h SAFETY err^(-1/3). Time is counted in integer ticks with `exact` as in kernels.adaptive.
+The controller's whole state (next step, rho, steps since the refresh, the last error) is
+integers packed into one int64 word, actl[0]: a checkpoint that stores it continues bit for
+bit (rho and the last error are kept on grids of 2^(1/64) and 2^(1/32); rho rounded up).
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+
+from .arms import orient
+from .box import box_strain, wrap
+from .contacts import gather, pair_forces
+from .dynamics import ensure_list, first_non_finite, stage_euler, velocity
+from .jit import JIT, PJIT
+from .layout import (
+    I_BAD,
+    I_REBUILDS,
+    KIND_LARGE,
+    M_BAD,
+    M_DISP,
+    M_SINCE,
+    M_STEP,
+    M_WHO,
+    MOTION_BLOCK,
+    OK,
+    OVERFLOW,
+    P_D,
+    P_MOBR,
+    P_MOBT,
+    P_R,
+    RKC_DAMPING,
+    RKC_STAGES_MAX,
+    UNSTABLE,
+)
+
+SAFETY = 0.8
+GROW_MAX = 2.0
+SHRINK_MIN = 0.2
+PI_ALPHA = 0.7 / 3.0   # PI exponents for an error estimate of O(h^3)
+PI_BETA = 0.4 / 3.0
+SAFETY_RHO = 1.2    # on the power-iteration estimate (rkc.f takes 1.2 as well)
+REFRESH = 25        # accepted steps between two estimates of rho
+POWER_MIN = 4       # power iterations per estimate: at least, at most, and the relative change
+POWER_MAX = 12      # between two iterations at which it stops
+POWER_RTOL = 0.01
+DELTA = 1e-6        # [D] largest displacement (or R_i x rotation) of the power iteration
+
+# the controller word actl[0]: bits 0-23 the next step [ticks], 24-35 n with
+# rho = rho_bound 2^(-n/64), 36-43 accepted steps since rho was estimated (REFRESH: estimate
+# before the next try), 44-55 m with err_prev = 2^((m - 2048)/32)
+K_BITS, N_BITS, S_BITS, E_BITS = 24, 12, 8, 12
+RHO_GRID = 64.0
+ERR_GRID = 32.0
+ERR_ZERO = 2048
+
+
+@njit(**JIT)
+def pack(k, n, since, m):
+    """The controller word from its four fields (module docstring)."""
+    return (np.int64(k) | (np.int64(n) << K_BITS) | (np.int64(since) << (K_BITS + N_BITS))
+            | (np.int64(m) << (K_BITS + N_BITS + S_BITS)))
+
+
+@njit(**JIT)
+def unpack(word):
+    """(k [ticks], n, since, m) from a controller word."""
+    k = word & ((1 << K_BITS) - 1)
+    n = (word >> K_BITS) & ((1 << N_BITS) - 1)
+    since = (word >> (K_BITS + N_BITS)) & ((1 << S_BITS) - 1)
+    m = (word >> (K_BITS + N_BITS + S_BITS)) & ((1 << E_BITS) - 1)
+    return k, n, since, m
+
+
+def initial_word(k):
+    """A controller at its start: a first step of k ticks, rho to be estimated first."""
+    return int(pack(max(1, min(int(k), (1 << K_BITS) - 1)), 0, REFRESH, ERR_ZERO))
+
+
+@njit(inline="always", **JIT)
+def _rho_of(n, rho_bound):
+    return rho_bound * 2.0 ** (-n / RHO_GRID)
+
+
+@njit(inline="always", **JIT)
+def _n_of(rho, rho_bound):
+    """The grid point at or above rho (<= rho_bound)."""
+    if not rho > 0.0:
+        return (1 << N_BITS) - 1
+    n = int(np.floor(-RHO_GRID * np.log2(min(rho, rho_bound) / rho_bound)))
+    return min(max(n, 0), (1 << N_BITS) - 1)
+
+
+@njit(inline="always", **JIT)
+def _m_of(err):
+    m = int(np.rint(ERR_GRID * np.log2(max(err, 1e-30)))) + ERR_ZERO
+    return min(max(m, 0), (1 << E_BITS) - 1)
+
+
+@njit(**JIT)
+def chebyshev_w(s):
+    """(w0, w1) of an s-stage RKC2 with damping RKC_DAMPING: w0 = 1 + eps/s^2, w1 =
+    T_s'(w0) / T_s''(w0)."""
+    w0 = 1.0 + RKC_DAMPING / (s * s)
+    t1 = w0 * w0 - 1.0
+    t2 = np.sqrt(t1)
+    arg = s * np.log(w0 + t2)
+    w1 = np.sinh(arg) * t1 / (np.cosh(arg) * s * t2 - w0 * np.sinh(arg))
+    return w0, w1
+
+
+@njit(**JIT)
+def stage_bound(s):
+    """beta(s) = (1 + w0)/w1: the real-axis stability interval [-beta, 0] of h lambda for s
+    stages, where w0 + w1 h lambda reaches -1 (|T_s| <= 1 on [-1, 1])."""
+    w0, w1 = chebyshev_w(s)
+    return (1.0 + w0) / w1
+
+
+@njit(**JIT)
+def stages_for(h_rho):
+    """The smallest s in [2, RKC_STAGES_MAX] with stage_bound(s) >= h_rho (the largest if none)."""
+    s = max(2, int(np.sqrt(max(h_rho, 0.0) / 0.66)))
+    while s < RKC_STAGES_MAX and stage_bound(s) < h_rho:
+        s += 1
+    return s
+
+
+@njit(**JIT)
+def coefficients(s, coef):
+    """coef (>= s + 1, 5): per stage j = 1..s, mu_j, nu_j, mu~_j, gamma~_j and c_j (the stage
+    time in units of h) of the recurrence in the module docstring (rkc.f, subroutine step)."""
+    w0, w1 = chebyshev_w(s)
+    bjm1 = 1.0 / (4.0 * w0 * w0)
+    bjm2 = bjm1
+    coef[1, 0] = 0.0
+    coef[1, 1] = 0.0
+    coef[1, 2] = w1 * bjm1
+    coef[1, 3] = 0.0
+    coef[1, 4] = w1 * bjm1
+    zjm1, zjm2, dzjm1, dzjm2, d2zjm1, d2zjm2 = w0, 1.0, 1.0, 0.0, 0.0, 0.0
+    thjm1, thjm2 = coef[1, 4], 0.0
+    for j in range(2, s + 1):
+        zj = 2.0 * w0 * zjm1 - zjm2
+        dzj = 2.0 * w0 * dzjm1 - dzjm2 + 2.0 * zjm1
+        d2zj = 2.0 * w0 * d2zjm1 - d2zjm2 + 4.0 * dzjm1
+        bj = d2zj / (dzj * dzj)
+        ajm1 = 1.0 - zjm1 * bjm1
+        mu = 2.0 * w0 * bj / bjm1
+        nu = -bj / bjm2
+        mus = mu * w1 / w0
+        thj = mu * thjm1 + nu * thjm2 + mus * (1.0 - ajm1)
+        coef[j, 0] = mu
+        coef[j, 1] = nu
+        coef[j, 2] = mus
+        coef[j, 3] = -mus * ajm1
+        coef[j, 4] = thj
+        bjm2, bjm1 = bjm1, bj
+        zjm2, zjm1 = zjm1, zj
+        dzjm2, dzjm1 = dzjm1, dzj
+        d2zjm2, d2zjm1 = d2zjm1, d2zj
+        thjm2, thjm1 = thjm1, thj
+
+
+class RkcWork(NamedTuple):
+    """The RKC scheme's scratch, N particles (float64)."""
+
+    f0: np.ndarray      # (N, 3) [D/t0, D/t0, 1/t0] velocities at the state
+    fs: np.ndarray      # (N, 3) velocities at the end of the step
+    ya: np.ndarray      # (N, 3) [D, D, rad] stage values, two in turn (not wrapped)
+    yb: np.ndarray      # (N, 3)
+    ev: np.ndarray      # (N, 3) the power iteration's vector
+    err: np.ndarray     # (N,) [D] per-particle error estimate
+    wraps: np.ndarray   # (n_blocks,) 1 where the end of a step wrapped a coordinate
+    coef: np.ndarray    # (RKC_STAGES_MAX + 1, 5) the stage coefficients (coefficients)
+
+
+def make_rkc_work(N):
+    n_blocks = (N + MOTION_BLOCK - 1) // MOTION_BLOCK
+    return RkcWork(np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, 3)),
+                   np.zeros((N, 3)), np.zeros(N), np.zeros(n_blocks),
+                   np.zeros((RKC_STAGES_MAX + 1, 5)))
+
+
+# -- stages -------------------------------------------------------------------------------------
+
+@njit(**PJIT)
+def _first_stage(pos, f0, c, y, body, n_arms, world_s, trig):
+    """y = pos + c f0 and its arms (trig columns 2, 3)."""
+    for i in prange(pos.shape[0]):
+        for q in range(3):
+            y[i, q] = pos[i, q] + c * f0[i, q]
+        orient(body[i], n_arms[i], y[i, 2], trig[i], 2, world_s[i])
+
+
+@njit(**PJIT)
+def _next_stage(pos, yprev, yprev2, out, f0, pdata, body, n_arms, pslot, nbr_start, rev_start,
+                rev_k, gamma_dot, L, trig, world_s, mu, nu, hmus, hgam):
+    """Y_j from Y_{j-1} (its forces in pslot, cos and sin of its angles in trig[:, 2:4]),
+    Y_{j-2} and Y_0; out may be yprev2 (each row is read before it is written)."""
+    w0 = 1.0 - mu - nu
+    for i in prange(pos.shape[0]):
+        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+        v = velocity(i, yprev, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2], trig[i, 3])
+        for q in range(3):
+            out[i, q] = (w0 * pos[i, q] + mu * yprev[i, q] + nu * yprev2[i, q] + hmus * v[q]
+                         + hgam * f0[i, q])
+        orient(body[i], n_arms[i], out[i, 2], trig[i], 2, world_s[i])
+
+
+@njit(**PJIT)
+def _end_error(pos, ys, f0, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, trig, h,
+               fs, err):
+    """fs = F(Y_s) and err_i = |0.8 (y_n - Y_s) + 0.4 h (F(y_n) + F(Y_s))| (R_i x rotation)."""
+    for i in prange(pos.shape[0]):
+        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+        v = velocity(i, ys, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2], trig[i, 3])
+        for q in range(3):
+            fs[i, q] = v[q]
+        ex = 0.8 * (pos[i, 0] - ys[i, 0]) + 0.4 * h * (f0[i, 0] + v[0])
+        ey = 0.8 * (pos[i, 1] - ys[i, 1]) + 0.4 * h * (f0[i, 1] + v[1])
+        et = 0.8 * (pos[i, 2] - ys[i, 2]) + 0.4 * h * (f0[i, 2] + v[2])
+        err[i] = max(np.sqrt(ex * ex + ey * ey), pdata[i, P_R] * abs(et))
+
+
+@njit(**PJIT)
+def _accept(pos, ys, pdata, body, n_arms, gamma_dot, L, dt, offset_new, world, u, motion, trig,
+            turns, wraps):
+    """y_{n+1} = Y_s wrapped once into the box, its arms, the motion bookkeeping of
+    dynamics.stage_correct (neighbour list, finiteness), and per block whether a coordinate
+    was wrapped."""
+    n = pos.shape[0]
+    for blk in prange(motion.shape[0]):
+        m_since = 0.0
+        m_step = 0.0
+        m_disp = 0.0
+        who = blk * MOTION_BLOCK
+        bad = 0.0
+        moved = 0.0
+        for i in range(blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)):
+            dx = ys[i, 0] - pos[i, 0]
+            dy = ys[i, 1] - pos[i, 1]
+            dth = ys[i, 2] - pos[i, 2]
+            ddx = dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
+            ux = u[i, 0] + ddx
+            uy = u[i, 1] + dy
+            phi = u[i, 2] + dth
+            u[i, 0] = ux
+            u[i, 1] = uy
+            u[i, 2] = phi
+            rho = pdata[i, P_R] - 0.5 * pdata[i, P_D]
+            w = np.sqrt(ux * ux + uy * uy) + rho * abs(phi)
+            m_since = max(m_since, w * w)
+            d2 = ddx * ddx + dy * dy
+            w = np.sqrt(d2) + rho * abs(dth)
+            m_step = max(m_step, w * w)
+            if d2 > m_disp:
+                m_disp = d2
+                who = i
+            x, y = wrap(ys[i, 0], ys[i, 1], L, offset_new)
+            th = ys[i, 2]
+            n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
+            th -= 2.0 * np.pi * n_turn
+            turns[i] += np.int64(n_turn)
+            if x != ys[i, 0] or y != ys[i, 1] or n_turn != 0.0:
+                moved = 1.0
+            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(th)):
+                bad = 1.0
+            pos[i, 0] = x
+            pos[i, 1] = y
+            pos[i, 2] = th
+            orient(body[i], n_arms[i], th, trig[i], 0, world[i])
+        motion[blk, M_SINCE] = m_since
+        motion[blk, M_STEP] = m_step
+        motion[blk, M_DISP] = m_disp
+        motion[blk, M_WHO] = who
+        motion[blk, M_BAD] = bad
+        wraps[blk] = moved
+
+
+# -- the spectral radius ------------------------------------------------------------------------
+
+@njit(**PJIT)
+def _shifted(pos, ev, delta, y, body, n_arms, world_s, trig):
+    for i in prange(pos.shape[0]):
+        for q in range(3):
+            y[i, q] = pos[i, q] + delta * ev[i, q]
+        orient(body[i], n_arms[i], y[i, 2], trig[i], 2, world_s[i])
+
+
+@njit(**PJIT)
+def _difference(y, f0, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, trig, delta,
+                jv):
+    """jv = (F(y) - f0) / delta, F(y) from the forces in pslot."""
+    for i in prange(y.shape[0]):
+        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+        v = velocity(i, y, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2], trig[i, 3])
+        for q in range(3):
+            jv[i, q] = (v[q] - f0[i, q]) / delta
+
+
+@njit(**JIT)
+def _start_vector(pdata, ev):
+    """A fixed pseudo-random start with components in [-1, 1] (rotations over R_i): every mode
+    present, the same for every run."""
+    h = np.uint64(0x9E3779B97F4A7C15)
+    for i in range(ev.shape[0]):
+        for q in range(3):
+            h ^= h >> np.uint64(12)
+            h ^= h << np.uint64(25)
+            h ^= h >> np.uint64(27)
+            x = float((h * np.uint64(0x2545F4914F6CDD1D)) >> np.uint64(11)) / 9007199254740992.0
+            ev[i, q] = 2.0 * x - 1.0
+        ev[i, 2] /= pdata[i, P_R]
+
+
+@njit(**JIT)
+def _normalise(pdata, v, out):
+    """out = v / (largest displacement or R_i x rotation of v); the M^-1-weighted
+    |v|^2 = sum A_i |v_xy|^2 + A_i I_i v_theta^2 before scaling (the norm in which -M H is
+    self-adjoint), and the scale."""
+    big = 0.0
+    w2 = 0.0
+    for i in range(v.shape[0]):
+        big = max(big, abs(v[i, 0]), abs(v[i, 1]), pdata[i, P_R] * abs(v[i, 2]))
+        w2 += (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]) / pdata[i, P_MOBT] \
+            + v[i, 2] * v[i, 2] / pdata[i, P_MOBR]
+    if big > 0.0:
+        for i in range(v.shape[0]):
+            for q in range(3):
+                out[i, q] = v[i, q] / big
+    return w2, big
+
+
+@njit(inline="always", **JIT)
+def spectral_radius(pos, world_s, body, pdata, n_arms, lists, pslot, L, gamma_dot, offset,
+                    trig, f0, ev, jv, y, kind):
+    """Nonlinear power iteration on the velocity: v <- (F(pos + DELTA v) - F(pos)) / DELTA
+    from a fixed start, the growth |J v| / |v| in the M^-1 norm, between POWER_MIN and
+    POWER_MAX iterations (until it changes by less than POWER_RTOL).
+
+    f0 (N, 3): F(pos); ev, jv, y (N, 3) scratch; world_s, trig[:, 2:4] overwritten. A lower
+    bound of rho for the self-adjoint part. Returns (rho [1/t0], force evaluations).
+    """
+    nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
+    _start_vector(pdata, ev)
+    w2, big = _normalise(pdata, ev, ev)
+    v2 = w2 / (big * big)
+    rho = 0.0
+    n = 0
+    for it in range(POWER_MAX):
+        _shifted(pos, ev, DELTA, y, body, n_arms, world_s, trig)
+        pair_forces(y, world_s, pdata, lists, L, offset, pslot, kind)
+        _difference(y, f0, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, trig, DELTA,
+                    jv)
+        n += 1
+        j2, big = _normalise(pdata, jv, ev)
+        new = np.sqrt(j2 / v2)
+        if big == 0.0 or not np.isfinite(new):
+            return new if np.isfinite(new) else rho, n
+        v2 = j2 / (big * big)
+        done = it + 1 >= POWER_MIN and abs(new - rho) <= POWER_RTOL * new
+        rho = new
+        if done:
+            break
+    return rho, n
+
+
+# -- the step loop ------------------------------------------------------------------------------
+
+@njit(inline="always", **JIT)
+def _stages(pos, body, pdata, n_arms, lists, pslot, rw, world_s, trig, L, gamma_dot, h, s,
+            g0, dg, offset_new, kind):
+    """The s stages of one step from pos (velocities rw.f0), the last one's forces, F(Y_s)
+    into rw.fs and the error estimate into rw.err. g0 + c dg: the box strain at stage time c
+    (the last stage takes offset_new). Returns Y_s (rw.ya or rw.yb)."""
+    nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
+    coef = rw.coef
+    coefficients(s, coef)
+    _first_stage(pos, rw.f0, h * coef[1, 2], rw.ya, body, n_arms, world_s, trig)
+    prev, prev2 = rw.ya, pos
+    for j in range(2, s + 1):
+        g = g0 + coef[j - 1, 4] * dg
+        g -= np.floor(g + 0.5)
+        pair_forces(prev, world_s, pdata, lists, L, g * L, pslot, kind)
+        out = rw.yb if j % 2 == 0 else rw.ya
+        _next_stage(pos, prev, prev2, out, rw.f0, pdata, body, n_arms, pslot, nbr_start,
+                    rev_start, rev_k, gamma_dot, L, trig, world_s, coef[j, 0], coef[j, 1],
+                    h * coef[j, 2], h * coef[j, 3])
+        prev2 = prev
+        prev = out
+    pair_forces(prev, world_s, pdata, lists, L, offset_new, pslot, kind)
+    _end_error(pos, prev, rw.f0, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, trig,
+               h, rw.fs, rw.err)
+    return prev
+
+
+@njit(inline="always", **JIT)
+def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl,
+                 L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind, norm,
+                 rho_bound):
+    """Advance by RKC2 steps of at most max_ticks ticks (module docstring): by exactly n_ticks
+    ticks (exact != 0), or by the controller's whole steps as far as they fit (exact == 0).
+
+    Arrays as in adaptive.advance_adaptive; rw an RkcWork; actl (4,) int64: [controller word,
+    force evaluations, rejected steps, accepted steps]; rho_bound [1/t0] the a-priori spectral
+    bound. Returns (status, ticks done).
+    """
+    pslot = slots.pslot
+    u, motion, trig, turns, world_s = work.u, work.motion, work.trig, work.turns, work.world_pred
+    R_max = pdata[:, P_R].max()
+    spt = gamma_dot * tick
+    beta_max = stage_bound(RKC_STAGES_MAX)
+    done = 0
+    k_last = unpack(actl[0])[0]
+    fresh = True      # a state not yet prepared: neighbour list, then F(y_n) unless reused
+    have_f0 = False
+    while done < n_ticks:
+        now = step + done
+        k_ctl, n, since, m = unpack(actl[0])
+        offset = box_strain(now, spt) * L
+        if fresh:
+            built = ints[I_REBUILDS]
+            if not ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L,
+                               offset, skin, now, spt, R_max, min(k_ctl, max_ticks),
+                               min(k_ctl, max_ticks) / max(k_last, 1)):
+                return OVERFLOW, done
+            if ints[I_REBUILDS] != built:
+                have_f0 = False
+            fresh = False
+        if not have_f0:
+            pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
+            stage_euler(pos, pdata, pslot, lists.nbr_start, lists.rev_start, lists.rev_k,
+                        gamma_dot, L, rw.f0, trig)
+            actl[1] += 1
+            have_f0 = True
+        if since >= REFRESH:
+            rho, evals = spectral_radius(pos, world_s, body, pdata, n_arms, lists, pslot, L,
+                                         gamma_dot, offset, trig, rw.f0, rw.ev, rw.fs, rw.yb,
+                                         kind)
+            actl[1] += evals
+            n, since = _n_of(SAFETY_RHO * rho, rho_bound), 0
+            actl[0] = pack(k_ctl, n, since, m)
+        rho = _rho_of(n, rho_bound)
+        k = min(k_ctl, max_ticks)
+        if rho * k * tick > beta_max:
+            k = max(1, int(beta_max / (rho * tick)))
+        if k > n_ticks - done:
+            if exact == 0:
+                break
+            k = n_ticks - done
+        h = k * tick
+        s = stages_for(h * rho)
+        ys = _stages(pos, body, pdata, n_arms, lists, pslot, rw, world_s, trig, L, gamma_dot,
+                     h, s, box_strain(now, spt), k * spt, box_strain(now + k, spt) * L, kind)
+        actl[1] += s
+        if norm == 0:
+            e = np.sqrt(np.mean(rw.err * rw.err)) / tol
+        else:
+            e = rw.err.max() / tol
+        if not np.isfinite(e):
+            ints[I_BAD] = first_non_finite(ys)
+            return UNSTABLE, done
+        if e > 1.0 and k > 1:
+            actl[2] += 1
+            fac = max(SHRINK_MIN, SAFETY * e ** (-1.0 / 3.0))
+            actl[0] = pack(max(1, int(k * fac)), n, REFRESH if since > 0 else 0, m)
+            continue
+        _accept(pos, ys, pdata, body, n_arms, gamma_dot, L, h, box_strain(now + k, spt) * L,
+                world, u, motion, trig, turns, rw.wraps)
+        actl[3] += 1
+        done += k
+        fresh = True
+        have_f0 = rw.wraps.max() == 0.0
+        if have_f0:
+            rw.f0[:] = rw.fs
+        k_last = k
+        if k == k_ctl:   # a step shortened to land on the end does not steer the controller
+            e_prev = 2.0 ** ((m - ERR_ZERO) / ERR_GRID)
+            ee = max(e, 1e-10)
+            fac = min(GROW_MAX, max(SHRINK_MIN, SAFETY * ee ** (-PI_ALPHA) * e_prev ** PI_BETA))
+            k_ctl = min(max_ticks, max(1, int(k * fac)))
+            m = _m_of(ee)
+        actl[0] = pack(k_ctl, n, min(since + 1, REFRESH), m)
+    bad = first_non_finite(pos)
+    if bad >= 0:
+        ints[I_BAD] = bad
+        return UNSTABLE, done
+    return OK, done
+
+
+@njit(**JIT)
+def advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl, L,
+                gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind, norm,
+                rho_bound):
+    """_advance_rkc with a branched pair kernel (kind: KIND_GENERAL or KIND_DISK)."""
+    return _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl, L,
+                        gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind, norm,
+                        rho_bound)
+
+
+@njit(**JIT)
+def advance_rkc_large(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl, L,
+                      gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, norm,
+                      rho_bound):
+    """_advance_rkc with the large-system kernel (KIND_LARGE; dynamics.advance_large)."""
+    return _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl, L,
+                        gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact,
+                        KIND_LARGE, norm, rho_bound)

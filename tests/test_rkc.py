@@ -1,0 +1,213 @@
+"""the RKC2 scheme: its recurrence (order, stability interval), its spectral-radius estimate,
+and the integrator on a sheared packing (accuracy, clock, stability at loose tolerance)."""
+
+import numpy as np
+import pytest
+from conftest import make_sim
+from numpy.polynomial import chebyshev
+
+from sheargear.kernels import layout, rkc
+from sheargear.kernels.contacts import pair_forces
+from sheargear.kernels.dynamics import stage_euler
+from sheargear.model.limits import rkc_stage_bound, spectral_bound
+from sheargear.model.simulation import Simulation
+
+STAGES = (2, 3, 5, 10, 20, layout.RKC_STAGES_MAX)
+
+
+def rkc_step(f, t, y0, h, s):
+    """One RKC2 step of y' = f(t, y) with the kernel's coefficients, in NumPy (the kernel's
+    recurrence: rkc._stages)."""
+    coef = np.zeros((s + 1, 5))
+    rkc.coefficients(s, coef)
+    f0 = f(t, y0)
+    prev, prev2 = y0 + h * coef[1, 2] * f0, y0
+    for j in range(2, s + 1):
+        mu, nu, mus, gam = coef[j, :4]
+        out = ((1.0 - mu - nu) * y0 + mu * prev + nu * prev2
+               + h * mus * f(t + coef[j - 1, 4] * h, prev) + h * gam * f0)
+        prev2, prev = prev, out
+    return prev
+
+
+def amplification(s, z):
+    """Analytic R_s(z) = a_s + b_s T_s(w0 + w1 z), b_s = T_s''(w0) / T_s'(w0)^2,
+    a_s = 1 - b_s T_s(w0) (Verwer, Sommeijer and Hundsdorfer 2004, Eq. 2.4)."""
+    eps = layout.RKC_DAMPING
+    T = chebyshev.Chebyshev.basis(s)
+    w0 = 1.0 + eps / s**2
+    w1 = T.deriv(1)(w0) / T.deriv(2)(w0)
+    b = T.deriv(2)(w0) / T.deriv(1)(w0) ** 2
+    return 1.0 - b * T(w0) + b * T(w0 + w1 * z)
+
+
+def test_stage_bound_is_where_the_chebyshev_argument_reaches_minus_one():
+    eps = layout.RKC_DAMPING
+    for s in STAGES:
+        beta = rkc.stage_bound(s)
+        assert beta == pytest.approx(rkc_stage_bound(s), rel=1e-12)
+        # the closed form (2/3)(s^2 - 1)(1 - 2 eps / 15), to 0.3 %
+        assert beta == pytest.approx(2.0 / 3.0 * (s * s - 1) * (1.0 - 2.0 * eps / 15.0),
+                                     rel=3e-3)
+        assert rkc.stages_for(beta) == s and rkc.stages_for(beta * (1 + 1e-9)) == s + 1 \
+            or s == layout.RKC_STAGES_MAX
+        # the stage times end at c_s = 1 (the step's end)
+        coef = np.zeros((s + 1, 5))
+        rkc.coefficients(s, coef)
+        assert coef[s, 4] == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("s", STAGES)
+def test_stable_up_to_the_stage_bound_and_unstable_beyond(s):
+    beta = rkc.stage_bound(s)
+    x = np.linspace(0.0, beta, 2001)
+    R = np.array([rkc_step(lambda t, y, xi=xi: -xi * y, 0.0, 1.0, 1.0, s) for xi in x])
+    assert np.allclose(R, amplification(s, -x), rtol=1e-9, atol=1e-12)
+    assert np.abs(R).max() <= 1.0 + 1e-12
+    # beyond, w0 + w1 z < -1, where |T_s| grows like cosh: amplified, and a run blows up
+    assert abs(amplification(s, -1.25 * beta)) > 1.0
+    y = 1.0
+    for _ in range(200):
+        y = rkc_step(lambda t, y: -1.25 * beta * y, 0.0, y, 1.0, s)
+        if abs(y) > 1e3:
+            break
+    assert abs(y) > 1e3
+
+
+def test_second_order_on_a_stiff_linear_problem():
+    """y' = -L (y - cos t) - sin t, L = diag(1, 30, 1000): y = cos t + (y0 - 1) e^(-L t);
+    the stage count covers h 1000, and the error at t = 2 falls like h^2 (also through the
+    stage times: the forcing depends on t). The stiff component starts on its slow solution
+    (an initial transient at h lambda near beta(s), where |R| is close to 1, would decay
+    over many steps instead: damping, not order)."""
+    lam = np.array([1.0, 30.0, 1000.0])
+    y0 = np.array([2.0, -1.0, 1.0])
+
+    def f(t, y):
+        return -lam * (y - np.cos(t)) - np.sin(t)
+
+    T = 2.0
+    exact = np.cos(T) + (y0 - 1.0) * np.exp(-lam * T)
+    errs = []
+    for n in (20, 40, 80, 160):
+        h = T / n
+        s = rkc.stages_for(h * lam.max())
+        assert rkc.stage_bound(s) >= h * lam.max()
+        y = y0.copy()
+        for k in range(n):
+            y = rkc_step(f, k * h, y, h, s)
+        errs.append(np.abs(y - exact).max())
+    order = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(order > 1.8) and np.all(order < 2.3), (errs, order)
+
+
+def test_the_controller_word_holds_its_fields():
+    for k, n, since, m in [(1, 0, 0, 0), ((1 << 24) - 1, 4095, 255, 4095), (937, 89, 16, 1902)]:
+        word = rkc.pack(k, n, since, m)
+        assert word >= 0 and tuple(rkc.unpack(word)) == (k, n, since, m)
+
+
+# ----------------------------------------------------------------------------------------------
+# On a sheared packing
+# ----------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def dense_state(warm):
+    base = make_sim("cross0.5", N=60, phi=0.72, gamma_dot=1e-2)
+    base.run(1500)
+    return base.system, base.pos.copy()
+
+
+def _velocities(sim, pos):
+    """(3N,) Eqs. (13)-(14) at pos: host flow plus mobility times the elastic forces."""
+    sim.set_positions(pos)
+    m = sim.measure()
+    pd = sim.system.pdata
+    v = np.empty((sim.system.N, 3))
+    v[:, 0] = sim.gamma_dot * (pos[:, 1] - 0.5 * sim.system.L) + m["forces"][:, 0] * pd[:, 2]
+    v[:, 1] = m["forces"][:, 1] * pd[:, 2]
+    v[:, 2] = m["theta_dot"]
+    return v.ravel()
+
+
+def test_spectral_radius_against_the_eigenvalues_of_a_finite_difference_jacobian(warm):
+    """24 sheared crosses in contact: the power-iteration estimate (times SAFETY_RHO, what
+    the stage count uses) covers the largest |eigenvalue| of the central-difference Jacobian
+    of Eqs. (13)-(14), and the estimate alone is a lower bound close to it."""
+    sim = make_sim("cross0.5", N=24, phi=0.8, gamma_dot=1e-2)
+    sim.run(800)
+    pos = sim.pos.copy()
+    assert sim.measure()["n_contacts"] >= 24
+    h = 1e-6
+    n = pos.size
+    J = np.empty((n, n))
+    for c in range(n):
+        d = np.zeros(n)
+        d[c] = h
+        J[:, c] = (_velocities(sim, pos + d.reshape(pos.shape))
+                   - _velocities(sim, pos - d.reshape(pos.shape))) / (2 * h)
+    lam = np.linalg.eigvals(J)
+    rho_true = np.abs(lam).max()
+    assert np.abs(lam.imag).max() < 1e-3 * rho_true   # real spectrum (limits.stability_bound)
+    assert rho_true < spectral_bound(sim.system.shape, sim.system.mixture)
+
+    sim.set_positions(pos)
+    sim._ensure_list()
+    s = sim.system
+    N = s.N
+    f0, ev, jv, y = (np.zeros((N, 3)) for _ in range(4))
+    world_s = np.zeros_like(sim.world)
+    pair_forces(sim.pos, sim.world, s.pdata, sim._lists, s.L, sim.offset, sim._slots.pslot,
+                sim._kind)
+    stage_euler(sim.pos, s.pdata, sim._slots.pslot, sim._lists.nbr_start, sim._lists.rev_start,
+                sim._lists.rev_k, sim.gamma_dot, s.L, f0, sim._work.trig)
+    est, evals = rkc.spectral_radius(sim.pos, world_s, s.body, s.pdata, s.n_arms, sim._lists,
+                                     sim._slots.pslot, s.L, sim.gamma_dot, sim.offset,
+                                     sim._work.trig, f0, ev, jv, y, sim._kind)
+    assert rkc.POWER_MIN <= evals <= rkc.POWER_MAX
+    assert est <= rho_true * 1.001
+    assert rkc.SAFETY_RHO * est >= rho_true, (est, rho_true)
+
+
+def test_accuracy_falls_with_tolerance_against_fine_heun(dense_state):
+    system, pos = dense_state
+    T = 2.0
+
+    ref = Simulation(system, gamma_dot=1e-2, dt=0.0005, pos=pos)
+    ref.run(round(T / 0.0005))
+    errs, evals = [], []
+    for tol in (1e-2, 1e-4, 1e-6):
+        sim = Simulation(system, gamma_dot=1e-2, dt=2.0, integrator="rkc", pos=pos, tol=tol)
+        sim.run(round(T / sim.dt))
+        assert sim.step_count * sim.dt == pytest.approx(T, rel=1e-12)
+        errs.append(np.abs(sim.pos - ref.pos).max())
+        evals.append(sim.force_evaluations)
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[2] < 1e-4
+    assert evals[0] < evals[1] < evals[2]
+
+
+def test_clock_is_exact_integer_ticks(dense_state):
+    system, pos = dense_state
+    sim = Simulation(system, gamma_dot=1e-3, dt=4.0, integrator="rkc", pos=pos)
+    assert sim.dt == 4.0 / layout.TICKED["rkc"] and sim.max_ticks == layout.TICKED["rkc"]
+    sim.run(1234567)
+    sim.run(1)
+    assert sim.step_count == 1234568
+    assert sim.strain == 1234568 * 1e-3 * sim.dt
+    assert sim.steps_taken >= 1 and sim.force_evaluations > sim.steps_taken
+
+
+def test_loose_tolerance_runs_at_the_stability_limit_without_blowing_up(dense_state):
+    """tol = 1e9: only the stage count keeps the steps stable; many stages per step, finite
+    state, momentum conserved by the forces."""
+    system, pos = dense_state
+    sim = Simulation(system, gamma_dot=1e-4, dt=50.0, integrator="rkc", pos=pos, tol=1e9)
+    sim.run(20 * sim.max_ticks)   # 1000 t0
+    m = sim.measure()
+    assert np.all(np.isfinite(sim.pos)) and np.isfinite(m["energy"])
+    assert np.abs(m["forces"][:, :2].sum(0)).max() < 1e-10
+    per_step = sim.force_evaluations / sim.steps_taken
+    assert per_step > 5   # long steps: many stages each
+    # the energy relaxes rather than grows (an unstable mode would grow without bound)
+    assert m["energy"] < 10.0 * Simulation(system, gamma_dot=1e-4, pos=pos).energy() + 1e-12
