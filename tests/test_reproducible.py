@@ -25,13 +25,14 @@ from sheargear.model.shapes import rod
 from sheargear.model.simulation import Simulation
 from sheargear.model.system import Species
 
-INTEGRATORS = ["adaptive", "heun", "euler"]   # the default first
+INTEGRATORS = ["adaptive", "heun", "euler", "rkc"]   # the default first
+CONTROLLED = ("adaptive", "rkc")   # steps chosen by a controller, the clock in ticks
 
 # Dense rods: the adaptive controller rejects steps here (one in five), the hardest case for a
 # trajectory that must not depend on where calls end.
 RODS = dict(shape_key="rod", N=48, phi=0.8, gamma_dot=1e-2, seed=7)
 ROD_DT = {"adaptive": stability_bound(rod(4.0), (Species(),), "adaptive"), "heun": 0.02,
-          "euler": 0.02}
+          "euler": 0.02, "rkc": 1.0}
 
 
 def _sim(integrator, **kw):
@@ -54,7 +55,7 @@ def test_one_long_call_equals_many_short_ones(warm, integrator):
         many.run(int(k))
     assert many.step_count == one.step_count == n
     assert np.array_equal(many.pos, one.pos) and np.array_equal(many.turns, one.turns)
-    if integrator == "adaptive":
+    if integrator in CONTROLLED:
         assert one.rejected_steps > 0   # the controller was at work
     # and they go on together: the trajectory, the controller and the lists all agree
     one.run(n // 3)
@@ -72,7 +73,7 @@ def test_a_state_continues_exactly(warm, integrator):
     sim.run(n)
     state = sim.state()
     assert state.shown_step == n
-    if integrator == "adaptive":
+    if integrator in CONTROLLED:
         assert state.step < n and state.controller >= 1
     else:
         assert state.step == n and state.controller == 0
@@ -86,14 +87,16 @@ def test_a_state_continues_exactly(warm, integrator):
     assert np.array_equal(again.pos, sim.pos)
 
 
-def test_a_branch_finds_every_contact(warm):
+@pytest.mark.parametrize("integrator", CONTROLLED)
+def test_a_branch_finds_every_contact(warm, integrator):
     """The state shown after a branch has the forces of a fresh simulation at the same
     positions (which builds its lists from scratch): the lists were valid there."""
-    sim = _sim("adaptive")
+    sim = _sim(integrator)
+    scale = sim.max_ticks // 4096   # the same stretches of time for either clock
     for k in (1000, 3001, 77777, 5):
-        sim.run(k)
+        sim.run(k * scale)
         fresh = Simulation(sim.system, gamma_dot=sim.gamma_dot, dt=sim.dt_max,
-                           integrator="adaptive", pos=sim.pos, step=sim.step_count)
+                           integrator=integrator, pos=sim.pos, step=sim.step_count)
         assert np.array_equal(fresh.forces(), sim.forces())
 
 
@@ -103,7 +106,7 @@ def test_a_branch_finds_every_contact(warm):
 
 def _config(tmp_path, integrator, name, **changes):
     raw = dict(shape={"name": "rod", "alpha": 4.0}, N=48, phi=0.8, gamma_dot=0.01,
-               integrator=integrator, dt=None if integrator == "adaptive" else ROD_DT[integrator],
+               integrator=integrator, dt=None if integrator in CONTROLLED else ROD_DT[integrator],
                strain=0.6, transient=0.1, sample_interval=0.01, snapshot_interval=0.1,
                checkpoint={"strain": 0.2}, seed=3, output=str(tmp_path / f"{name}.h5"))
     raw.update(changes)
@@ -201,7 +204,7 @@ def test_killed_at_random_moments_resumes_bit_identically(uninterrupted, tmp_pat
     resuming after each, then run to the end: the file equals an uninterrupted run's."""
     cfg = _config(tmp_path, integrator, "run", **STOPPED)
     path = _write(tmp_path, cfg, "run")
-    rng = np.random.default_rng({"adaptive": 1, "heun": 2, "euler": 3}[integrator])
+    rng = np.random.default_rng({"adaptive": 1, "heun": 2, "euler": 3, "rkc": 4}[integrator])
     last = -1
 
     def complete():
