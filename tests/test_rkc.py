@@ -211,3 +211,37 @@ def test_loose_tolerance_runs_at_the_stability_limit_without_blowing_up(dense_st
     assert per_step > 5   # long steps: many stages each
     # the energy relaxes rather than grows (an unstable mode would grow without bound)
     assert m["energy"] < 10.0 * Simulation(system, gamma_dot=1e-4, pos=pos).energy() + 1e-12
+
+
+# ----------------------------------------------------------------------------------------------
+# Cost accounting in the run file and the summary CSV
+# ----------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("integrator", ["heun", "rkc"])
+def test_a_run_records_its_cost(warm, tmp_path, integrator):
+    """Steps, force evaluations, rejected steps and wall seconds in the summary CSV and the
+    file's /summary: Heun takes n_steps steps of two evaluations and rejects none; RKC at
+    least two evaluations per step."""
+    import csv
+
+    from sheargear.run import driver, output
+    from sheargear.run.config import load_config
+    cfg = load_config({"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16,
+                       "phi": 0.5, "gamma_dot": 0.01, "integrator": integrator,
+                       "dt": 0.02 if integrator == "heun" else None, "strain": 0.2,
+                       "transient": 0.05, "sample_interval": 0.01, "snapshot_interval": None,
+                       "output": str(tmp_path / "run.h5")})
+    driver.run(cfg, quiet=True)
+    with open(driver.summary_path(tmp_path / "run.h5"), newline="") as fh:
+        (row,) = csv.DictReader(fh)
+    with output.open_run(tmp_path / "run.h5") as f:
+        attrs = dict(f["summary"].attrs)
+    steps, evals, rejected = (int(row[k]) for k in ("integration_steps", "force_evaluations",
+                                                    "rejected_steps"))
+    assert (steps, evals, rejected) == (attrs["integration_steps"], attrs["force_evaluations"],
+                                        attrs["rejected_steps"])
+    assert float(row["wall_seconds"]) > 0.0
+    if integrator == "heun":
+        assert steps == cfg.n_steps and evals == 2 * steps and rejected == 0
+    else:
+        assert steps >= 1 and evals >= 2 * (steps + rejected)

@@ -162,6 +162,14 @@ def advice(correlation_strain, span, transient, shearing=True):
             f"where {span:.3g} was run; extend the run to {clock} {transient + need:.3g} or more")
 
 
+# The run's cost, the last columns of its row (the driver adds them, from the Simulation):
+# integration steps (accepted ones for the adaptive schemes; for rkc those since the run's
+# last start), force evaluations (rejected tries and the RKC scheme's spectral-radius
+# estimates included), rejected steps, and the wall seconds of the run's last start. The
+# evaluations count the work whatever the machine's load.
+COSTS = ("integration_steps", "force_evaluations", "rejected_steps", "wall_seconds")
+
+
 # Columns of a summary row kept in the run file only: the per-observable diagnostics of the
 # error analysis (up to ~1500 characters); the CSV's notes say what to do in one line.
 FILE_ONLY = ("diagnostics",)

@@ -40,7 +40,7 @@ from sheargear.analysis.observables import sample
 from sheargear.kernels import rkc
 from sheargear.kernels.layout import TICKED
 from sheargear.model.simulation import BoxTooSmall, Simulation, Unstable
-from sheargear.analysis.summary import format_table, summarize, write_csv
+from sheargear.analysis.summary import COSTS, format_table, summarize, write_csv
 
 COMPLETE, INTERRUPTED, FAILED = "complete", "interrupted", "failed"
 
@@ -312,7 +312,8 @@ def _stored_row(config, path):
     row = summarize(ts, config.to_dict(), config.transient if config.gamma_dot > 0 else 0.0)
     with output.open_run(path) as f:
         stored = dict(f["summary"].attrs)
-    row["wall_seconds"] = float(stored.get("wall_seconds", float("nan")))
+    row.update({k: stored.get(k, float("nan")) for k in COSTS})
+    row["wall_seconds"] = float(row["wall_seconds"])
     row.update({k: repr(float(v)) for k, v in stored.items() if k.startswith("analysis_")})
     return row
 
@@ -519,7 +520,9 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held):
                 ts = output.read_timeseries(path)
                 transient = config.transient if config.gamma_dot > 0 else 0.0
                 row = summarize(ts, config.to_dict(), transient)
-                row["wall_seconds"] = wall
+                row.update(integration_steps=sim.steps_taken,
+                           force_evaluations=sim.force_evaluations,
+                           rejected_steps=sim.rejected_steps, wall_seconds=wall)
                 # the CSV first: a file marked complete always has its CSV beside it (killed
                 # in between, the file is still "running" at its last step: --resume ends it)
                 _write_summary(row, path)
