@@ -31,10 +31,12 @@ differences at the state, (F(y + delta v) - F(y)) / delta, in the norm in which 
 self-adjoint (each iteration one force evaluation), times SAFETY_RHO, capped by the a-priori
 bound 2 Z_MAX lambda_1 of limits.stability_bound (passed in as rho_bound). It is refreshed
 every REFRESH accepted steps and after a rejected step (once per state: the same state gives
-the same estimate).
+the same estimate), and skipped while steps are short enough for two stages at rho_bound
+(then rho_bound sets the stage count: 2).
 
 Steps are chosen by a PI controller (Gustafsson; Hairer and Wanner, Solving ODEs II, IV.2):
-h_new = h SAFETY err^-PI_ALPHA err_prev^PI_BETA, growth at most GROW_MAX, after a rejection
+h_new = h PI_SAFETY err^-PI_ALPHA err_prev^PI_BETA, growth at most GROW_MAX, whose steady
+state sits at err = PI_SAFETY^(1/(PI_ALPHA - PI_BETA)) = 0.35 tol; after a rejection
 h SAFETY err^(-1/3). Time is counted in integer ticks with `exact` as in kernels.adaptive.
 The controller's whole state (next step, rho, steps since the refresh, the last error) is
 integers packed into one int64 word, actl[0]: a checkpoint that stores it continues bit for
@@ -77,6 +79,7 @@ GROW_MAX = 2.0
 SHRINK_MIN = 0.2
 PI_ALPHA = 0.7 / 3.0   # PI exponents for an error estimate of O(h^3)
 PI_BETA = 0.4 / 3.0
+PI_SAFETY = 0.9        # steady err/tol = PI_SAFETY^10: 0.35 (0.8 would give 0.11, 1.5x shorter steps)
 SAFETY_RHO = 1.2    # on the power-iteration estimate (rkc.f takes 1.2 as well)
 REFRESH = 25        # accepted steps between two estimates of rho
 POWER_MIN = 4       # power iterations per estimate: at least, at most, and the relative change
@@ -449,6 +452,7 @@ def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, 
     R_max = pdata[:, P_R].max()
     spt = gamma_dot * tick
     beta_max = stage_bound(RKC_STAGES_MAX)
+    beta_2 = stage_bound(2)
     done = 0
     k_last = unpack(actl[0])[0]
     fresh = True      # a state not yet prepared: neighbour list, then F(y_n) unless reused
@@ -472,15 +476,17 @@ def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, 
                         gamma_dot, L, rw.f0, trig)
             actl[1] += 1
             have_f0 = True
-        if since >= REFRESH:
+        k = min(k_ctl, max_ticks)
+        # an estimate is due; a step that two stages keep stable even at the a-priori bound
+        # needs none (it stays due): accuracy, not stability, limits such steps
+        if since >= REFRESH and k * tick * rho_bound > beta_2:
             rho, evals = spectral_radius(pos, world_s, body, pdata, n_arms, lists, pslot, L,
                                          gamma_dot, offset, trig, rw.f0, rw.ev, rw.fs, rw.yb,
                                          kind)
             actl[1] += evals
             n, since = _n_of(SAFETY_RHO * rho, rho_bound), 0
             actl[0] = pack(k_ctl, n, since, m)
-        rho = _rho_of(n, rho_bound)
-        k = min(k_ctl, max_ticks)
+        rho = rho_bound if since >= REFRESH else _rho_of(n, rho_bound)
         if rho * k * tick > beta_max:
             k = max(1, int(beta_max / (rho * tick)))
         if k > n_ticks - done:
@@ -516,7 +522,8 @@ def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, 
         if k == k_ctl:   # a step shortened to land on the end does not steer the controller
             e_prev = 2.0 ** ((m - ERR_ZERO) / ERR_GRID)
             ee = max(e, 1e-10)
-            fac = min(GROW_MAX, max(SHRINK_MIN, SAFETY * ee ** (-PI_ALPHA) * e_prev ** PI_BETA))
+            fac = PI_SAFETY * ee ** (-PI_ALPHA) * e_prev ** PI_BETA
+            fac = min(GROW_MAX, max(SHRINK_MIN, fac))
             k_ctl = min(max_ticks, max(1, int(k * fac)))
             m = _m_of(ee)
         actl[0] = pack(k_ctl, n, min(since + 1, REFRESH), m)
