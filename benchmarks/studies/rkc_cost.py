@@ -15,8 +15,8 @@ rejected tries, the RKC spectral-radius estimate at the end, and the means of p/
 and -<theta_dot>/gamma_dot over `--samples` samples, with block-averaging errors. One thread.
 Writes benchmarks/results/rkc_cost.json and .md.
 
-    # ~5 min on a loaded 2-core machine
-    python benchmarks/studies/rkc_cost.py [--span 1000] [--settle 200] [--samples 40]
+    # ~6 min on a loaded 2-core machine
+    python benchmarks/studies/rkc_cost.py [--span 2000] [--settle 2000] [--samples 40]
 """
 
 import argparse
@@ -27,15 +27,15 @@ import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from sheargear.analysis.observables import sample  # noqa: E402
-from sheargear.analysis.statistics import block_average  # noqa: E402
-from sheargear.kernels import rkc  # noqa: E402
-from sheargear.model import shapes  # noqa: E402
-from sheargear.model.limits import stability_bound, strain_step_bound  # noqa: E402
-from sheargear.model.simulation import Simulation  # noqa: E402
-from sheargear.model.system import Species, System  # noqa: E402
+from sheargear.analysis.observables import sample
+from sheargear.analysis.statistics import block_average
+from sheargear.kernels import rkc
+from sheargear.model import shapes
+from sheargear.model.limits import stability_bound, strain_step_bound
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import Species, System
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(os.path.dirname(HERE), "results")
@@ -89,34 +89,38 @@ def measure(system, pos, gamma_dot, scheme, span, samples):
                          ("rotation", -x["theta_dot"])):
         b = block_average(series)
         obs[name] = (float(b.mean), float(b.stderr))
-    out = dict(scheme=scheme, time=T, strain=T * gamma_dot, dt_max=sim.dt_max,
-               force_evaluations=sim.force_evaluations, steps=sim.steps_taken,
-               rejected=sim.rejected_steps, evals_per_t0=sim.force_evaluations / T,
-               mean_step=T / max(sim.steps_taken, 1), wall=wall, observables=obs)
+    out = {"scheme": scheme, "time": T, "strain": T * gamma_dot, "dt_max": sim.dt_max,
+           "force_evaluations": sim.force_evaluations, "steps": sim.steps_taken,
+           "rejected": sim.rejected_steps, "evals_per_t0": sim.force_evaluations / T,
+           "mean_step": T / max(sim.steps_taken, 1), "wall": wall, "observables": obs}
     if scheme == "rkc":
-        n = int(rkc.unpack(sim._actl[0])[1])
+        k, n = (int(v) for v in rkc.unpack(sim.state().controller)[:2])
         out["rho"] = float(sim._rho_bound * 2.0 ** (-n / rkc.RHO_GRID))
         out["rho_bound"] = float(sim._rho_bound)
+        out["step_at_end"] = k * sim.dt   # the controller's next step on the trajectory
     return out
 
 
 def markdown(report):
     lines = ["# RKC2 against the default scheme and the paper's Heun: first measurement", "",
-             f"Machine: {report['machine']}; N = {report['N']} beta = 0.5 crosses; seed "
-             f"{report['seed']}; each scheme from the same prepared state over "
-             f"{report['span']:g} t0, {report['samples']} samples (block-averaging errors: "
-             "over so short a span they are rough). Force evaluations are the engine's "
-             "count; 'stages' is evaluations per accepted step (RKC: including its "
-             "spectral-radius estimates); rho the RKC estimate at the end (x 1.2 safety), "
-             "against the a-priori bound.", "",
-             "| phi, gamma_dot | scheme | evals / t0 | vs heun | mean step [t0] | evals/step "
-             "| rejected | p/gamma_dot | Z | -<theta_dot>/gamma_dot |",
+             (f"Machine: {report['machine']}; N = {report['N']} beta = 0.5 crosses; seed "
+              f"{report['seed']}; prepared by strain 1 at gamma_dot = 1e-2 and "
+              f"{report['settle']:g} t0 of the default scheme at the study's rate; each "
+              f"scheme from that state over {report['span']:g} t0, {report['samples']} "
+              "samples (block-averaging errors: over so short a span they are rough). Force "
+              "evaluations are the engine's count; evals/step per accepted step (RKC: with "
+              "its spectral-radius estimates and the steps that land on the samples); rho "
+              "the RKC estimate at the end (x 1.2 safety) against the a-priori bound, and "
+              "the controller's next step at the end [t0]."), "",
+             ("| phi, gamma_dot | scheme | evals / t0 | vs heun | mean step [t0] | evals/step "
+              "| rejected | p/gamma_dot | Z | -<theta_dot>/gamma_dot |"),
              "|---|---|---|---|---|---|---|---|---|---|"]
     for case in report["cases"]:
         heun = next(r for r in case["runs"] if r["scheme"] == "heun")
         for r in case["runs"]:
             o = r["observables"]
-            extra = (f" (rho {r['rho']:.2f} of {r['rho_bound']:.2f})" if "rho" in r else "")
+            extra = (f" (rho {r['rho']:.2f} of {r['rho_bound']:.2f}, next step "
+                     f"{r['step_at_end']:.3g})" if "rho" in r else "")
             lines.append(
                 f"| {case['phi']:g}, {case['gamma_dot']:g} | {r['scheme']}{extra} | "
                 f"{r['evals_per_t0']:.3g} | {heun['evals_per_t0'] / r['evals_per_t0']:.1f}x | "
@@ -132,15 +136,15 @@ def main():
     ap.add_argument("--N", type=int, default=256)
     ap.add_argument("--phi", type=float, nargs="+", default=[0.65, 0.78])
     ap.add_argument("--gamma-dot", type=float, nargs="+", default=[1e-4, 1e-5])
-    ap.add_argument("--span", type=float, default=1000.0, help="time per run [t0]")
-    ap.add_argument("--settle", type=float, default=200.0,
+    ap.add_argument("--span", type=float, default=2000.0, help="time per run [t0]")
+    ap.add_argument("--settle", type=float, default=2000.0,
                     help="time at the study's rate before the runs [t0]")
     ap.add_argument("--samples", type=int, default=40)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default=RESULTS)
     args = ap.parse_args()
-    report = dict(machine=machine(), N=args.N, span=args.span, settle=args.settle,
-                  samples=args.samples, seed=args.seed, cases=[])
+    report = {"machine": machine(), "N": args.N, "span": args.span, "settle": args.settle,
+                  "samples": args.samples, "seed": args.seed, "cases": []}
     for phi in args.phi:
         for gd in args.gamma_dot:
             system, pos = prepared(phi, gd, args.N, args.seed, args.settle)
@@ -150,7 +154,7 @@ def main():
                 r = runs[-1]
                 print(f"phi {phi:g} gamma_dot {gd:g} {scheme}: {r['evals_per_t0']:.3g} "
                       f"evals/t0, {r['wall']:.0f} s", flush=True)
-            report["cases"].append(dict(phi=phi, gamma_dot=gd, runs=runs))
+            report["cases"].append({"phi": phi, "gamma_dot": gd, "runs": runs})
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "rkc_cost.json"), "w") as fh:
         json.dump(report, fh, indent=1)
