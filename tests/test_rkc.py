@@ -6,7 +6,7 @@ import pytest
 from conftest import make_sim
 from numpy.polynomial import chebyshev
 
-from sheargear.kernels import layout, rkc
+from sheargear.kernels import layout, rkc, spectral
 from sheargear.kernels.contacts import pair_forces
 from sheargear.kernels.dynamics import stage_euler
 from sheargear.model.limits import rkc_stage_bound, spectral_bound
@@ -161,10 +161,11 @@ def test_spectral_radius_against_the_eigenvalues_of_a_finite_difference_jacobian
                 sim._kind)
     stage_euler(sim.pos, s.pdata, sim._slots.pslot, sim._lists.nbr_start, sim._lists.rev_start,
                 sim._lists.rev_k, sim.gamma_dot, s.L, f0, sim._work.trig)
-    est, evals = rkc.spectral_radius(sim.pos, world_s, s.body, s.pdata, s.n_arms, sim._lists,
-                                     sim._slots.pslot, s.L, sim.gamma_dot, sim.offset,
-                                     sim._work.trig, f0, ev, jv, y, sim._kind)
-    assert rkc.POWER_MIN <= evals <= rkc.POWER_MAX
+    est, evals = spectral.spectral_radius(sim.pos, world_s, s.body, s.pdata, s.n_arms,
+                                          sim._lists, sim._slots.pslot, s.L, sim.gamma_dot,
+                                          sim.offset, sim._work.trig, f0, ev, jv, y,
+                                          sim._kind)
+    assert spectral.POWER_MIN <= evals <= spectral.POWER_MAX
     assert est <= rho_true * 1.001
     assert rkc.SAFETY_RHO * est >= rho_true, (est, rho_true)
 

@@ -27,8 +27,8 @@ only on the state), so a step costs s force evaluations.
 Stage count: the smallest s >= 2 with beta(s) = (1 + w_0)/w_1 >= h rho (the exact boundary of
 the stability polynomial), at most RKC_STAGES_MAX; the step is shortened where even that is
 not enough. rho, the spectral radius, comes from a few nonlinear power iterations on force
-differences at the state, (F(y + delta v) - F(y)) / delta, in the norm in which -M H is
-self-adjoint (each iteration one force evaluation), times SAFETY_RHO, capped by the a-priori
+differences at the state (kernels.spectral: each iteration one force evaluation), times
+SAFETY_RHO, capped by the a-priori
 bound 2 Z_MAX lambda_1 of limits.stability_bound (passed in as rho_bound). It is refreshed
 every REFRESH accepted steps and after a rejected step (once per state: the same state gives
 the same estimate), and skipped while steps are short enough for two stages at rho_bound
@@ -66,13 +66,12 @@ from .layout import (
     OK,
     OVERFLOW,
     P_D,
-    P_MOBR,
-    P_MOBT,
     P_R,
     RKC_DAMPING,
     RKC_STAGES_MAX,
     UNSTABLE,
 )
+from .spectral import spectral_radius
 
 SAFETY = 0.8
 GROW_MAX = 2.0
@@ -82,10 +81,6 @@ PI_BETA = 0.4 / 3.0
 PI_SAFETY = 0.9        # steady err/tol = PI_SAFETY^10: 0.35 (0.8 would give 0.11, 1.5x shorter steps)
 SAFETY_RHO = 1.2    # on the power-iteration estimate (rkc.f takes 1.2 as well)
 REFRESH = 25        # accepted steps between two estimates of rho
-POWER_MIN = 4       # power iterations per estimate: at least, at most, and the relative change
-POWER_MAX = 12      # between two iterations at which it stops
-POWER_RTOL = 0.01
-DELTA = 1e-6        # [D] largest displacement (or R_i x rotation) of the power iteration
 
 # the controller word actl[0]: bits 0-23 the next step [ticks], 24-35 n with
 # rho = rho_bound 2^(-n/64), 36-43 accepted steps since rho was estimated (REFRESH: estimate
@@ -319,94 +314,6 @@ def _accept(pos, ys, pdata, body, n_arms, gamma_dot, L, dt, offset_new, world, u
         wraps[blk] = moved
 
 
-# -- the spectral radius ------------------------------------------------------------------------
-
-@njit(**PJIT)
-def _shifted(pos, ev, delta, y, body, n_arms, world_s, trig):
-    for i in prange(pos.shape[0]):
-        for q in range(3):
-            y[i, q] = pos[i, q] + delta * ev[i, q]
-        orient(body[i], n_arms[i], y[i, 2], trig[i], 2, world_s[i])
-
-
-@njit(**PJIT)
-def _difference(y, f0, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, trig, delta,
-                jv):
-    """jv = (F(y) - f0) / delta, F(y) from the forces in pslot."""
-    for i in prange(y.shape[0]):
-        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
-        v = velocity(i, y, pdata, fx, fy, tau, gamma_dot, L, trig[i, 2], trig[i, 3])
-        for q in range(3):
-            jv[i, q] = (v[q] - f0[i, q]) / delta
-
-
-@njit(**JIT)
-def _start_vector(pdata, ev):
-    """A fixed pseudo-random start with components in [-1, 1] (rotations over R_i): every mode
-    present, the same for every run."""
-    h = np.uint64(0x9E3779B97F4A7C15)
-    for i in range(ev.shape[0]):
-        for q in range(3):
-            h ^= h >> np.uint64(12)
-            h ^= h << np.uint64(25)
-            h ^= h >> np.uint64(27)
-            x = float((h * np.uint64(0x2545F4914F6CDD1D)) >> np.uint64(11)) / 9007199254740992.0
-            ev[i, q] = 2.0 * x - 1.0
-        ev[i, 2] /= pdata[i, P_R]
-
-
-@njit(**JIT)
-def _normalise(pdata, v, out):
-    """out = v / (largest displacement or R_i x rotation of v); the M^-1-weighted
-    |v|^2 = sum A_i |v_xy|^2 + A_i I_i v_theta^2 before scaling (the norm in which -M H is
-    self-adjoint), and the scale."""
-    big = 0.0
-    w2 = 0.0
-    for i in range(v.shape[0]):
-        big = max(big, abs(v[i, 0]), abs(v[i, 1]), pdata[i, P_R] * abs(v[i, 2]))
-        w2 += (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]) / pdata[i, P_MOBT] \
-            + v[i, 2] * v[i, 2] / pdata[i, P_MOBR]
-    if big > 0.0:
-        for i in range(v.shape[0]):
-            for q in range(3):
-                out[i, q] = v[i, q] / big
-    return w2, big
-
-
-@njit(inline="always", **JIT)
-def spectral_radius(pos, world_s, body, pdata, n_arms, lists, pslot, L, gamma_dot, offset,
-                    trig, f0, ev, jv, y, kind):
-    """Nonlinear power iteration on the velocity: v <- (F(pos + DELTA v) - F(pos)) / DELTA
-    from a fixed start, the growth |J v| / |v| in the M^-1 norm, between POWER_MIN and
-    POWER_MAX iterations (until it changes by less than POWER_RTOL).
-
-    f0 (N, 3): F(pos); ev, jv, y (N, 3) scratch; world_s, trig[:, 2:4] overwritten. A lower
-    bound of rho for the self-adjoint part. Returns (rho [1/t0], force evaluations).
-    """
-    nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
-    _start_vector(pdata, ev)
-    w2, big = _normalise(pdata, ev, ev)
-    v2 = w2 / (big * big)
-    rho = 0.0
-    n = 0
-    for it in range(POWER_MAX):
-        _shifted(pos, ev, DELTA, y, body, n_arms, world_s, trig)
-        pair_forces(y, world_s, pdata, lists, L, offset, pslot, kind)
-        _difference(y, f0, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, trig, DELTA,
-                    jv)
-        n += 1
-        j2, big = _normalise(pdata, jv, ev)
-        new = np.sqrt(j2 / v2)
-        if big == 0.0 or not np.isfinite(new):
-            return new if np.isfinite(new) else rho, n
-        v2 = j2 / (big * big)
-        done = it + 1 >= POWER_MIN and abs(new - rho) <= POWER_RTOL * new
-        rho = new
-        if done:
-            break
-    return rho, n
-
-
 # -- the step loop ------------------------------------------------------------------------------
 
 @njit(inline="always", **JIT)
@@ -437,11 +344,39 @@ def _stages(pos, body, pdata, n_arms, lists, pslot, rw, world_s, trig, L, gamma_
 
 
 @njit(inline="always", **JIT)
+def _velocities_at_state(pos, world, pdata, lists, pslot, L, gamma_dot, offset, f0, trig, kind):
+    """f0 = F(y_n): the pair forces at the state, then Eqs. (13)-(14)."""
+    pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
+    stage_euler(pos, pdata, pslot, lists.nbr_start, lists.rev_start, lists.rev_k, gamma_dot, L,
+                f0, trig)
+
+
+@njit(inline="always", **JIT)
+def _error_norm(err, tol, norm):
+    """The per-particle errors err (N,) [D] in units of tol: rms (norm 0) or max."""
+    if norm == 0:
+        return np.sqrt(np.mean(err * err)) / tol
+    return err.max() / tol
+
+
+@njit(inline="always", **JIT)
+def _pi_step(k, e, m, max_ticks):
+    """The PI controller after an accepted step of k ticks with error e [tol], the last
+    error's grid point m: (next step [ticks], m of this error)."""
+    e_prev = 2.0 ** ((m - ERR_ZERO) / ERR_GRID)
+    ee = max(e, 1e-10)
+    fac = PI_SAFETY * ee ** (-PI_ALPHA) * e_prev ** PI_BETA
+    fac = min(GROW_MAX, max(SHRINK_MIN, fac))
+    return min(max_ticks, max(1, int(k * fac))), _m_of(ee)
+
+
+@njit(inline="always", **JIT)
 def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl,
                  L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind, norm,
                  rho_bound):
     """Advance by RKC2 steps of at most max_ticks ticks (module docstring): by exactly n_ticks
     ticks (exact != 0), or by the controller's whole steps as far as they fit (exact == 0).
+    One loop in the order of a step, kept whole: each of its branches sets the controller word.
 
     Arrays as in adaptive.advance_adaptive; rw an RkcWork; actl (4,) int64: [controller word,
     force evaluations, rejected steps, accepted steps]; rho_bound [1/t0] the a-priori spectral
@@ -471,9 +406,8 @@ def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, 
                 have_f0 = False
             fresh = False
         if not have_f0:
-            pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
-            stage_euler(pos, pdata, pslot, lists.nbr_start, lists.rev_start, lists.rev_k,
-                        gamma_dot, L, rw.f0, trig)
+            _velocities_at_state(pos, world, pdata, lists, pslot, L, gamma_dot, offset, rw.f0,
+                                 trig, kind)
             actl[1] += 1
             have_f0 = True
         k = min(k_ctl, max_ticks)
@@ -498,10 +432,7 @@ def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, 
         ys = _stages(pos, body, pdata, n_arms, lists, pslot, rw, world_s, trig, L, gamma_dot,
                      h, s, box_strain(now, spt), k * spt, box_strain(now + k, spt) * L, kind)
         actl[1] += s
-        if norm == 0:
-            e = np.sqrt(np.mean(rw.err * rw.err)) / tol
-        else:
-            e = rw.err.max() / tol
+        e = _error_norm(rw.err, tol, norm)
         if not np.isfinite(e):
             ints[I_BAD] = first_non_finite(ys)
             return UNSTABLE, done
@@ -520,12 +451,7 @@ def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, 
             rw.f0[:] = rw.fs
         k_last = k
         if k == k_ctl:   # a step shortened to land on the end does not steer the controller
-            e_prev = 2.0 ** ((m - ERR_ZERO) / ERR_GRID)
-            ee = max(e, 1e-10)
-            fac = PI_SAFETY * ee ** (-PI_ALPHA) * e_prev ** PI_BETA
-            fac = min(GROW_MAX, max(SHRINK_MIN, fac))
-            k_ctl = min(max_ticks, max(1, int(k * fac)))
-            m = _m_of(ee)
+            k_ctl, m = _pi_step(k, e, m, max_ticks)
         actl[0] = pack(k_ctl, n, min(since + 1, REFRESH), m)
     bad = first_non_finite(pos)
     if bad >= 0:
