@@ -115,9 +115,9 @@ class Simulation:
     def __init__(self, system, gamma_dot, dt=0.02, integrator="heun", seed=None, pos=None,
                  step=0, skin=None, tol=None, error_norm=None, pair_kernel=None, tick=None,
                  state=None):
-        """dt [t0] is the step, or for integrator="adaptive" the largest step, with time then
-        counted in ticks (step counts and .dt are in ticks) of `tick` [t0] (default
-        dt / layout.TICKS); tol [D] is the adaptive scheme's local error tolerance (default
+        """dt [t0] is the step, or for integrator="adaptive" or "rkc" the largest step, with
+        time then counted in ticks (step counts and .dt are in ticks) of `tick` [t0] (default
+        dt / layout.TICKED[integrator]); tol [D] is their local error tolerance (default
         layout.DEFAULT_TOL) and error_norm the norm it applies to (a key of layout.NORMS,
         default "max"); pair_kernel one of layout.PAIR_KERNELS (default "auto": by N).
         The state is a random placement from seed, or pos at clock `step`, or an

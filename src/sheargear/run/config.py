@@ -57,7 +57,8 @@ dt when γ̇ = 0; each is raised to one step if it would be shorter):
 
 The clock counts whole ticks. For euler and heun a tick is a step, γ̇ dt of strain; for the
 adaptive scheme it is 10^-p of strain (of time when γ̇ = 0), the largest such decimal quantum
-that is at most a 4096th of the largest step (`RunConfig.per_step`): any interval written with
+that is at most a 4096th of the largest step (for rkc a 2^20th: `layout.TICKED`;
+`RunConfig.per_step`): any interval written with
 at most p decimals is a whole number of ticks, so samples and snapshots land exactly on the
 strains asked for. Intervals are converted to whole ticks by rounding to the nearest one
 (`RunConfig.steps`) and the run has n_steps = ceil(total / one tick) ticks, both computed with
