@@ -79,8 +79,9 @@ def resolve(key: Key, raw: Mapping, ctx):
     if not present or (value is None and key.null):
         return _default(key, ctx)
     checked = check_value(key, value, ctx)
-    if key.only_for and ctx["integrator"] != key.only_for:
-        raise ConfigError(key.name, value, f"only applies to integrator: {key.only_for}")
+    if key.only_for and ctx["integrator"] not in key.only_for:
+        raise ConfigError(key.name, value,
+                          f"only applies to integrator: {', '.join(key.only_for)}")
     return None if key.null_alias and checked == key.null_alias else checked
 
 

@@ -2,8 +2,9 @@
 
 The clock is the strain gamma = gamma_dot t when shearing, the time t [t0] when relaxing
 (gamma_dot = 0), and it counts whole ticks. For euler and heun a tick is a step, gamma_dot dt
-of strain (dt of time); for the adaptive scheme it is 10^-p of the clock, the largest such
-decimal quantum that is at most the largest step / TICKS (layout.TICKS): any interval written
+of strain (dt of time); for the schemes with a step controller it is 10^-p of the clock, the
+largest such decimal quantum that is at most the largest step / TICKS, with TICKS the scheme's
+entry of layout.TICKED (4096 for adaptive, 2^20 for rkc): any interval written
 with at most p decimals is a whole number of ticks, so samples and snapshots land exactly on
 the strains asked for. Every conversion uses the decimal values of the keys (exact rational
 arithmetic: 100 / (1e-4 x 0.02) is 5e7, not 49999999.99999999). The run has at most 2^63 - 1
@@ -15,7 +16,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
-from sheargear.kernels.layout import TICKS
+from sheargear.kernels.layout import TICKED
 
 __all__ = [
     "STEP_LIMIT",
@@ -43,12 +44,13 @@ def decimal(x) -> Fraction:
 
 def clock_quantum(gamma_dot: float, dt: float, integrator: str) -> Fraction:
     """The clock's tick [clock] as an exact rational: gamma_dot dt (dt when gamma_dot = 0) for
-    fixed-step schemes; for the adaptive scheme (dt its largest step) the largest 10^-p, p an
-    integer, that is at most gamma_dot dt / TICKS (dt / TICKS when gamma_dot = 0)."""
+    fixed-step schemes; for a scheme with a step controller (adaptive, rkc: dt its largest
+    step) the largest 10^-p, p an integer, that is at most gamma_dot dt / TICKED[integrator]
+    (dt / TICKED[integrator] when gamma_dot = 0)."""
     largest = decimal(gamma_dot) * decimal(dt) if gamma_dot > 0.0 else decimal(dt)
-    if integrator != "adaptive":
+    if integrator not in TICKED:
         return largest
-    bound = largest / TICKS
+    bound = largest / TICKED[integrator]
     p = 0
     while Fraction(1, 10**p) > bound:
         p += 1
@@ -80,7 +82,7 @@ def tick_count(total: float, quantum: Fraction) -> int:
 def tick_time(quantum: Fraction, gamma_dot: float, dt: float, integrator: str) -> float:
     """Time of one tick [t0]: dt for the fixed-step schemes, the adaptive clock's quantum over
     gamma_dot (or the quantum itself when gamma_dot = 0)."""
-    if integrator != "adaptive":
+    if integrator not in TICKED:
         return dt
     return float(quantum / decimal(gamma_dot)) if gamma_dot > 0.0 else float(quantum)
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 
-from sheargear.kernels.layout import TICKS
+from sheargear.kernels.layout import TICKED
 from sheargear.model import shapes
 
 from . import clock
@@ -94,7 +94,7 @@ def _key_rows(keys, prefix=""):
     rows = ["| key | what | allowed | unit | default | rules checked after it |",
             "|---|---|---|---|---|---|"]
     for key in keys:
-        only = f" (integrator {key.only_for} only)" if key.only_for else ""
+        only = f" (integrator {' or '.join(key.only_for)} only)" if key.only_for else ""
         rows.append(f"| `{prefix}{key.name}` | {_cell(key.doc)}{only} | "
                     f"{_cell(allowed(key, unit=False))} | {key.unit} | "
                     f"{_cell(_default_text(key))} | {_rules_text(key)} |")
@@ -123,7 +123,7 @@ def reference_markdown() -> str:
             doc = " ".join(rule.__doc__.split("\n\n")[0].split())
             out.append(f"- `{rule.__name__}` (after `{key.name}`): {doc}")
     out += ["", "## The clock", "", " ".join(clock.__doc__.split("\n\n", 1)[1].split())
-            + f" Here TICKS = {TICKS}.", "",
+            + " Here TICKS = " + ", ".join(f"{v} ({k})" for k, v in TICKED.items()) + ".", "",
             REFERENCE_ERRORS]
     return "\n".join(out)
 

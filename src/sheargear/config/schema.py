@@ -166,7 +166,7 @@ class Key:
     zero: str = ""
     inf: str = ""
     null_alias: str = ""
-    only_for: str = ""
+    only_for: tuple = ()
     when: When | None = None
     rules: tuple = ()
 
@@ -219,12 +219,12 @@ class Context:
 
     @property
     def scheme_dt(self) -> float:
-        """The scheme's own step: DEFAULT_DT, for adaptive the stability bound."""
-        return self.dt_max if self["integrator"] == "adaptive" else DEFAULT_DT
+        """The scheme's own step: DEFAULT_DT, for adaptive and rkc the stability bound."""
+        return self.dt_max if self["integrator"] in layout.TICKED else DEFAULT_DT
 
     @property
     def step_name(self) -> str:
-        return ("the adaptive tick" if self["integrator"] == "adaptive" else
+        return (f"the {self['integrator']} tick" if self["integrator"] in layout.TICKED else
                 "gamma_dot*dt" if self.shearing else "dt")
 
 
@@ -239,7 +239,7 @@ INTERVAL = Range(STEP, TOTAL, tol=clock.STEP_TOL)
 
 
 def _default_dt(c):
-    if c["integrator"] != "adaptive":
+    if c["integrator"] not in layout.TICKED:
         return DEFAULT_DT
     return min(c.dt_max, c.strain_max / c["gamma_dot"]) if c.shearing else c.dt_max
 
@@ -264,12 +264,15 @@ KEYS = (
     Key("time", "number", "the total time of a pure relaxation", unit="t0", range=POSITIVE,
         when=RELAXING),
     Key("integrator", "choice", "the stepping scheme: heun with dt = 0.02 is the paper's; "
-        "adaptive, embedded Heun-Euler, the recommended one (README, Performance)",
+        "adaptive, embedded Heun-Euler, the recommended one (docs/performance.md); rkc, a "
+        "stabilised Runge-Kutta-Chebyshev scheme with error control",
         choices=layout.INTEGRATORS, default=DEFAULT_INTEGRATOR),
     Key("skin", "number", "the neighbour-list skin", unit="D", range=POSITIVE, default=None,
         null=f"the engine default, {layout.DEFAULT_SKIN:g} D or less in small boxes"),
-    Key("dt", "number", "the step; for adaptive the largest step", unit="t0", range=POSITIVE,
-        default=Derived(f"{DEFAULT_DT:g} for heun and euler; for adaptive the stability bound, "
+    Key("dt", "number", "the step; for adaptive and rkc the largest step", unit="t0",
+        range=POSITIVE,
+        default=Derived(f"{DEFAULT_DT:g} for heun and euler; for adaptive and rkc the stability "
+                        "bound, "
                         "lowered to strain_step_bound / gamma_dot if above it", _default_dt),
         null="the default",
         rules=(rules.dt_within_stability_bound, rules.strain_per_step_within_bound,
@@ -291,12 +294,12 @@ KEYS = (
     Key("output", "path", "the HDF5 output file", form="a non-empty path string, e.g. run.h5",
         default=DEFAULT_OUTPUT),
     Key("threads", "integer", "numba threads", range=Range(0), zero="all cores", default=0),
-    Key("tol", "number", "the local error per step held by the adaptive scheme", unit="D",
+    Key("tol", "number", "the local error per step held by the step controller", unit="D",
         range=POSITIVE, default=None, null=f"the default {layout.DEFAULT_TOL:g}",
-        only_for="adaptive"),
+        only_for=tuple(layout.TICKED)),
     Key("error_norm", "choice", "the norm over particles of the errors held at tol",
         choices=layout.NORMS, default=None, null=f"the default {layout.DEFAULT_NORM!r}",
-        only_for="adaptive"),
+        only_for=tuple(layout.TICKED)),
     Key("pair_kernel", "choice", "the force kernel (auto: unbranched from "
         f"N = {layout.LARGE_N} on); results agree to round-off", choices=layout.PAIR_KERNELS,
         default=None, null="auto", null_alias="auto"),

@@ -37,8 +37,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from sheargear.analysis.observables import sample
-from sheargear.analysis.summary import summarize, write_csv
+from sheargear.analysis.summary import COSTS, summarize, write_csv
 from sheargear.config import ConfigError
+from sheargear.kernels.layout import TICKED
 from sheargear.model.initial import PlacementError
 from sheargear.model.preparation import prepare_state
 from sheargear.model.simulation import BoxTooSmall, Simulation, Unstable
@@ -148,21 +149,27 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
         held.release()
 
 
-def _summarise(config, path, wall):
-    """The steady-state summary row of the file's time series, with the run's wall time."""
+def _summarise(config, path, sim=None, wall=float("nan")):
+    """The steady-state summary row of the file's time series, ending with the run's costs
+    (summary.COSTS: the simulation's step and force-evaluation counters, the wall time)."""
     ts = output.read_timeseries(path)
     row = summarize(ts, config.to_dict(), config.transient if config.gamma_dot > 0 else 0.0)
-    row["wall_seconds"] = wall
+    nan = float("nan")
+    row.update(integration_steps=sim.steps_taken if sim is not None else nan,
+               force_evaluations=sim.force_evaluations if sim is not None else nan,
+               rejected_steps=sim.rejected_steps if sim is not None else nan,
+               wall_seconds=wall)
     return row
 
 
 def _stored_row(config, path):
     """The summary row of a complete run file, as the run wrote it into its CSV: recomputed
     from the time series, with the run's wall time and any analysis_* values from /summary."""
-    row = _summarise(config, path, float("nan"))
+    row = _summarise(config, path)
     with output.open_run(path) as f:
         stored = dict(f["summary"].attrs)
-    row["wall_seconds"] = float(stored.get("wall_seconds", float("nan")))
+    row.update({k: stored.get(k, float("nan")) for k in COSTS})
+    row["wall_seconds"] = float(row["wall_seconds"])
     row.update({k: repr(float(v)) for k, v in stored.items() if k.startswith("analysis_")})
     return row
 
@@ -207,7 +214,7 @@ def _simulation(config, system, ck, initial_pos):
     kw = {"gamma_dot": config.gamma_dot, "dt": config.dt, "integrator": config.integrator,
           "skin": config.skin, "tol": config.tol, "error_norm": config.error_norm,
           "pair_kernel": config.pair_kernel,
-          "tick": config.tick if config.integrator == "adaptive" else None}
+          "tick": config.tick if config.integrator in TICKED else None}
     if ck is not None:
         return Simulation(system, state=ck["state"], **kw)
     if initial_pos is not None:
@@ -425,7 +432,7 @@ def _ramp(config, sim, writer, sigs, fresh, quiet):
         if caught is not None:
             writer.mark(sim, INTERRUPTED)
             return caught, None, wall
-        row = _summarise(config, path, wall)
+        row = _summarise(config, path, sim, wall)
         _write_summary(row, path)
         writer.mark(sim, COMPLETE, {k: v for k, v in row.items() if v is not None})
         return None, row, wall

@@ -39,7 +39,7 @@ def resolved_settings(config, system):
     out = {"skin": float(min(layout.DEFAULT_SKIN if config.skin is None else config.skin,
                              0.999 * free)),
            "pair_kernel": "unbranched" if kind == layout.KIND_LARGE else "branched"}
-    if config.integrator == "adaptive":
+    if config.integrator in layout.TICKED:
         out["tol"] = float(layout.DEFAULT_TOL if config.tol is None else config.tol)
         out["error_norm"] = config.error_norm or layout.DEFAULT_NORM
     else:

@@ -12,6 +12,8 @@ import tempfile
 import numpy as np
 
 from sheargear.config import ConfigError
+from sheargear.kernels import rkc
+from sheargear.kernels.layout import TICKED
 
 from . import output, transaction
 
@@ -146,9 +148,11 @@ def checkpoint_to_resume(config, system, path):
     if step > config.n_steps:
         raise corrupted(f"step {step} is beyond the run's {config.n_steps} steps")
     largest = int(config.dt // config.tick)   # Simulation.max_ticks
-    if config.integrator == "adaptive" and not 1 <= ck["state"].controller <= largest:
-        raise corrupted(f"an adaptive step of {ck['state'].controller} ticks, outside "
-                        f"[1, {largest}]")
+    k = ck["state"].controller
+    if config.integrator == "rkc":   # the step is one field of the RKC controller's word
+        k = int(rkc.unpack(k)[0])
+    if config.integrator in TICKED and not 1 <= k <= largest:
+        raise corrupted(f"an adaptive step of {k} ticks, outside [1, {largest}]")
     # a checkpoint at step s holds every sample and snapshot of the steps 0..s
     snap = config.snapshot_steps
     expected = (step // config.sample_steps + 1, step // snap + 1 if snap else 0)

@@ -99,7 +99,7 @@ def _stored_row(point):
     row = summary.summarize(output.read_timeseries(point.file), cfg.to_dict(),
                             cfg.transient if cfg.gamma_dot > 0 else 0.0)
     with output.open_run(point.file) as f:
-        row["wall_seconds"] = f["summary"].attrs.get("wall_seconds", float("nan"))
+        row.update({k: f["summary"].attrs.get(k, float("nan")) for k in summary.COSTS})
     return {k: v for k, v in row.items() if k not in summary.FILE_ONLY}
 
 
