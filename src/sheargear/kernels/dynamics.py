@@ -18,16 +18,38 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from .jit import JIT, PJIT
-from .layout import (ADAPTIVE, HEUN, I_BAD, I_BUILD_STEP, I_NEED_ARMS, I_NEED_PAIRS, I_PAIRS,
-                     I_REBUILDS, M_BAD, M_DISP, M_SINCE, M_STEP, M_WHO, MOTION_BLOCK, N_MOTION, OK,
-                     OVERFLOW, UNSTABLE)
-from .box import box_strain, wrap
-from .layout import KIND_LARGE, P_C2, P_D, P_MOBR, P_MOBT, P_R, P_S2
 from .arms import orient, orient_turned
+from .box import box_strain, wrap
 from .contacts import gather, pair_extras, pair_forces, sum_extras
+from .jit import JIT, PJIT
+from .layout import (
+    ADAPTIVE,
+    HEUN,
+    I_BAD,
+    I_BUILD_STEP,
+    I_NEED_ARMS,
+    I_NEED_PAIRS,
+    I_PAIRS,
+    I_REBUILDS,
+    KIND_LARGE,
+    M_BAD,
+    M_DISP,
+    M_SINCE,
+    M_STEP,
+    M_WHO,
+    MOTION_BLOCK,
+    N_MOTION,
+    OK,
+    OVERFLOW,
+    P_C2,
+    P_D,
+    P_MOBR,
+    P_MOBT,
+    P_R,
+    P_S2,
+    UNSTABLE,
+)
 from .neighbours import build, needs_rebuild
-
 
 
 @njit(inline="always", **JIT)
@@ -101,6 +123,51 @@ def make_work(N, A):
                 motion_blocks(N), np.zeros((N, 4)), np.zeros(N, np.int64))
 
 
+@njit(inline="always", **JIT)
+def track_motion(i, dx, dy, dth, dt, gamma_dot, L, pos, pdata, u, m_since, m_step, m_disp,
+                 who):
+    """Particle i's step (dx, dy, dth) relative to the host flow, for the neighbour-list
+    criterion (needs_rebuild): its displacement and rotation since the build (u, updated),
+    and the block's running maxima of those (m_since), of this step alone (m_step), and of
+    the step's squared displacement (m_disp, by particle who). pos is the state before the
+    step. Returns (m_since, m_step, m_disp, who)."""
+    ddx = dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
+    ux = u[i, 0] + ddx
+    uy = u[i, 1] + dy
+    phi = u[i, 2] + dth
+    u[i, 0] = ux
+    u[i, 1] = uy
+    u[i, 2] = phi
+    rho = pdata[i, P_R] - 0.5 * pdata[i, P_D]  # spine extent: disks ignore rotation
+    w = np.sqrt(ux * ux + uy * uy) + rho * abs(phi)
+    m_since = max(m_since, w * w)
+    d2 = ddx * ddx + dy * dy
+    w = np.sqrt(d2) + rho * abs(dth)
+    m_step = max(m_step, w * w)
+    if d2 > m_disp:
+        m_disp = d2
+        who = i
+    return m_since, m_step, m_disp, who
+
+
+@njit(inline="always", **JIT)
+def place(i, x, y, th, L, offset_new, pos, body, n_arms, trig, world, turns):
+    """Particle i at the unwrapped (x, y, th): wrapped once into the box (offset_new), theta
+    into [-pi, pi) with the turns removed counted in turns[i] (cos/sin stay accurate over any
+    number of turns, the net rotation exact), its arms oriented. Returns (whether a coordinate
+    was wrapped, whether all three are finite)."""
+    xw, yw = wrap(x, y, L, offset_new)
+    n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
+    thw = th - 2.0 * np.pi * n_turn
+    turns[i] += np.int64(n_turn)
+    pos[i, 0] = xw
+    pos[i, 1] = yw
+    pos[i, 2] = thw
+    orient(body[i], n_arms[i], thw, trig[i], 0, world[i])
+    wrapped = xw != x or yw != y or n_turn != 0.0
+    return wrapped, np.isfinite(xw) and np.isfinite(yw) and np.isfinite(thw)
+
+
 @njit(**PJIT)
 def stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                    gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, turns,
@@ -134,37 +201,12 @@ def stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                 dx = dt * vel[i, 0]
                 dy = dt * vel[i, 1]
                 dth = dt * vel[i, 2]
-            # motion relative to the host flow, for the neighbour-list criterion (needs_rebuild):
-            # displacement and rotation since the build, and the same of this step alone
-            ddx = dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
-            ux = u[i, 0] + ddx
-            uy = u[i, 1] + dy
-            phi = u[i, 2] + dth
-            u[i, 0] = ux
-            u[i, 1] = uy
-            u[i, 2] = phi
-            rho = pdata[i, P_R] - 0.5 * pdata[i, P_D]  # spine extent: disks ignore rotation
-            w = np.sqrt(ux * ux + uy * uy) + rho * abs(phi)
-            m_since = max(m_since, w * w)
-            d2 = ddx * ddx + dy * dy
-            w = np.sqrt(d2) + rho * abs(dth)
-            m_step = max(m_step, w * w)
-            if d2 > m_disp:
-                m_disp = d2
-                who = i
-            x, y = wrap(pos[i, 0] + dx, pos[i, 1] + dy, L, offset_new)
-            th = pos[i, 2] + dth
-            # keep theta in [-pi, pi): cos/sin stay accurate over any number of turns; the
-            # turns removed are counted, so that the net rotation stays exact
-            n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
-            th -= 2.0 * np.pi * n_turn
-            turns[i] += np.int64(n_turn)
-            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(th)):
+            m_since, m_step, m_disp, who = track_motion(i, dx, dy, dth, dt, gamma_dot, L, pos,
+                                                        pdata, u, m_since, m_step, m_disp, who)
+            _, finite = place(i, pos[i, 0] + dx, pos[i, 1] + dy, pos[i, 2] + dth, L,
+                              offset_new, pos, body, n_arms, trig, world, turns)
+            if not finite:
                 bad = 1.0
-            pos[i, 0] = x
-            pos[i, 1] = y
-            pos[i, 2] = th
-            orient(body[i], n_arms[i], th, trig[i], 0, world[i])
         motion[blk, M_SINCE] = m_since
         motion[blk, M_STEP] = m_step
         motion[blk, M_DISP] = m_disp

@@ -49,9 +49,16 @@ import numpy as np
 from numba import njit, prange
 
 from .arms import orient
-from .box import box_strain, wrap
+from .box import box_strain
 from .contacts import gather, pair_forces
-from .dynamics import ensure_list, first_non_finite, stage_euler, velocity
+from .dynamics import (
+    ensure_list,
+    first_non_finite,
+    place,
+    stage_euler,
+    track_motion,
+    velocity,
+)
 from .jit import JIT, PJIT
 from .layout import (
     I_BAD,
@@ -65,7 +72,6 @@ from .layout import (
     MOTION_BLOCK,
     OK,
     OVERFLOW,
-    P_D,
     P_R,
     RKC_DAMPING,
     RKC_STAGES_MAX,
@@ -277,35 +283,14 @@ def _accept(pos, ys, pdata, body, n_arms, gamma_dot, L, dt, offset_new, world, u
             dx = ys[i, 0] - pos[i, 0]
             dy = ys[i, 1] - pos[i, 1]
             dth = ys[i, 2] - pos[i, 2]
-            ddx = dx - gamma_dot * dt * (pos[i, 1] - 0.5 * L)
-            ux = u[i, 0] + ddx
-            uy = u[i, 1] + dy
-            phi = u[i, 2] + dth
-            u[i, 0] = ux
-            u[i, 1] = uy
-            u[i, 2] = phi
-            rho = pdata[i, P_R] - 0.5 * pdata[i, P_D]
-            w = np.sqrt(ux * ux + uy * uy) + rho * abs(phi)
-            m_since = max(m_since, w * w)
-            d2 = ddx * ddx + dy * dy
-            w = np.sqrt(d2) + rho * abs(dth)
-            m_step = max(m_step, w * w)
-            if d2 > m_disp:
-                m_disp = d2
-                who = i
-            x, y = wrap(ys[i, 0], ys[i, 1], L, offset_new)
-            th = ys[i, 2]
-            n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
-            th -= 2.0 * np.pi * n_turn
-            turns[i] += np.int64(n_turn)
-            if x != ys[i, 0] or y != ys[i, 1] or n_turn != 0.0:
+            m_since, m_step, m_disp, who = track_motion(i, dx, dy, dth, dt, gamma_dot, L, pos,
+                                                        pdata, u, m_since, m_step, m_disp, who)
+            wrapped, finite = place(i, ys[i, 0], ys[i, 1], ys[i, 2], L, offset_new, pos, body,
+                                    n_arms, trig, world, turns)
+            if wrapped:
                 moved = 1.0
-            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(th)):
+            if not finite:
                 bad = 1.0
-            pos[i, 0] = x
-            pos[i, 1] = y
-            pos[i, 2] = th
-            orient(body[i], n_arms[i], th, trig[i], 0, world[i])
         motion[blk, M_SINCE] = m_since
         motion[blk, M_STEP] = m_step
         motion[blk, M_DISP] = m_disp
