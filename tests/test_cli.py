@@ -133,7 +133,7 @@ def test_a_config_without_a_scheme_runs_the_recommended_default(warm, tmp_path):
 def test_validate_accepts_every_shipped_config(path):
     res = cli("validate", path)
     assert res.exit_code == 0, res.output
-    assert "L" in res.output and "particle_steps" in res.output
+    assert "L" in res.output and "integration_steps" in res.output and "tick" not in res.output
 
 
 def test_validate_prints_every_resolved_key(tmp_path):

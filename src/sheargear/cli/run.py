@@ -1,5 +1,7 @@
 """`sheargear run` and `sheargear validate`."""
 
+import math
+import re
 import signal
 import sys
 
@@ -17,7 +19,10 @@ from .common import DEMO, common_overrides, fail, load, output_options, override
 @click.option("--force", is_flag=True,
               help="Overwrite a sheargear output that exists (not with --resume).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar, no summary table.")
-def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quiet):
+@click.option("--log-every", default=None, metavar="DURATION",
+              help="When stderr is not a terminal: a progress line this often (e.g. 30s, "
+                   "5min, 1h; 'never'; default 10min), besides one at each checkpoint.")
+def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quiet, log_every):
     """Run the strain ramp of CONFIG (default: the embedded demo) to HDF5 and a summary CSV.
 
     \b
@@ -31,19 +36,37 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quie
     from sheargear.config import ConfigError
     from sheargear.runs.driver import RunError
     from sheargear.runs.driver import run as run_config
+    every = None if log_every is None else wall_seconds("--log-every", log_every)
     cfg = load(config, common_overrides(sets, phi=phi, gamma_dot=gamma_dot, seed=seed,
                                         output=output, threads=threads))
     if config is None and not quiet:
         click.echo(f"no config given: running the embedded demo ({DEMO}) to {cfg.output}",
                    err=True)
     try:
-        result = run_config(cfg, resume=resume, force=force, quiet=quiet, exit_at_start=True)
+        result = run_config(cfg, resume=resume, force=force, quiet=quiet, exit_at_start=True,
+                            log_every=every)
     except ConfigError as e:
         fail(str(e))
     except RunError as e:
         fail(str(e), code=1)
     if result.signal == signal.SIGINT:   # also one that came after the last step
         sys.exit(130)
+
+
+_UNITS = {"s": 1.0, "sec": 1.0, "min": 60.0, "m": 60.0, "h": 3600.0}
+
+
+def wall_seconds(option, text):
+    """A wall-time DURATION as seconds: a number with s, min or h (30s, 5min, 1.5h; a bare
+    number is seconds), or 'never' (inf); else fail, naming the option."""
+    text = text.strip().lower()
+    if text == "never":
+        return math.inf
+    m = re.fullmatch(r"(\d+(?:\.\d*)?|\.\d+)\s*(s|sec|min|m|h)?", text)
+    if m is None or float(m.group(1)) <= 0:
+        fail(f"{option} = {text!r}: must be a positive duration such as 30s, 5min or 1h, "
+             "or 'never'")
+    return float(m.group(1)) * _UNITS[m.group(2) or "s"]
 
 
 @click.command(short_help="Check a config; print its resolved keys and costs.")
@@ -66,7 +89,29 @@ def validate(config, phi, gamma_dot, seed, sets):
     for row in rows:
         click.echo("  " + "  ".join(f"{c:<{w}}" for c, w in zip(row, widths)) + "  " + row[3])
     click.echo("derived:")
-    d = cfg.derived()
+    d = integration_steps(cfg, cfg.derived())
     width = max(len(k) for k in d)
     for k, v in d.items():
         click.echo(f"  {k:<{width}}  {v:.6g}" if isinstance(v, float) else f"  {k:<{width}}  {v}")
+
+
+def integration_steps(cfg, d):
+    """derived() with the run's length in integration steps instead of clock ticks: steps and
+    particle_steps (N steps) for euler and heun; for a scheme with a step controller, which
+    chooses its steps, the fewest it can take (every step the largest, dt) and a note."""
+    from sheargear.kernels.layout import TICKED
+    out = {}
+    for k, v in d.items():
+        if k == "n_steps":
+            if cfg.integrator in TICKED:
+                fewest = -(-v // int(cfg.dt // cfg.tick))   # ceil over ticks per largest step
+                out["integration_steps"] = (f"chosen by the {cfg.integrator} controller; "
+                                            f"at least {fewest} (every step dt = {cfg.dt:g})")
+            else:
+                out["integration_steps"] = v
+        elif k == "particle_steps":
+            if cfg.integrator not in TICKED:
+                out[k] = v
+        else:
+            out[k] = v
+    return out

@@ -50,6 +50,8 @@ from .output import COMPLETE, FAILED, INTERRUPTED
 # Seconds of start-up (placement, compilation or cache load) after which a run says that it is
 # compiling: a warm start takes ~0.5 s, a cold one about a minute of silence otherwise.
 COMPILE_NOTE_S = 2.0
+# Wall seconds between progress lines of a run whose stderr is not a terminal (batch jobs).
+LOG_EVERY_S = 600.0
 
 
 class RunError(RuntimeError):
@@ -127,7 +129,7 @@ class _Signals:
 
 
 def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=None,
-        exit_at_start=False):
+        exit_at_start=False, log_every=None):
     """Run the config's strain ramp to its output file; see the module docstring for the order.
 
     Raises ConfigError for anything wrong with the input or the output path (nothing written;
@@ -138,13 +140,16 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     instead of a random placement (sweep ladders); a resumed run continues its checkpoint.
     exit_at_start: SIGINT before the first step ends the process (exit 130) instead of raising
     KeyboardInterrupt (the command line; see _exit_on_sigint).
+    log_every: seconds of wall time between progress lines when stderr is not a terminal
+    (None: LOG_EVERY_S; inf: none; a line at each checkpoint all the same).
     """
     log = log or (lambda msg: print(msg, file=sys.stderr))
     path = str(config.output)
     preflight.check_dir(path, summary_path(path))
     held = preflight.take_lock(path)
     try:
-        return _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held)
+        return _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held,
+                    LOG_EVERY_S if log_every is None else float(log_every))
     finally:
         held.release()
 
@@ -356,11 +361,14 @@ class _Triggers:
         return min(t.next_after(n) for t in (self.sample, self.snapshot, self.checkpoint))
 
 
-def _record(sim, when, writer):
-    """Sample and snapshot at sim's tick, as the triggers say."""
+def _record(sim, when, writer, shown=None):
+    """Sample and snapshot at sim's tick, as the triggers say (a sample also to the
+    progress display, shown, for its lines)."""
     n = sim.step_count
     if when.sample(n):
         writer.sample(sim)
+        if shown is not None:
+            shown.sampled(writer.samples[-1])
     if when.snapshot(n):
         writer.snapshot(sim)
 
@@ -374,13 +382,13 @@ def _chunk_after(chunk, elapsed):
     return chunk
 
 
-def _loop(sim, total, when, writer, sigs, bar):
+def _loop(sim, total, when, writer, sigs, shown):
     """Advance sim to tick total; the caught signal's number if one stopped it, else None.
 
     Each pass, in this order: advance to the next event tick (the next sample, snapshot or
     clock checkpoint, the end, or a chunk's worth of ticks, whichever comes first); sample and
-    snapshot there as the triggers say; move the progress bar; stop if a signal came;
-    checkpoint if the clock or the wall-clock trigger fires.
+    snapshot there as the triggers say; show the progress (progress.Progress); stop if a
+    signal came; checkpoint if the clock or the wall-clock trigger fires.
     """
     chunk = 64
     while sim.step_count < total:
@@ -391,17 +399,18 @@ def _loop(sim, total, when, writer, sigs, bar):
         # neighbour-list build would index its cells out of bounds
         sim.run(target - s, check_every=1)
         chunk = _chunk_after(chunk, time.monotonic() - tic)
-        _record(sim, when, writer)
-        progress.advanced(bar, sim, sim.step_count - s)
+        _record(sim, when, writer, shown)
+        shown.advanced(sim)
         if sigs.caught is not None:
             return sigs.caught
         if when.checkpoint(sim.step_count) or when.wall():
             writer.commit(sim)
             when.wall.reset()
+            shown.checkpoint(sim)
     return None
 
 
-def _ramp(config, sim, writer, sigs, fresh, quiet):
+def _ramp(config, sim, writer, sigs, fresh, shown):
     """The strain ramp into the run file: (caught signal or None, summary row or None, wall).
 
     A fresh run's first checkpoint holds the step-0 sample and snapshot: a checkpoint at step s
@@ -413,20 +422,19 @@ def _ramp(config, sim, writer, sigs, fresh, quiet):
     """
     path, t0 = str(config.output), time.monotonic()
     when = _Triggers.of(config)
-    bar = progress.bar(config.n_steps, sim, quiet)
     try:
         if fresh:
-            _record(sim, when, writer)
+            _record(sim, when, writer, shown)
             writer.commit(sim)
             when.wall.reset()
         try:
-            caught = _loop(sim, config.n_steps, when, writer, sigs, bar)
+            caught = _loop(sim, config.n_steps, when, writer, sigs, shown)
         except Unstable as e:
-            bar.close()
+            shown.close()
             writer.drop()
             writer.mark(sim, FAILED)
             raise RunError(f"{e}; {path} keeps its last checkpoint") from None
-        bar.close()
+        shown.close()
         writer.commit(sim)
         wall = time.monotonic() - t0
         if caught is not None:
@@ -437,10 +445,10 @@ def _ramp(config, sim, writer, sigs, fresh, quiet):
         writer.mark(sim, COMPLETE, {k: v for k, v in row.items() if v is not None})
         return None, row, wall
     finally:
-        bar.close()
+        shown.close()
 
 
-def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held):
+def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, log_every):
     """run() with the output's lock held: set-up, the ramp (_ramp, its loop _loop), the
     closing lines."""
     from sheargear.runs.lock import describe
@@ -466,8 +474,9 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held):
             ident = _create(config, system)
         else:
             _resume(config, sim, ck, ident, log)
+        shown = progress.Progress(config, sim, quiet, log, log_every)
         caught, row, wall = _ramp(config, sim, _RunFile(config, ident, log), sigs, ck is None,
-                                  quiet)
+                                  shown)
         late = sigs.caught   # a signal after the last step: the run is whole, say so
     done = sim.steps_taken - taken0
     if caught is not None:

@@ -1,14 +1,19 @@
-"""what a run tells its user: the compile note, the progress bar and the closing lines.
+"""what a run tells its user: the compile note, its progress (a bar or batch lines), the
+closing lines.
 
 Everything here reads the simulation and writes to the terminal; nothing changes the state
 or the run file.
 """
 
+import math
 import signal
 import sys
 import threading
+import time
 
 from sheargear.analysis.summary import format_table
+
+from . import triggers
 
 
 def clock_unit(sim):
@@ -29,17 +34,91 @@ def compile_note(seconds, log, quiet):
     return note
 
 
-def bar(total, sim, quiet):
-    """The progress bar over the run's clock, from where sim stands; shown only on a terminal."""
-    from tqdm import tqdm
-    return tqdm(total=total, initial=sim.step_count, unit=clock_unit(sim), dynamic_ncols=True,
-                disable=quiet or not sys.stderr.isatty(), file=sys.stderr)
+def symbol(config):
+    """The clock's symbol on the bar and in the log lines: γ when shearing, t when relaxing."""
+    return "γ" if config.gamma_dot > 0.0 else "t"
 
 
-def advanced(progress, sim, ticks):
-    """Move the bar by the ticks just run; its note shows the strain reached."""
-    progress.update(ticks)
-    progress.set_postfix_str(f"strain {sim.strain:.4g}", refresh=False)
+def duration(seconds):
+    """seconds as h:mm:ss ("?" when unknown or infinite)."""
+    if not math.isfinite(seconds) or seconds < 0:
+        return "?"
+    s = round(seconds)
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
+
+
+# The bar shows the clock, never ticks: "γ 3.37/8.00 |####  | 42% [00:12<00:17, 9.1 γ/min,
+# 4.1e+03 steps/s]"; {postfix} carries the rates, computed here over the whole call.
+BAR_FORMAT = ("{desc} {n:.2f}/{total:.2f} |{bar}| {percentage:3.0f}% "
+              "[{elapsed}<{remaining}{postfix}]")
+
+
+class Progress:
+    """What a run shows while it goes: on a terminal, a tqdm bar over its clock (strain, or
+    time when relaxing); otherwise (batch jobs, pipes) one log line at each checkpoint and
+    one every `every` seconds of wall time. Nothing when quiet. It reads the simulation and
+    never changes it.
+
+    config: the RunConfig; sim: the Simulation, where the run starts from; tty: whether
+    stderr is a terminal (None: ask it); every: seconds between wall-time lines (inf: none).
+    """
+
+    def __init__(self, config, sim, quiet, log, every, tty=None, file=None):
+        from tqdm import tqdm
+        self.config, self.log = config, log
+        self.tty = sys.stderr.isatty() if tty is None else tty
+        self.batch = not quiet and not self.tty
+        self.start = time.monotonic()
+        self.clock0, self.steps0 = self._clock(sim), sim.steps_taken
+        self.wall = triggers.WallClock(every if self.batch else math.inf)
+        self.last = None   # the latest sample row (observables.sample), for p and Z
+        self.bar = tqdm(total=config.total, initial=self.clock0, desc=symbol(config),
+                        bar_format=BAR_FORMAT, dynamic_ncols=True, file=file or sys.stderr,
+                        disable=quiet or not self.tty)
+
+    def _clock(self, sim):
+        return self.config.clock_at(sim.step_count)
+
+    def rates(self, sim):
+        """(clock per minute, integration steps per second, seconds left) since the start."""
+        wall = max(time.monotonic() - self.start, 1e-9)
+        clock = self._clock(sim)
+        per_s = (clock - self.clock0) / wall
+        left = (self.config.total - clock) / per_s if per_s > 0 else math.inf
+        return 60.0 * per_s, (sim.steps_taken - self.steps0) / wall, left
+
+    def sampled(self, row):
+        """Keep the latest sample row: the log lines show its pressure and Z."""
+        self.last = row
+
+    def advanced(self, sim):
+        """The clock moved: move the bar (its rates as the postfix); a batch line when the
+        wall-time interval has passed."""
+        per_min, steps_s, _ = self.rates(sim)
+        self.bar.set_postfix_str(f"{per_min:.3g} {symbol(self.config)}/min, {steps_s:.3g} "
+                                 "steps/s", refresh=False)
+        self.bar.update(self._clock(sim) - self.bar.n)
+        if self.wall():
+            self.line("progress", sim)
+            self.wall.reset()
+
+    def checkpoint(self, sim):
+        """A checkpoint was written: its batch line."""
+        if self.batch:
+            self.line("checkpoint", sim)
+
+    def line(self, what, sim):
+        """One parseable batch line: what, then key=value fields (strain or time as
+        reached/total, p and Z of the latest sample, the clock's rate, steps/s, ETA)."""
+        per_min, steps_s, left = self.rates(sim)
+        clock, row = self.config.clock, self.last or {}
+        p, z = row.get("pressure", math.nan), row.get("Z", math.nan)
+        self.log(f"{what} {clock}={self._clock(sim):.6g}/{self.config.total:.6g} p={p:.6g} "
+                 f"Z={z:.4g} {clock}_per_min={per_min:.4g} steps_per_s={steps_s:.4g} "
+                 f"eta={duration(left)}")
+
+    def close(self):
+        self.bar.close()
 
 
 def stopped(sim, signum, path, log):
