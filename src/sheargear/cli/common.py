@@ -13,9 +13,10 @@ def fail(msg, code=2):
     sys.exit(code)
 
 
-def load(config_path, overrides, with_raw=False):
+def load(config_path, overrides, with_raw=False, hint=None):
     """The checked RunConfig of config_path (None: the embedded demo) with the --set style
-    overrides; with_raw: (RunConfig, the mapping it was checked from). Bad input: fail."""
+    overrides; with_raw: (RunConfig, the mapping it was checked from). Bad input: fail, the
+    error followed by hint(error) when that is a text."""
     from sheargear.config import (
         ConfigError,
         load_config,
@@ -32,7 +33,8 @@ def load(config_path, overrides, with_raw=False):
             raw = load_raw(config_path, pairs)
         cfg = load_config(raw)
     except ConfigError as e:
-        fail(str(e))
+        more = hint(e) if hint is not None else None
+        fail(f"{e}; {more}" if more else str(e))
     return (cfg, raw) if with_raw else cfg
 
 

@@ -18,39 +18,76 @@ from .common import DEMO, common_overrides, fail, load, output_options, override
               help="Continue the interrupted run found at the output (not with --force).")
 @click.option("--force", is_flag=True,
               help="Overwrite a sheargear output that exists (not with --resume).")
+@click.option("--strain", type=float, default=None,
+              help="Total strain of the run (overrides the config's).")
+@click.option("--time", "time_", type=float, default=None,
+              help="Total time [t0] of a pure relaxation, gamma_dot = 0 (overrides the config's).")
+@click.option("--extend-to", type=float, default=None, metavar="TOTAL",
+              help="Continue the complete run at the output to this larger total strain (time "
+                   "for a relaxation), as if asked for it from the start.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar, no summary table.")
 @click.option("--log-every", default=None, metavar="DURATION",
               help="When stderr is not a terminal: a progress line this often (e.g. 30s, "
                    "5min, 1h; 'never'; default 10min), besides one at each checkpoint.")
-def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, quiet, log_every):
+def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, strain, time_,
+        extend_to, quiet, log_every):
     """Run the strain ramp of CONFIG (default: the embedded demo) to HDF5 and a summary CSV.
 
     \b
     Example:
       sheargear run configs/cross_beta0.5.yaml --phi 0.74 -o cross_0.74.h5
       sheargear run run.yaml --resume
+      sheargear run run.yaml --strain 2 --set transient=0.5
+      sheargear run run.yaml --extend-to 40
     """
     if resume and force:   # before anything is read: --force would discard the checkpoint
         fail("--force = given with --resume: use one of them (--resume continues the run at "
               "the output from its checkpoint; --force discards the output and starts over)")
+    if extend_to is not None and force:
+        fail(f"--extend-to = {extend_to:g}: not with --force (it continues the run at the "
+             "output, which --force would discard)")
     from sheargear.config import ConfigError
     from sheargear.runs.driver import RunError
     from sheargear.runs.driver import run as run_config
     every = None if log_every is None else wall_seconds("--log-every", log_every)
     cfg = load(config, common_overrides(sets, phi=phi, gamma_dot=gamma_dot, seed=seed,
-                                        output=output, threads=threads))
+                                        output=output, threads=threads, strain=strain,
+                                        time=time_),
+               hint=lambda e: _shorter_transient(e, strain, time_))
+    if extend_to is not None:
+        cfg = _extended(cfg, extend_to)
     if config is None and not quiet:
         click.echo(f"no config given: running the embedded demo ({DEMO}) to {cfg.output}",
                    err=True)
     try:
         result = run_config(cfg, resume=resume, force=force, quiet=quiet, exit_at_start=True,
-                            log_every=every)
+                            log_every=every, extend=extend_to is not None)
     except ConfigError as e:
         fail(str(e))
     except RunError as e:
         fail(str(e), code=1)
     if result.signal == signal.SIGINT:   # also one that came after the last step
         sys.exit(130)
+
+
+def _shorter_transient(error, strain, time):
+    """What to do when a total given on the command line is not longer than the transient."""
+    total = strain if strain is not None else time
+    if error.key != "transient" or total is None:
+        return None
+    option = "--strain" if strain is not None else "--time"
+    return (f"with {option} {total:g}, give a shorter transient, e.g. --set "
+            f"transient={0.1 * total:g} (a tenth of the total, the default)")
+
+
+def _extended(cfg, total):
+    """cfg run to `total` of its clock (strain, or time for a relaxation), every other key
+    as resolved for the run it extends (its transient and intervals kept)."""
+    from sheargear.config import ConfigError
+    try:
+        return cfg.with_overrides([(cfg.clock, total)])
+    except ConfigError as e:
+        fail(f"--extend-to = {total:g}: {e}")
 
 
 _UNITS = {"s": 1.0, "sec": 1.0, "min": 60.0, "m": 60.0, "h": 3600.0}

@@ -129,7 +129,7 @@ class _Signals:
 
 
 def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=None,
-        exit_at_start=False, log_every=None):
+        exit_at_start=False, log_every=None, extend=False):
     """Run the config's strain ramp to its output file; see the module docstring for the order.
 
     Raises ConfigError for anything wrong with the input or the output path (nothing written;
@@ -142,6 +142,10 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     KeyboardInterrupt (the command line; see _exit_on_sigint).
     log_every: seconds of wall time between progress lines when stderr is not a terminal
     (None: LOG_EVERY_S; inf: none; a line at each checkpoint all the same).
+    extend: continue the complete run at the output, a run of this config to a smaller total
+    (strain, or time; preflight.check_extend), to the config's total: the same file, its
+    datasets grown, its summary and CSV rewritten, bit for bit as a run asked for this total
+    from the start (a complete run's last checkpoint is its final state).
     """
     log = log or (lambda msg: print(msg, file=sys.stderr))
     path = str(config.output)
@@ -149,7 +153,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     held = preflight.take_lock(path)
     try:
         return _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held,
-                    LOG_EVERY_S if log_every is None else float(log_every))
+                    LOG_EVERY_S if log_every is None else float(log_every), extend)
     finally:
         held.release()
 
@@ -288,6 +292,17 @@ def _resume(config, sim, ck, ident, log):
             f"{np.abs(sim.pos - ck['pos']).max():.3g} (another machine or numba "
             "version?): the run goes on from its stored trajectory, but no longer bit "
             "for bit as an uninterrupted run here")
+
+
+def _extend(config, system, sim, ident, log):
+    """Rewrite the complete run file's config for the longer run (output.begin_extend)."""
+    path = str(config.output)
+    try:
+        output.begin_extend(path, config.to_dict(), system, config.n_steps, ident, log)
+    except output.WriteFailed as e:
+        raise RunError(f"{e}; nothing was run") from None
+    log(f"extending {path} from {config.clock} {config.clock_at(sim.step_count):.6g} to "
+        f"{config.total:.6g}")
 
 
 class _RunFile:
@@ -448,12 +463,13 @@ def _ramp(config, sim, writer, sigs, fresh, shown):
         shown.close()
 
 
-def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, log_every):
+def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, log_every,
+         extend):
     """run() with the output's lock held: set-up, the ramp (_ramp, its loop _loop), the
     closing lines."""
     from sheargear.runs.lock import describe
     path = str(config.output)
-    mode = preflight.check_output(config, resume, force, summary_path(path))
+    mode = preflight.check_output(config, resume, force, summary_path(path), extend)
     if held.previous and held.previous.get("pid") != os.getpid():
         log(f"{path}: took over the lock left by {describe(held.previous)}, no longer running")
     if mode == "csv":
@@ -461,8 +477,9 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, lo
     _set_threads(config.threads)
     system = config.system()
     # read and checked before the file is touched
-    ck = preflight.checkpoint_to_resume(config, system, path) if mode == "resume" else None
-    ident = transaction.identity(path) if mode == "resume" else None
+    goes_on = mode in ("resume", "extend")
+    ck = preflight.checkpoint_to_resume(config, system, path) if goes_on else None
+    ident = transaction.identity(path) if goes_on else None
     sim = _start_up(config, system, ck, initial_pos, quiet, log, exit_at_start, held)
     if sim is None:
         return RunResult(INTERRUPTED, path, None, 0, 0.0, signal.SIGINT)
@@ -473,6 +490,8 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, lo
         if mode == "new":
             ident = _create(config, system)
         else:
+            if mode == "extend":
+                _extend(config, system, sim, ident, log)
             _resume(config, sim, ck, ident, log)
         shown = progress.Progress(config, sim, quiet, log, log_every)
         caught, row, wall = _ramp(config, sim, _RunFile(config, ident, log), sigs, ck is None,

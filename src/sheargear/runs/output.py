@@ -133,20 +133,10 @@ def _layout(f, config_dict, system, n_steps):
     N = system.N
     config = _run_config(config_dict)
     f.attrs["sheargear_version"] = __version__
-    f.attrs["config"] = yaml.safe_dump(config_dict, sort_keys=False)
-    flat = {}
-    _flat("config", config_dict, flat)
-    settings = metadata.resolved_settings(config, system) if config is not None else {}
-    for k, v in settings.items():
-        flat[f"config.{k}"] = v
-    for k, v in flat.items():
-        f.attrs[k] = "none" if v == "null" else v
+    _config_attrs(f, config_dict, system, n_steps)
     f.attrs["units"] = UNIT_SYSTEM
     f.attrs["status"] = "running"
-    f.attrs["n_steps"] = int(n_steps)
     f.attrs["L"] = system.L
-    for k, v in metadata.clock_attrs(config).items():
-        f.attrs[k] = v
     for k, v in metadata.provenance().items():
         f.attrs[f"provenance.{k}"] = v
     # rewritten by every checkpoint: fixed-length, so that it is overwritten in place (a
@@ -199,6 +189,37 @@ def _layout(f, config_dict, system, n_steps):
                           fletcher32=True).attrs["units"] = "1"
     ck.create_dataset("current", data=np.array([-1], dtype=np.int64)).attrs["units"] = "1"
     f.create_group("summary")
+
+
+def _config_attrs(f, config_dict, system, n_steps):
+    """The root attributes that describe the run's config: config (YAML), config.<key>
+    (flattened and resolved), n_steps (planned) and the clock's (metadata.clock_attrs)."""
+    config = _run_config(config_dict)
+    f.attrs["config"] = yaml.safe_dump(config_dict, sort_keys=False)
+    flat = {}
+    _flat("config", config_dict, flat)
+    settings = metadata.resolved_settings(config, system) if config is not None else {}
+    for k, v in settings.items():
+        flat[f"config.{k}"] = v
+    for k, v in flat.items():
+        f.attrs[k] = "none" if v == "null" else v
+    f.attrs["n_steps"] = int(n_steps)
+    for k, v in metadata.clock_attrs(config).items():
+        f.attrs[k] = v
+
+
+def begin_extend(path, config_dict, system, n_steps, ident=None, say=note):
+    """Make the complete run file at path the start of a longer run: its config attributes
+    rewritten for config_dict (the same run to a larger total; n_steps its ticks), the
+    summary's values dropped (the longer run writes its own when it is complete). Then
+    begin_resume, as for any run that goes on from its checkpoint."""
+    with transaction(path, 0, "the run's config", ident=ident, say=say) as f:
+        for k in [k for k in f.attrs if k.startswith("config.")]:
+            del f.attrs[k]
+        _config_attrs(f, config_dict, system, n_steps)
+        g = f["summary"]
+        for k in list(g.attrs):
+            del g.attrs[k]
 
 
 def _run_config(config_dict):

@@ -63,12 +63,14 @@ def take_lock(path):
         raise ConfigError("output", path, f"its lock file {transaction.lock_path(path)} cannot "
                           f"be created ({e.strerror}); remove what is there") from None
     return held
-def check_output(config, resume, force, csv_path):
-    """What to do with the output path (its lock held): 'new', 'resume', or 'csv' (a complete
-    run whose summary CSV is missing: write it); raise ConfigError otherwise."""
+def check_output(config, resume, force, csv_path, extend=False):
+    """What to do with the output path (its lock held): 'new', 'resume', 'csv' (a complete
+    run whose summary CSV is missing: write it) or, with extend, 'extend' (a complete run of
+    this config to a smaller total: go on to the config's; check_extend); raise ConfigError
+    otherwise."""
     path = str(config.output)
     if not os.path.exists(path):
-        if resume:
+        if resume or extend:
             raise ConfigError("output", path, "nothing to resume there (no such file); check "
                               "the path, or leave out --resume to start a new run")
         return "new"
@@ -88,6 +90,8 @@ def check_output(config, resume, force, csv_path):
         raise ConfigError("output", path, "exists and is not a sheargear run file; "
                           "choose another output (it is never overwritten)")
     status = attrs.get("status", "")
+    if extend:
+        return check_extend(config, attrs, path)
     if force:
         return "new"
     if resume and status == output.COMPLETE and not os.path.exists(csv_path):
@@ -108,18 +112,59 @@ def check_output(config, resume, force, csv_path):
                       "--resume to continue it or --force to start over")
 
 
-def _check_same_config(config, attrs, path):
+# The keys in which an extended run may differ from the run it goes on from: its length, and
+# the transient, which the summary skips but the trajectory never reads.
+LENGTH_KEYS = ("strain", "time", "transient")
+
+
+def _stored_config(attrs, path):
+    """The RunConfig stored in a run file's attributes, or ConfigError (corrupted)."""
     import yaml
 
     from sheargear.config import load_config
     try:
-        stored = yaml.safe_load(attrs["config"])
-        old = load_config(stored).result_key()
+        return load_config(yaml.safe_load(attrs["config"]))
     except (KeyError, TypeError, yaml.YAMLError, ConfigError) as e:
         raise ConfigError("output", path, f"corrupted: its stored config cannot be read "
                           f"({' '.join(str(e).split())}); use --force to start over") from None
-    new = config.result_key()
+
+
+def check_extend(config, attrs, path):
+    """'extend' when the file holds a complete run of this config (but for LENGTH_KEYS) to a
+    smaller total; 'resume' when it holds an unfinished extension to this very total (the
+    same config: _check_same_config); else ConfigError saying what differs."""
+    old = _stored_config(attrs, path)
+    clock, total = config.clock, config.total
+    if attrs.get("status", "") != output.COMPLETE:
+        if old.total == total:
+            _check_same_config(config, attrs, path)
+            return "resume"
+        raise ConfigError("output", path, f"holds an unfinished run to {clock} {old.total:g}; "
+                          "finish it with --resume first, then extend it")
+    if total <= old.total:
+        raise ConfigError("--extend-to", total, f"must be larger than the {clock} of the "
+                          f"complete run at {path} ({old.total:g})")
+    _check_same_config(config, attrs, path, ignore=LENGTH_KEYS)
+    return "extend"
+
+
+def _as_yaml(value):
+    """value as a --set option writes it (JSON is YAML)."""
+    import json
+    return json.dumps(value)
+
+
+def _check_same_config(config, attrs, path, ignore=()):
+    old = {k: v for k, v in _stored_config(attrs, path).result_key().items()
+           if k not in ignore}
+    new = {k: v for k, v in config.result_key().items() if k not in ignore}
     diff = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
+    if diff and ignore:
+        sets = " ".join(f"--set {k}={_as_yaml(old[k])}" for k in diff if k in old)
+        raise ConfigError("output", path, "holds a run of another config ("
+                          + ", ".join(f"{k}: {old.get(k)!r} there, {new.get(k)!r} here"
+                                      for k in diff)
+                          + f"); to extend it, give its values{': ' + sets if sets else ''}")
     if diff:
         what = ", ".join(f"{k}: {old.get(k)!r} there, {new.get(k)!r} here" for k in diff)
         raise ConfigError("output", path, f"its checkpoint is from another config ({what}); "
