@@ -142,10 +142,8 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     KeyboardInterrupt (the command line; see _exit_on_sigint).
     log_every: seconds of wall time between progress lines when stderr is not a terminal
     (None: LOG_EVERY_S; inf: none; a line at each checkpoint all the same).
-    extend: continue the complete run at the output, a run of this config to a smaller total
-    (strain, or time; preflight.check_extend), to the config's total: the same file, its
-    datasets grown, its summary and CSV rewritten, bit for bit as a run asked for this total
-    from the start (a complete run's last checkpoint is its final state).
+    extend: continue the complete run at the output (this config to a smaller total:
+    preflight.check_extend) to the config's total, bit for bit as if asked for it at once.
     """
     log = log or (lambda msg: print(msg, file=sys.stderr))
     path = str(config.output)
@@ -295,14 +293,15 @@ def _resume(config, sim, ck, ident, log):
 
 
 def _extend(config, system, sim, ident, log):
-    """Rewrite the complete run file's config for the longer run (output.begin_extend)."""
-    path = str(config.output)
+    """Rewrite the complete run file's config for the longer run (output.begin_extend): the
+    same file, its datasets grown from its last checkpoint, the run's final state."""
     try:
-        output.begin_extend(path, config.to_dict(), system, config.n_steps, ident, log)
+        output.begin_extend(str(config.output), config.to_dict(), system, config.n_steps,
+                            ident, log)
     except output.WriteFailed as e:
         raise RunError(f"{e}; nothing was run") from None
-    log(f"extending {path} from {config.clock} {config.clock_at(sim.step_count):.6g} to "
-        f"{config.total:.6g}")
+    log(f"extending {config.output} from {config.clock} {config.clock_at(sim.step_count):.6g} "
+        f"to {config.total:.6g}")
 
 
 class _RunFile:
