@@ -482,3 +482,19 @@ def test_sigint_stops_every_worker_with_its_checkpoint(tmp_path):
         f = tmp_path / "out" / f"seed={s}.h5"
         assert output.read_attrs(f)["status"] == "interrupted"
         assert 0 < output.read_checkpoint(f)["step"] < 250_000
+
+
+@pytest.mark.parametrize("integrator", ["euler", "heun", "adaptive", "rkc"])
+def test_calibration_of_every_integrator(warm, integrator):
+    """The dry run's calibration counts a fixed-step scheme's clock in its steps (the two
+    rates equal) and a controlled one's in ticks, several per step."""
+    from sheargear.config import load_config
+    from sheargear.sweep.estimate import calibrate
+    cfg = load_config({"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 32,
+                       "phi": 0.5, "gamma_dot": 1e-3, "strain": 1.0, "integrator": integrator})
+    clock_rate, step_rate = calibrate(cfg, steps=20)
+    assert 0 < step_rate < float("inf")
+    if integrator in ("euler", "heun"):
+        assert clock_rate == step_rate
+    else:
+        assert clock_rate > step_rate

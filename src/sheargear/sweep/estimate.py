@@ -9,6 +9,7 @@ import time
 import click
 
 from sheargear.config import ConfigError
+from sheargear.kernels.layout import TICKED
 from sheargear.sweep.executor import DaskExecutor, available_cores
 from sheargear.sweep.plan import (
     ACTION,
@@ -49,7 +50,7 @@ def calibrate(cfg, steps=300, threads=1):
         sim = Simulation(system, gamma_dot=cfg.gamma_dot, dt=cfg.dt,
                          integrator=cfg.integrator, pos=prepare_state(system, cfg.seed),
                          skin=cfg.skin, pair_kernel=cfg.pair_kernel,
-                         tick=cfg.tick if cfg.integrator == "adaptive" else None)
+                         tick=cfg.tick if cfg.integrator in TICKED else None)
         sim.run(5)
         clock0, steps0 = sim.step_count, sim.steps_taken
         tic = time.perf_counter()
