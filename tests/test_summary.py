@@ -35,7 +35,8 @@ def test_advice_names_the_span_that_reliable_errors_need():
     line = advice(0.3, 6.0, 2.0)
     assert "correlation strain 0.3" in line and "28.8" in line and "strain 30.8" in line
     assert "time 30.8" in advice(0.3, 6.0, 2.0, shearing=False)
-    assert len(line) < 200 and "\n" not in line
+    assert line.endswith("(sheargear run CONFIG --extend-to 31)")   # 30.8 rounded up
+    assert len(line) < 240 and "\n" not in line
 
 
 def _ar1(n, a, seed):

@@ -10,6 +10,7 @@ is the mean elastic torque density). A run too short for trustworthy errors says
 """
 
 import csv
+import math
 import os
 
 import numpy as np
@@ -199,7 +200,8 @@ def advice(correlation_strain, span, transient, shearing=True):
         return "errors unreliable for some observables (see the diagnostics in the run file)"
     return (f"steady state too short for reliable errors: correlation {clock} "
             f"{correlation_strain:.2g}, so at least about {need:.3g} of steady state is needed "
-            f"where {span:.3g} was run; extend the run to {clock} {transient + need:.3g} or more")
+            f"where {span:.3g} was run; extend the run to {clock} {transient + need:.3g} or more "
+            f"(sheargear run CONFIG --extend-to {math.ceil(transient + need)})")
 
 
 # The run's cost, the last columns of its row (the driver adds them, from the Simulation):
