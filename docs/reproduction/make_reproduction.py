@@ -60,6 +60,11 @@ def plot(figure, prefix):
     return True, " ".join(res.stdout.split())
 
 
+def cell(label):
+    """A shape label as a markdown table cell (a mixture's label holds '|')."""
+    return label.replace("|", "\\|")
+
+
 def fmt(x, digits=3):
     return "–" if not (isinstance(x, float) and math.isfinite(x)) else f"{x:.{digits}f}"
 
@@ -102,7 +107,7 @@ def jamming_table(rows, notes):
         paper = dict(SHAPES).get(_prefix(first[est.shape]))
         line = PAPER_INTERCEPT + slope * conv
         m = mu.get(est.shape, {}).get("mu_J", math.nan)
-        lines.append(f"| {est.shape} | {fmt(conv)} | {est.gamma_dot_1:g} / {est.gamma_dot_2:g} | "
+        lines.append(f"| {cell(est.shape)} | {fmt(conv)} | {est.gamma_dot_1:g} / {est.gamma_dot_2:g} | "
                      f"{fmt(est.phi_1)} | {fmt(est.phi_2)} | {fmt(est.phi_J)} | {fmt(m)} | "
                      f"{fmt(paper) if paper else '–'} | {fmt(line)} | {est.note or ''} |")
         if math.isfinite(est.phi_J) and math.isfinite(conv):
@@ -137,7 +142,7 @@ def rotation_table(rows):
         for r in sorted((r for r in sub if r["gamma_dot"] == g), key=lambda r: r["phi"]):
             a, ea, b, eb = r["rotation"], r["rotation_err"], r["rotation_net"], r["rotation_net_err"]
             z = (a - b) / math.hypot(ea, eb) if ea > 0 or eb > 0 else math.nan
-            lines.append(f"| {shape} | {g:g} | {r['phi']:g} | {a:.4f} ± {ea:.4f} | "
+            lines.append(f"| {cell(shape)} | {g:g} | {r['phi']:g} | {a:.4f} ± {ea:.4f} | "
                          f"{b:.4f} ± {eb:.4f} | {fmt(z, 1)} |")
     return lines
 
