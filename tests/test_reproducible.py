@@ -198,9 +198,7 @@ def uninterrupted(warm, tmp_path_factory):
     return get
 
 
-# rkc is left out: its resume after a kill at a random moment differed once in about fifteen
-# runs on a loaded machine, a cause not yet found (its stops by signal below are checked)
-@pytest.mark.parametrize("integrator", [i for i in INTEGRATORS if i != "rkc"])
+@pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_killed_at_random_moments_resumes_bit_identically(uninterrupted, tmp_path, integrator):
     """SIGKILL three times at random moments (some land inside a checkpoint transaction),
     resuming after each, then run to the end: the file equals an uninterrupted run's."""
@@ -214,7 +212,8 @@ def test_killed_at_random_moments_resumes_bit_identically(uninterrupted, tmp_pat
             output.read_attrs(tmp_path / "run.h5")["status"] == "complete"
 
     for attempt in range(3):
-        if attempt and complete():    # killed after its end: nothing more to resume
+        # killed after its end, or after its last checkpoint: the resume would only finish it
+        if attempt and (complete() or last == cfg.n_steps):
             break
         proc = _spawn(path, *(("--resume",) if attempt else ()))
         ck = wait_for_checkpoint(tmp_path / "run.h5", last + 1, proc)
