@@ -77,7 +77,7 @@ from .layout import (
     RKC_STAGES_MAX,
     UNSTABLE,
 )
-from .spectral import spectral_radius
+from .spectral import shifted, spectral_radius
 
 SAFETY = 0.8
 GROW_MAX = 2.0
@@ -227,15 +227,6 @@ def make_rkc_work(N):
 # -- stages -------------------------------------------------------------------------------------
 
 @njit(**PJIT)
-def _first_stage(pos, f0, c, y, body, n_arms, world_s, trig):
-    """y = pos + c f0 and its arms (trig columns 2, 3)."""
-    for i in prange(pos.shape[0]):
-        for q in range(3):
-            y[i, q] = pos[i, q] + c * f0[i, q]
-        orient(body[i], n_arms[i], y[i, 2], trig[i], 2, world_s[i])
-
-
-@njit(**PJIT)
 def _next_stage(pos, yprev, yprev2, out, f0, pdata, body, n_arms, pslot, nbr_start, rev_start,
                 rev_k, gamma_dot, L, trig, world_s, mu, nu, hmus, hgam):
     """Y_j from Y_{j-1} (its forces in pslot, cos and sin of its angles in trig[:, 2:4]),
@@ -310,7 +301,7 @@ def _stages(pos, body, pdata, n_arms, lists, pslot, rw, world_s, trig, L, gamma_
     nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
     coef = rw.coef
     coefficients(s, coef)
-    _first_stage(pos, rw.f0, h * coef[1, 2], rw.ya, body, n_arms, world_s, trig)
+    shifted(pos, rw.f0, h * coef[1, 2], rw.ya, body, n_arms, world_s, trig)   # y_1
     prev, prev2 = rw.ya, pos
     for j in range(2, s + 1):
         g = g0 + coef[j - 1, 4] * dg

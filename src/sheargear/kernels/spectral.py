@@ -23,7 +23,9 @@ DELTA = 1e-6        # [D] largest displacement (or R_i x rotation) of the power 
 
 
 @njit(**PJIT)
-def _shifted(pos, ev, delta, y, body, n_arms, world_s, trig):
+def shifted(pos, ev, delta, y, body, n_arms, world_s, trig):
+    """y = pos + delta ev (N, 3) and its arms world_s (trig columns 2, 3): a state moved along
+    ev, for the power iteration here and the first RKC stage."""
     for i in prange(pos.shape[0]):
         for q in range(3):
             y[i, q] = pos[i, q] + delta * ev[i, q]
@@ -91,7 +93,7 @@ def spectral_radius(pos, world_s, body, pdata, n_arms, lists, pslot, L, gamma_do
     rho = 0.0
     n = 0
     for it in range(POWER_MAX):
-        _shifted(pos, ev, DELTA, y, body, n_arms, world_s, trig)
+        shifted(pos, ev, DELTA, y, body, n_arms, world_s, trig)
         pair_forces(y, world_s, pdata, lists, L, offset, pslot, kind)
         _difference(y, f0, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, trig, DELTA,
                     jv)
