@@ -37,8 +37,9 @@ def _contents(path):
         # the integrator's state (step, sample and snapshot counts, trajectory step,
         # controller, rejected steps) but for two costs: the neighbour-list rebuilds (meta[3]),
         # which a resumed run counts anew, and the force evaluations (meta[6]), which include
-        # the exact branch to each call's last tick (Simulation.run: a step or two per call)
-        out["checkpoint/meta"] = np.delete(f[f"{slot}/meta"][...], [3, 6])
+        # the exact branch to each call's last tick (Simulation.run: a step or two per call),
+        # and so the integration steps (meta[8]) taken
+        out["checkpoint/meta"] = np.delete(f[f"{slot}/meta"][...], [3, 6, 8])
         return out, f.attrs["status"], int(f.attrs["n_steps"]), f.attrs["config.strain"]
 
 

@@ -80,7 +80,9 @@ def test_a_state_continues_exactly(warm, integrator):
     again = Simulation(sim.system, gamma_dot=sim.gamma_dot, dt=sim.dt_max,
                        integrator=integrator, state=state)
     assert np.array_equal(again.pos, sim.pos) and again.step_count == sim.step_count
+    # the cost counters go on from the state's (a resumed run's summary counts the whole run)
     assert again.force_evaluations == sim.force_evaluations
+    assert again.steps_taken == sim.steps_taken > 0
     m = _clock_span(sim, 40)
     sim.run(m)
     again.run(m)

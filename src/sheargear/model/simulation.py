@@ -77,8 +77,9 @@ class IntegratorState:
     the state the simulation shows, >= step (the adaptive schemes reach a requested tick by a
     branch off their trajectory, Simulation.run); controller: the adaptive controller's next
     step [ticks], or the RKC controller's word (kernels.rkc: step, spectral radius, steps since
-    its estimate, last error), 0 for fixed-step schemes; force_evaluations, rejected_steps:
-    the counters.
+    its estimate, last error), 0 for fixed-step schemes; force_evaluations, rejected_steps,
+    integration_steps: the counters (integration_steps -1: not known, from a checkpoint that
+    did not store it; Simulation.steps_taken then counts from the resume).
     """
 
     pos: np.ndarray
@@ -88,6 +89,7 @@ class IntegratorState:
     force_evaluations: int
     rejected_steps: int
     turns: np.ndarray = None   # (N,) int64 whole turns of theta (Simulation.theta_unwrapped)
+    integration_steps: int = -1
 
 
 @dataclass(frozen=True)
@@ -187,6 +189,8 @@ class Simulation:
                 self.run(state.shown_step - state.step)
             self._actl[1] = state.force_evaluations
             self._actl[2] = state.rejected_steps
+            if self._code == layout.RKC and state.integration_steps >= 0:
+                self._actl[3] = state.integration_steps
 
     # -- buffers ---------------------------------------------------------------------------
     def _allocate(self, capacity, arm_capacity):
@@ -318,7 +322,8 @@ class Simulation:
             shown_step=self.step_count,
             controller=int(self._actl[0]) if self.adaptive else 0,
             force_evaluations=self.force_evaluations, rejected_steps=self.rejected_steps,
-            turns=(self._work.turns if b is None else b.turns).copy())
+            turns=(self._work.turns if b is None else b.turns).copy(),
+            integration_steps=self.steps_taken)
 
     def _advance(self, n_steps, check_every, exact=True):
         """One call of the step loop this simulation uses: (status, steps done)."""
@@ -364,8 +369,8 @@ class Simulation:
     def steps_taken(self):
         """Integration steps so far in this object: accepted adaptive steps (each costs two force
         evaluations, a rejected try one: force_evaluations = 2 steps + rejected_steps), or the
-        fixed-step scheme's steps; accepted RKC steps of this object (its stage counts vary,
-        so they are counted, not derived). For adaptive runs step_count is the clock, in
+        fixed-step scheme's steps; accepted RKC steps (its stage counts vary, so they are
+        counted, not derived, and a checkpoint carries the count). For adaptive runs step_count is the clock, in
         ticks."""
         if self._code == layout.RKC:
             return int(self._actl[3])

@@ -23,8 +23,9 @@ Layout (all datasets readable with plain h5py; units in each dataset's "units" a
     /checkpoint/slot0|1  pos (N, 3) the state at the checkpoint's clock, turns (N,) int64 its
                          whole turns of theta (theta + 2 pi turns: unwrapped); base_pos,
                          base_turns and
-                         meta (8,) int64: step, n_samples, n_snapshots, rebuilds, base_step,
-                         controller, force_evaluations, rejected_steps: the integrator's state
+                         meta (9,) int64: step, n_samples, n_snapshots, rebuilds, base_step,
+                         controller, force_evaluations, rejected_steps, integration_steps:
+                         the integrator's state (older files hold the first 8)
                          (simulation.IntegratorState; base_* is its trajectory, from which the
                          adaptive scheme reached pos exactly); Fletcher-32 checksummed, so a
                          damaged checkpoint fails to read
@@ -77,7 +78,7 @@ UNITS = {
 
 UNIT_SYSTEM = "lengths in D (small particle width), energies in k_e, times in t0 = D^2 k_d/k_e"
 CHUNK = 1024
-N_META = 8  # checkpoint meta entries (module docstring)
+N_META = 9  # checkpoint meta entries (module docstring); older files hold the first 8
 # the status attribute of a run file that no longer runs (it is "running" while one does)
 COMPLETE, INTERRUPTED, FAILED = "complete", "interrupted", "failed"
 
@@ -287,9 +288,11 @@ def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, sa
         slot["base_pos"][...] = state.pos
         slot["turns"][...] = turns
         slot["base_turns"][...] = state.turns
-        slot["meta"][...] = np.array(
+        meta = np.array(
             [state.shown_step, n_s + len(samples), n_p + len(snapshots), rebuilds, state.step,
-             state.controller, state.force_evaluations, state.rejected_steps], dtype=np.int64)
+             state.controller, state.force_evaluations, state.rejected_steps,
+             state.integration_steps], dtype=np.int64)
+        slot["meta"][...] = meta[:slot["meta"].shape[0]]
         if "provenance.ended" in f.attrs:
             f.attrs.modify("provenance.ended",
                            np.array(metadata.now(), dtype=metadata.ENDED_DTYPE))
@@ -409,10 +412,11 @@ def read_checkpoint(path):
             raise
         raise CorruptCheckpoint(f"{path}: cannot read its checkpoint ({e})") from None
     if (pos.ndim != 2 or pos.shape[1:] != (3,) or base.shape != pos.shape
-            or meta.shape != (N_META,) or turns.shape != pos.shape[:1]
+            or meta.shape not in ((N_META,), (N_META - 1,)) or turns.shape != pos.shape[:1]
             or base_turns.shape != turns.shape):
         raise CorruptCheckpoint(f"{path}: its checkpoint has datasets of the wrong shape")
-    step, n_s, n_p, rebuilds, base_step, controller, evals, rejected = (int(v) for v in meta)
+    step, n_s, n_p, rebuilds, base_step, controller, evals, rejected = (int(v) for v in meta[:8])
+    taken = int(meta[8]) if len(meta) > 8 else -1
     if (not (np.all(np.isfinite(pos)) and np.all(np.isfinite(base)))
             or min(step, n_s, n_p, base_step, controller, evals, rejected) < 0
             or base_step > step):
@@ -421,7 +425,8 @@ def read_checkpoint(path):
         raise CorruptCheckpoint(f"{path}: its checkpoint counts {n_s} samples and {n_p} "
                                 f"snapshots, the file holds {stored[0]} and {stored[1]}")
     state = IntegratorState(pos=base, step=base_step, shown_step=step, controller=controller,
-                            force_evaluations=evals, rejected_steps=rejected, turns=base_turns)
+                            force_evaluations=evals, rejected_steps=rejected, turns=base_turns,
+                            integration_steps=taken)
     return {"pos": pos, "turns": turns, "step": step, "n_samples": n_s, "n_snapshots": n_p,
             "rebuilds": rebuilds, "state": state}
 
