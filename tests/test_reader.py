@@ -111,6 +111,70 @@ def test_summary_is_the_files(run_file):
     assert got["pressure"] == summary["pressure"]
 
 
+def test_config_dict_and_shape_are_the_files(run_file):
+    import yaml
+    run = reader.open(run_file)
+    _, _, _, attrs = _committed(run_file)
+    assert run.config_dict == yaml.safe_load(attrs["config"])
+    assert load_config(run.config_dict) == run.config
+    with h5py.File(run_file, "r") as f:
+        shape = dict(f["shape"].attrs)
+    assert set(run.shape_attrs) == set(shape) and run.shape_attrs["name"] == "cross"
+    # C = delta_inertia / inertia, as the model computes it from the arm table
+    assert run.shape_attrs["C"] == shape["C"] == run.config.system().shape.C
+
+
+def test_series_is_a_dict_of_the_files_rows(run_file):
+    run = reader.open(run_file)
+    ts, _, _, _ = _committed(run_file)
+    series = run.series
+    assert isinstance(series, dict) and set(ts) <= set(series)
+    for k, v in ts.items():
+        assert isinstance(series[k], np.ndarray) and np.array_equal(series[k], v), k
+
+
+@pytest.mark.parametrize("transient, expected", [(None, 4), (0.1, 3), (0.0, 5), (0.3, 0)])
+def test_frames_after_the_transient(run_file, transient, expected):
+    """Snapshots at strain 0, 0.05, ..., 0.2 (the run's transient 0.05): the frames are those
+    whose stored strain reaches the transient, each its snapshot's positions with the strain
+    mod 1 as its box strain (strains below 1/2 here: the strain itself)."""
+    run = reader.open(run_file)
+    _, sn, _, _ = _committed(run_file)
+    t = 0.05 if transient is None else transient
+    kept = np.nonzero(sn["strain"] >= t - 1e-12)[0]
+    assert len(kept) == expected
+    frames = run.frames(transient)
+    assert len(frames) == expected
+    for (pos, box_strain), k in zip(frames, kept):
+        assert np.array_equal(pos, sn["pos"][k])
+        assert box_strain == sn["strain"][k] - np.floor(sn["strain"][k] + 0.5)
+        assert abs(box_strain - run.snapshots.box_strain[k]) < 1e-12
+
+
+def test_analysis_is_what_analyze_wrote(run_file, tmp_path):
+    import shutil
+
+    from sheargear.runs.analyze import analyze_run
+    path = tmp_path / "analysed.h5"
+    shutil.copy(run_file, path)
+    assert reader.open(path).analysis == {}
+    res = analyze_run(str(path))
+    got = reader.open(path).analysis
+    with h5py.File(path, "r") as f:
+        g = f["analysis"]
+        arrays = {k: g[k][...] for k in g}
+        stored = dict(g.attrs)
+    assert arrays and set(got) == set(arrays) | set(stored)
+    for k, v in arrays.items():
+        assert np.array_equal(got[k], v, equal_nan=True), k
+        assert np.array_equal(got[k], res[k], equal_nan=True), k   # bins without pairs: NaN
+    for k in res:
+        if np.ndim(res[k]) == 0:
+            assert got[k] == res[k] or (np.isnan(got[k]) and np.isnan(res[k])), k
+    # the frames it analysed: the 4 snapshots at strain >= 0.05
+    assert got["n_frames"] == len(reader.open(path).frames()) == 4
+
+
 def test_a_relaxation_runs_clock_is_time(warm, tmp_path):
     pytest.importorskip("xarray")
     from sheargear.runs.driver import run

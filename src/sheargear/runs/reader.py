@@ -6,10 +6,14 @@
     >>> df = run.to_pandas()                       # the time series, indexed by strain
     >>> snaps = run.snapshots                      # pos (M, N, 3), strain, time, box_strain
     >>> box = freud.Box.from_box(run.box(-1))      # the Lees-Edwards box of the last snapshot
+    >>> frames = run.frames()                      # [(pos, box_strain)] after the transient
+    >>> run.analysis["g_x"]                        # what `sheargear analyze` wrote
 
-Everything is read once, when asked for, and only the committed rows (up to the file's last
-checkpoint: output.read_timeseries, output.read_snapshots), so a file being written reads
-as a consistent run. Files written before the snapshots stored their time and box strain get
+The one reader of run files: `sheargear analyze`, plot's run figures and export read
+through it (output.py holds the layout and its low-level readers). Everything is read once,
+when asked for, and only the committed rows (up to the file's last checkpoint:
+output.read_timeseries, output.read_snapshots), so a file being written reads as a
+consistent run. Files written before the snapshots stored their time and box strain get
 both from the step counter, exactly as the kernels computed them (box.box_strain).
 """
 
@@ -68,8 +72,10 @@ class RunFile:
     """A run file read through output.py's readers (make it with `open`).
 
     Attributes: path; attrs (the root attributes); config (the run's RunConfig, every
-    default resolved); L [D]; D (N,) [D] widths; arms (n_arms, 4) [D] the shape's spines at
-    width 1; status ("running", "interrupted", "complete", "failed").
+    default resolved); config_dict (the config as stored, a dict); shape_attrs (the /shape
+    group's attributes: name, params, area, inertia, C, ...); L [D]; D (N,) [D] widths; arms
+    (n_arms, 4) [D] the shape's spines at width 1; status ("running", "interrupted",
+    "complete", "failed").
     """
 
     def __init__(self, path):
@@ -95,6 +101,19 @@ class RunFile:
         return load_config(yaml.safe_load(self.attrs["config"]))
 
     @cached_property
+    def config_dict(self):
+        """The run's config as the file stores it (its root attribute config, a YAML
+        mapping), as a dict: RunConfig.to_dict, every key explicit."""
+        return yaml.safe_load(self.attrs["config"])
+
+    @cached_property
+    def shape_attrs(self):
+        """The /shape group's attributes: name, params (YAML), area [D^2], inertia,
+        delta_inertia, C = delta_inertia / inertia, c2, s2, area_env, convexity, radius [D]."""
+        with output.open_run(self.path) as f:
+            return {k: _scalar(v) for k, v in f["shape"].attrs.items()}
+
+    @cached_property
     def _strain_per_step(self):
         """gamma_dot times the clock's step [t0] (the kernels' strain per step)."""
         cfg = self.config
@@ -107,6 +126,12 @@ class RunFile:
         if "time" not in ts:
             ts["time"] = ts["step"].astype(np.float64) * self.config.tick
         return ts
+
+    @property
+    def series(self):
+        """The committed time series as a dict of (n_samples,) NumPy arrays, one per
+        /timeseries dataset, with time [t0] (the form plots and summaries read)."""
+        return dict(self._series)
 
     @property
     def timeseries(self):
@@ -151,6 +176,20 @@ class RunFile:
         return Snapshots(np.asarray(pos), np.asarray(strain, dtype=np.float64), time,
                          np.asarray(step), box_strain, self.L)
 
+    def frames(self, transient=None):
+        """[(pos (N, 3) [D, D, rad], box_strain)] of the snapshots at strain >= transient
+        (default: the run's transient; every snapshot of a relaxation, whose strain is 0),
+        the frames that analysis.correlations.analyze_frames takes. Their box strain is the
+        stored strain mod 1 in [-1/2, 1/2); snapshots.box_strain, from the step counter as
+        the kernels compute it, agrees with it to the rounding of the strain."""
+        s = self.snapshots
+        t = self.config.transient if transient is None else transient
+        if self.config.gamma_dot == 0:
+            t = -np.inf   # a relaxation has no strain: every snapshot counts
+        keep = s.strain >= t - 1e-12
+        return [(s.pos[k], float(s.strain[k] - np.floor(s.strain[k] + 0.5)))
+                for k in np.nonzero(keep)[0]]
+
     def box(self, frame=-1):
         """The Box (Lx, Ly, xy) of snapshot `frame` (Python indexing)."""
         return Box(self.L, self.L, float(self.snapshots.box_strain[frame]))
@@ -160,8 +199,26 @@ class RunFile:
         """The steady-state summary (/summary's values as Python scalars; empty until the
         run is complete)."""
         with output.open_run(self.path) as f:
-            return {k: (v.item() if isinstance(v, np.generic) else v)
-                    for k, v in f["summary"].attrs.items()}
+            return {k: _scalar(v) for k, v in f["summary"].attrs.items()}
+
+    @property
+    def analysis(self):
+        """What `sheargear analyze` wrote (runs/analyze.py): the /analysis group's datasets
+        as arrays and its attributes (n_frames, transient, the scalar features, units: the
+        scalars' units as YAML) as Python scalars, in one dict of analyze_frames' names;
+        empty when the file has no analysis. Each array's unit: analyze.analysis_units."""
+        with output.open_run(self.path) as f:
+            if "analysis" not in f:
+                return {}
+            g = f["analysis"]
+            out = {k: g[k][...] for k in g}
+            out.update({k: _scalar(v) for k, v in g.attrs.items()})
+            return out
+
+
+def _scalar(value):
+    """An HDF5 attribute's value, NumPy scalars as Python ones."""
+    return value.item() if isinstance(value, np.generic) else value
 
 
 def open(path):
