@@ -1,9 +1,10 @@
 """after-the-run work on files: snapshot analysis into a run's HDF5, jamming across summaries.
 
-`analyze_run(path)` reads the steady-state snapshots of a complete (or interrupted) run,
-computes Secs. 5.3-5.4 with `analysis.analyze_frames`, writes every array into the file's
-/analysis group (replacing an earlier one) and adds the scalar features to the run's summary,
-both in /summary and in the CSV beside the file, as columns prefixed "analysis_".
+`analyze_run(path)` reads the steady-state snapshots of a complete (or interrupted) run
+through the reader (reader.RunFile.frames), computes Secs. 5.3-5.4 with
+`analysis.analyze_frames`, writes every array into the file's /analysis group (replacing an
+earlier one) and adds the scalar features to the run's summary, both in /summary and in the
+CSV beside the file, as columns prefixed "analysis_".
 """
 
 import csv
@@ -14,9 +15,9 @@ import numpy as np
 import yaml
 
 from sheargear.analysis.correlations import analyze_frames
-from sheargear.config import ConfigError, load_config
+from sheargear.config import ConfigError
 
-from . import output
+from . import output, reader
 
 # Units of what analyze_frames returns, by name (first match; a pattern names its group)
 _ANALYSIS_UNITS = (
@@ -35,23 +36,6 @@ def analysis_units(name):
         if re.fullmatch(pattern, name):
             return units
     return "1"
-
-
-def _run_config(path):
-    attrs = output.read_attrs(path)
-    return load_config(yaml.safe_load(attrs["config"])), attrs
-
-
-def steady_frames(path, transient=None):
-    """[(pos (N, 3), box_strain)] of the snapshots at strain >= transient."""
-    cfg, _ = _run_config(path)
-    pos, strain, _ = output.read_snapshots(path)
-    t = cfg.transient if transient is None else transient
-    if cfg.gamma_dot == 0:
-        t = -np.inf  # a relaxation has no strain: every snapshot counts
-    keep = strain >= t - 1e-12
-    return cfg, [(pos[k], float(strain[k] - np.floor(strain[k] + 0.5)))
-                 for k in np.nonzero(keep)[0]]
 
 
 def analyze_run(path, transient=None, **kw):
@@ -81,7 +65,8 @@ def analyze_run(path, transient=None, **kw):
 
 def _analyze_locked(path, transient, csv_path, **kw):
     try:
-        cfg, frames = steady_frames(path, transient)
+        run = reader.open(path)
+        cfg, frames = run.config, run.frames(transient)
     except (OSError, KeyError, ValueError) as e:
         raise ConfigError("RUN", str(path), f"not a readable sheargear run file ({e})") from None
     if not frames:

@@ -1,6 +1,7 @@
 """what the figures read: summary CSVs, run files' metadata and analysis, legend labels.
 
-Summary CSVs hold one row per run (analysis.summary); run files follow the runs.output layout.
+Summary CSVs hold one row per run (analysis.summary); run files are read through
+sheargear.open (runs/reader.py), given as paths or as the RunFile it returns.
 """
 
 import csv
@@ -12,7 +13,7 @@ import numpy as np
 from sheargear.analysis.shape_trends import PAPER_ALPHA, finite
 
 __all__ = [
-    "TEXT_COLUMNS", "display_label", "format_rate", "is_run_file", "need_columns",
+    "TEXT_COLUMNS", "as_run", "display_label", "format_rate", "is_run_file", "need_columns",
     "plain_number", "read_summaries", "run_analysis", "run_meta",
 ]
 
@@ -96,16 +97,18 @@ def format_rate(g):
     return f"$10^{{{e}}}$" if m == 1 else f"${plain_number(m)}\\times10^{{{e}}}$"
 
 
-def run_meta(path):
-    """(config dict, shape C, legend label) of a run file."""
-    import yaml
+def as_run(run):
+    """The reader.RunFile of run: a path (sheargear.open), or a RunFile as it is."""
+    from sheargear.runs import reader
+    return run if isinstance(run, reader.RunFile) else reader.open(run)
 
+
+def run_meta(run):
+    """(config dict, shape C, legend label) of a run file (a path or a RunFile)."""
     from sheargear.analysis.summary import shape_label
-    from sheargear.runs import output
-    attrs = output.read_attrs(path)
-    cfg = yaml.safe_load(attrs["config"])
-    with output.open_run(path) as f:
-        C = float(f["shape"].attrs["C"])
+    run = as_run(run)
+    cfg = run.config_dict
+    C = float(run.shape_attrs["C"])
     sh = cfg["shape"]
     row = {"shape": shape_label(sh, cfg["mixture"]), "shape_name": sh["name"],
            "alpha": float(sh.get("alpha", math.nan)), "beta": float(sh.get("beta", math.nan))}
@@ -114,36 +117,27 @@ def run_meta(path):
     return cfg, C, label
 
 
-def run_analysis(path, notes=None):
-    """The analysis of a run file as a dict (names of analysis.analyze_frames): its
-    /analysis group if present, else computed now from the snapshots at strain >= transient
-    (all snapshots if none is). Adds ``source``: "file" or "computed"."""
-    import yaml
-
-    from sheargear.runs import output
+def run_analysis(run, notes=None):
+    """The analysis of a run file (a path or a RunFile) as a dict (names of
+    analysis.analyze_frames): its /analysis group if present, else computed now from the
+    snapshots after the transient (RunFile.frames; all snapshots if none is). Adds
+    ``source``: "file" or "computed"."""
+    run = as_run(run)
     notes = [] if notes is None else notes
-    with output.open_run(path) as f:
-        if "analysis" in f and "contact_g" in f["analysis"]:
-            g = f["analysis"]
-            out = {k: g[k][...] for k in g}
-            out.update({k: v for k, v in g.attrs.items()})
-            out["source"] = "file"
-            return out
+    stored = run.analysis
+    if "contact_g" in stored:
+        return {**stored, "source": "file"}
     from sheargear.analysis.correlations import analyze_frames
-    from sheargear.config import load_config
-    attrs = output.read_attrs(path)
-    cfg = load_config(yaml.safe_load(attrs["config"]))
-    pos, strain, _ = output.read_snapshots(path)
-    if len(strain) == 0:
-        raise ValueError(f"RUN = {str(path)!r}: no /analysis group and no snapshots to compute "
+    n = len(run.snapshots)
+    if n == 0:
+        raise ValueError(f"RUN = {run.path!r}: no /analysis group and no snapshots to compute "
                          "one from (set snapshot_interval)")
-    keep = np.nonzero(strain >= cfg.transient - 1e-12)[0]
-    if len(keep) == 0:
-        notes.append(f"{path}: no snapshot after the transient: using all {len(strain)}")
-        keep = np.arange(len(strain))
-    frames = [(pos[k], float(strain[k] - np.floor(strain[k] + 0.5))) for k in keep]
-    notes.append(f"{path}: no /analysis group: computed from {len(frames)} snapshots "
+    frames = run.frames()
+    if not frames:
+        notes.append(f"{run.path}: no snapshot after the transient: using all {n}")
+        frames = run.frames(-np.inf)
+    notes.append(f"{run.path}: no /analysis group: computed from {len(frames)} snapshots "
                  "(`sheargear analyze` stores it)")
-    out = analyze_frames(cfg.system(), frames)
+    out = analyze_frames(run.config.system(), frames)
     out["source"] = "computed"
     return out

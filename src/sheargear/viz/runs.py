@@ -1,5 +1,5 @@
 """the run-file figures: time series of a run, contact maps (Fig. 14) and correlations along
-the director (Figs. 15-16), from one or more run files (run.output layout)."""
+the director (Figs. 15-16), from one or more run files (read through sheargear.open)."""
 
 import numpy as np
 
@@ -7,7 +7,7 @@ from sheargear.analysis.snapshots import FOURFOLD_C
 
 from .canvas import new_figure
 from .curves import COLORS, MARKERS
-from .data import run_analysis, run_meta
+from .data import as_run, run_analysis, run_meta
 
 __all__ = ["fig_contacts", "fig_correlations", "fig_timeseries"]
 
@@ -16,15 +16,15 @@ def fig_timeseries(paths, notes):
     """p, Z, S_m and -theta_dot/gamma_dot vs strain; the discarded transient shaded, the
     steady-state means dashed (S_m from the averaged moments, Eq. 18)."""
     from sheargear.analysis.order import order_parameter
-    from sheargear.runs import output
     fig = new_figure(6.0, 7.0)
     axes = fig.subplots(4, 1, sharex=True)
     transients = set()
-    for n, path in enumerate(paths):
-        cfg, C, label = run_meta(path)
-        ts = output.read_timeseries(path)
+    runs = [as_run(p) for p in paths]
+    for n, run in enumerate(runs):
+        cfg, C, label = run_meta(run)
+        ts = run.series
         if len(ts["strain"]) == 0:
-            notes.append(f"{path}: no committed samples")
+            notes.append(f"{run.path}: no committed samples")
             continue
         m = 4 if C < FOURFOLD_C else 2
         x = ts["strain"]
@@ -49,7 +49,7 @@ def fig_timeseries(paths, notes):
             transients.add(t)
     if not transients:
         raise ValueError("--figure timeseries: no run file holds samples")
-    ms = sorted({run_meta(p)[1] < FOURFOLD_C for p in paths})
+    ms = sorted({run_meta(run)[1] < FOURFOLD_C for run in runs})
     s_label = " / ".join("$S_4$ (4-fold)" if f else "$S_2$" for f in ms)
     labels = ["pressure $p$ [$k_e/D^2$]", "$Z$", s_label, "$-\\dot\\theta/\\dot\\gamma$"]
     for ax, lab in zip(axes, labels):
@@ -72,14 +72,13 @@ def fig_contacts(paths, notes):
     from matplotlib.patches import PathPatch
     from matplotlib.path import Path
 
-    from sheargear.runs import output
-
     from .render import body_path
     fig = new_figure(7.4, 3.3 * len(paths))
     axes = np.atleast_2d(fig.subplots(len(paths), 2))
     for (a, b), path in zip(axes, paths):
-        _, C, label = run_meta(path)
-        res = run_analysis(path, notes)
+        run = as_run(path)
+        _, C, label = run_meta(run)
+        res = run_analysis(run, notes)
         m = _director_m(res, C)
         x = np.asarray(res["contact_x"])
         g = np.asarray(res["contact_g"], dtype=np.float64)
@@ -92,12 +91,11 @@ def fig_contacts(paths, notes):
                           norm=LogNorm(pos_g.min(), pos_g.max()), cmap="viridis")
             fig.colorbar(im, ax=a, shrink=0.85).set_label("$\\tilde g$ [$1/D_{ij}^2$]", fontsize=8)
         else:
-            notes.append(f"{path}: no contacts in the map")
+            notes.append(f"{run.path}: no contacts in the map")
         im = b.imshow(np.ma.masked_invalid(G.T), origin="lower", extent=ext, cmap="RdBu",
                       vmin=-1, vmax=1)
         fig.colorbar(im, ax=b, shrink=0.85).set_label(f"$\\tilde G_{m}$", fontsize=8)
-        with output.open_run(path) as f:
-            verts, codes = body_path(f["shape/arms"][...])
+        verts, codes = body_path(run.arms)
         for ax in (a, b):
             ax.add_patch(PathPatch(Path(verts, codes), fill=False, lw=0.7, ec="k"))
             ax.set(xlabel="$\\tilde x$ [$D_{ij}$]", ylabel="$\\tilde y$ [$D_{ij}$]")
@@ -115,8 +113,9 @@ def fig_correlations(paths, notes):
     axes = fig.subplots(2, 2, sharex=True)
     ms = set()
     for n, path in enumerate(paths):
-        _, C, label = run_meta(path)
-        res = run_analysis(path, notes)
+        run = as_run(path)
+        _, C, label = run_meta(run)
+        res = run_analysis(run, notes)
         m = _director_m(res, C)
         ms.add(m)
         r = np.asarray(res["r"])
