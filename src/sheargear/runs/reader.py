@@ -178,7 +178,8 @@ class RunFile:
 
     def frames(self, transient=None):
         """[(pos (N, 3) [D, D, rad], box_strain)] of the snapshots at strain >= transient
-        (default: the run's transient; every snapshot of a relaxation, whose strain is 0),
+        (to 1e-12, so that a snapshot at the transient counts; default: the run's transient;
+        every snapshot of a relaxation, whose strain is 0),
         the frames that analysis.correlations.analyze_frames takes. Their box strain is the
         stored strain mod 1 in [-1/2, 1/2); snapshots.box_strain, from the step counter as
         the kernels compute it, agrees with it to the rounding of the strain."""
