@@ -151,6 +151,26 @@ def test_frames_after_the_transient(run_file, transient, expected):
         assert abs(box_strain - run.snapshots.box_strain[k]) < 1e-12
 
 
+def test_frames_of_a_relaxation_are_all_its_snapshots(warm, tmp_path):
+    """A relaxation's strain stays 0 and its transient is a time: every snapshot is a frame,
+    for `sheargear analyze` and for the figures' analysis alike."""
+    from sheargear.runs.driver import run
+    from sheargear.viz.data import run_analysis
+    path = tmp_path / "relax.h5"
+    run(load_config({"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16,
+                     "phi": 0.5, "gamma_dot": 0.0, "dt": 0.02, "integrator": "heun",
+                     "time": 2.0, "transient": 1.0, "sample_interval": 0.5,
+                     "snapshot_interval": 0.5, "output": str(path)}), quiet=True)
+    r = reader.open(path)
+    assert len(r.snapshots) == 5   # times 0, 0.5, ..., 2
+    frames = r.frames()
+    assert len(frames) == 5 and all(b == 0.0 for _, b in frames)
+    notes = []
+    res = run_analysis(r, notes)
+    assert res["source"] == "computed" and notes == [
+        f"{path}: no /analysis group: computed from 5 snapshots (`sheargear analyze` stores it)"]
+
+
 def test_analysis_is_what_analyze_wrote(run_file, tmp_path):
     import shutil
 
