@@ -639,17 +639,19 @@ def _held_bytes(sim):
     return total
 
 
-@pytest.mark.parametrize("shape_key, phi", [("disk", 0.85), ("cross0.5", 0.8), ("staple", 0.7),
-                                            ("star9", 0.6)])
-def test_memory_estimate_against_the_arrays_of_a_simulation(warm, shape_key, phi):
+@pytest.mark.parametrize("shape_key, phi, integrator", [
+    ("disk", 0.85, "heun"), ("cross0.5", 0.8, "heun"), ("staple", 0.7, "heun"),
+    ("star9", 0.6, "heun"), ("cross0.5", 0.8, "rkc")])
+def test_memory_estimate_against_the_arrays_of_a_simulation(warm, shape_key, phi, integrator):
     # The estimate is the fresh allocation plus a list build's and a measurement's temporary
     # arrays: at least what a Simulation holds, fresh and after the lists have grown to a
     # dense sheared state's need (staples and nine-arm stars need more arm pairs than the
     # starting capacity), and within a factor 1.3 of it.
     from conftest import make_sim
     N = 256
-    sim = make_sim(shape_key, N=N, phi=phi, gamma_dot=1e-2)
-    estimate = limits.memory_estimate(N, sim.system.body.shape[1])
+    sim = make_sim(shape_key, N=N, phi=phi, gamma_dot=1e-2, integrator=integrator,
+                   dt=1.0 if integrator == "rkc" else 0.02)
+    estimate = limits.memory_estimate(N, sim.system.body.shape[1], integrator)
     held = [_held_bytes(sim)]
     sim.run(200)
     held.append(_held_bytes(sim))

@@ -298,7 +298,7 @@ class RunConfig:
             "dt_max": stability_bound(shape, self.mixture, self.integrator),
             "strain_step_max": strain_step_bound(shape, self.mixture, self.skin),
             "min_N": min_particles(shape, self.mixture, self.phi),
-            "memory_MiB": memory_estimate(self.N, shape.n_arms) / 2**20,
+            "memory_MiB": memory_estimate(self.N, shape.n_arms, self.integrator) / 2**20,
         }
 
 

@@ -44,16 +44,17 @@ def fits_in_memory(raw, ctx) -> None:
     """The run's arrays (limits.memory_estimate) fit in this machine's physical memory; the
     error gives the largest N that fits."""
     memory, N, n_arms = ctx.memory, ctx["N"], ctx.shape.n_arms
-    need = memory_estimate(N, n_arms)
+    scheme = ctx["integrator"]
+    need = memory_estimate(N, n_arms, scheme)
     if memory is None or need <= memory:
         return
     # the estimate is linear in N up to rounding: step from the linear guess to the largest
     # N that fits (a few calls)
-    slope = memory_estimate(1 << 20, n_arms) / (1 << 20)
+    slope = memory_estimate(1 << 20, n_arms, scheme) / (1 << 20)
     fits = int(memory // slope)
-    while fits > 0 and memory_estimate(fits, n_arms) > memory:
+    while fits > 0 and memory_estimate(fits, n_arms, scheme) > memory:
         fits -= 1
-    while memory_estimate(fits + 1, n_arms) <= memory:
+    while memory_estimate(fits + 1, n_arms, scheme) <= memory:
         fits += 1
     raise ConfigError("N", raw["N"],
                       f"needs an estimated {bytes_text(need)} for the simulation's arrays "

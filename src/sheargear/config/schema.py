@@ -254,8 +254,7 @@ KEYS = (
     Key("mixture", "mixture", "the species: width D and number fraction of each",
         form="a non-empty list of {D: ..., fraction: ...} mappings",
         default=DEFAULT_MIXTURE, null="the default"),
-    Key("N", "integer", "the number of particles", range=Range(1),
-        rules=(rules.fits_in_memory,)),
+    Key("N", "integer", "the number of particles", range=Range(1)),
     Key("phi", "number", "the packing fraction, Eq. (15)", range=Range(0, 1, True, True),
         rules=(rules.box_holds_the_particles,)),
     Key("gamma_dot", "number", "the strain rate", unit="1/t0", range=Range(0),
@@ -266,7 +265,8 @@ KEYS = (
     Key("integrator", "choice", "the stepping scheme: heun with dt = 0.02 is the paper's; "
         "adaptive, embedded Heun-Euler, the recommended one (docs/performance.md); rkc, a "
         "stabilised Runge-Kutta-Chebyshev scheme with error control",
-        choices=layout.INTEGRATORS, default=DEFAULT_INTEGRATOR),
+        choices=layout.INTEGRATORS, default=DEFAULT_INTEGRATOR,
+        rules=(rules.fits_in_memory,)),   # names N; the scheme's scratch counts
     Key("skin", "number", "the neighbour-list skin", unit="D", range=POSITIVE, default=None,
         null=f"the engine default, {layout.DEFAULT_SKIN:g} D or less in small boxes"),
     Key("dt", "number", "the step; for adaptive and rkc the largest step", unit="t0",

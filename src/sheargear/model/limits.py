@@ -148,7 +148,7 @@ def strain_step_bound(shape: Shape, mixture=DEFAULT_MIXTURE, skin=None) -> float
     return min(STRAIN_STEP_MAX, skin / (4.0 * R_max))
 
 
-def memory_estimate(N: int, n_arms: int) -> int:
+def memory_estimate(N: int, n_arms: int, integrator: str = "adaptive") -> int:
     """Bytes [B] of the arrays a run of N particles of n_arms arms holds (Python int).
 
     The Simulation and its System, as Simulation allocates them (8-byte words, A = n_arms):
@@ -163,7 +163,8 @@ def memory_estimate(N: int, n_arms: int) -> int:
     past the starting capacities (to 1.5 times their need); tests/test_config.py compares the
     estimate with the arrays of dense states. The interpreter, the compiled kernels and the
     HDF5 library add a fixed amount that does not grow with N and is left out (a run of 16
-    crosses peaks at 220 MB resident).
+    crosses peaks at 220 MB resident). The rkc integrator adds its scratch (kernels.rkc.RkcWork):
+    16 words per particle, one per motion block and its stage coefficients.
     """
     N, A = int(N), int(n_arms)
     pairs = max(LIST_MIN, LIST_PAIRS * N)
@@ -174,7 +175,9 @@ def memory_estimate(N: int, n_arms: int) -> int:
     lists = 2 * (N + 1) + 4 * pairs + 2 * arm_pairs + 2 * n_blk
     slots = (N_SLOT + N_EXT) * pairs
     passing = 6 * N + 4 * LIST_PAIRS * N + 4 * N
-    return 8 * (state + motion + lists + slots + passing)
+    scratch = (16 * N + -(-N // MOTION_BLOCK) + 5 * (RKC_STAGES_MAX + 1)
+               if integrator == "rkc" else 0)
+    return 8 * (state + motion + lists + slots + passing + scratch)
 
 
 def physical_memory():
