@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from sheargear.viz import render
-
-from sheargear.model import shapes
 from sheargear.cli import plot as plot_cli
+from sheargear.model import shapes
+from sheargear.viz import render
+from sheargear.viz.canvas import INSTALL_HINT
 
 pytest.importorskip("matplotlib")
 
@@ -244,4 +244,4 @@ def test_render_without_matplotlib_exits_2(run_file, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     res = CliRunner().invoke(plot_cli.render, [run_file, "-o", str(tmp_path / "a.png")])
     assert res.exit_code == 2
-    assert res.output.strip() == 'error: plotting needs matplotlib: pip install "sheargear[plot]"'
+    assert res.output.strip() == f"error: {INSTALL_HINT}"

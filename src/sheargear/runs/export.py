@@ -173,8 +173,9 @@ def write_gsd(path, run, frames):
     try:
         import gsd.hoomd
     except ImportError:
-        raise MissingGsd("export to GSD needs the gsd package: pip install "
-                         "'sheargear[export]' (or pip install gsd)") from None
+        raise MissingGsd('export to GSD needs the gsd package: pip install "sheargear[export]" '
+                         '(in a source checkout: pip install -e ".[export]"; or pip install '
+                         'gsd)') from None
     snaps, L = run.snapshots, run.L
     names, typeid, widths = type_names(run.D)
     body = outline(run.arms)

@@ -371,8 +371,9 @@ class DaskExecutor(Executor):
         try:
             from dask.distributed import Client, Event
         except ImportError:
-            raise ConfigError(key, value, "needs dask distributed: pip install "
-                                          "'sheargear[sweep]'") from None
+            raise ConfigError(key, value, 'needs dask distributed: pip install '
+                              '"sheargear[sweep]" (in a source checkout: pip install -e '
+                              '".[sweep]")') from None
         try:
             self.client = (Client(scheduler_file=scheduler_file, timeout=30)
                            if scheduler_file else Client(address, timeout=30))

@@ -3,7 +3,9 @@ are drawn without pyplot and written by suffix."""
 
 import os
 
-INSTALL_HINT = 'plotting needs matplotlib: pip install "sheargear[plot]"'
+# the installed package's extra, and the same from a source checkout (an editable install)
+INSTALL_HINT = ('plotting needs matplotlib: pip install "sheargear[plot]" '
+                '(in a source checkout: pip install -e ".[plot]")')
 SUFFIXES = (".png", ".pdf", ".svg")
 
 
