@@ -9,11 +9,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from sheargear.viz import figures as plotting
-
-from sheargear.model import shapes
 from sheargear.analysis.summary import COLUMNS
 from sheargear.cli import plot as plot_cli
+from sheargear.model import shapes
+from sheargear.viz import figures as plotting
 
 pytest.importorskip("matplotlib")
 
@@ -74,7 +73,8 @@ def write_csv(rows, path):
 
 
 def assert_image(path, magic=PNG_MAGIC):
-    data = open(path, "rb").read()
+    with open(path, "rb") as fh:
+        data = fh.read()
     assert data[: len(magic)] == magic
     assert len(data) > 1024
 
@@ -177,7 +177,10 @@ def test_without_matplotlib_exits_2_with_hint(monkeypatch, summary_csv, tmp_path
     out = tmp_path / "x.png"
     res = CliRunner().invoke(plot_cli.plot, [summary_csv, "-f", "rheology", "-o", str(out)])
     assert res.exit_code == 2
-    assert res.output.strip() == 'error: plotting needs matplotlib: pip install "sheargear[plot]"'
+    # the installed package's extra and a source checkout's editable install, both named
+    assert res.output.strip() == ('error: plotting needs matplotlib: pip install '
+                                  '"sheargear[plot]" (in a source checkout: pip install -e '
+                                  '".[plot]")')
     assert not out.exists()
 
 
@@ -189,9 +192,9 @@ def test_bad_inputs_exit_2(summary_csv, tmp_path):
     assert res.exit_code == 2 and "summary CSV" in res.output
     res = r.invoke(plot_cli.plot, [summary_csv, "-f", "contacts", "-o", str(tmp_path / "a.png")])
     assert res.exit_code == 2 and "run files" in res.output
-    one_rate = write_csv(synthetic_rows(rates=(1e-5,)), tmp_path / "one.csv")
-    res = r.invoke(plot_cli.plot, [one_rate, "-f", "jamming", "-o", str(tmp_path / "j.png")])
-    assert res.exit_code == 2 and "phi_J" in res.output
+    res = r.invoke(plot_cli.plot, [str(tmp_path), "-f", "rheology", "-o", str(tmp_path / "d.png")])
+    assert res.exit_code == 2 and "summary.csv" in res.output
+    assert len(res.output.strip().splitlines()) == 1
 
 
 # ----------------------------------------------------------------------------------------------
@@ -258,3 +261,210 @@ def test_rotation_figures_show_the_net_angle_estimator(figure):
     ys = drawn_y(rows, notes)
     assert any("rotation_net" in n for n in notes)
     assert max(ys) < 1.0 + min(r["rotation"] for r in rows)
+
+
+# ----------------------------------------------------------------------------------------------
+# every rate, graceful panels, the isolated value at the edge, tick labels, sweep directories
+# ----------------------------------------------------------------------------------------------
+
+THREE_RATES = (1e-5, 1e-4, 1e-3)
+
+
+def series(ax):
+    """{(shape, gamma_dot): (x, y)} of the per-rate series drawn on ax (their gids)."""
+    out = {}
+    for line in ax.get_lines():
+        gid = line.get_gid() or ""
+        if gid.startswith("series:"):
+            shape, g = gid[len("series:"):].rsplit("|", 1)
+            out[(shape, float(g))] = (np.asarray(line.get_xdata()), np.asarray(line.get_ydata()))
+    return out
+
+
+def notes_in(ax):
+    return [t.get_text() for t in ax.texts if t.get_gid() == "note"]
+
+
+# (figure, index of its per-phi axes)
+RATE_PANELS = [("rheology", 0), ("rheology", 1), ("friction", 0), ("rotation", 0),
+               ("order", 0), ("rotation-order", 0), ("director", 0)]
+
+
+@pytest.mark.parametrize("name,k", RATE_PANELS)
+def test_every_rate_is_drawn(name, k):
+    """One series per (shape, rate) of the input, three rates each, and one errorbar
+    container per series: none dropped."""
+    rows = synthetic_rows(rates=THREE_RATES)
+    pairs = {(r["shape"], r["gamma_dot"]) for r in rows}
+    fig = plotting.FIGURES[name].build(rows, [])
+    ax = fig.axes[k]
+    assert set(series(ax)) == pairs
+    assert len(ax.containers) == len(pairs)
+    legend = [t.get_text() for t in ax.get_legend().get_texts()] if ax.get_legend() else []
+    if k == 0:   # the legend names each rate
+        for g in ("$10^{-5}$", "$10^{-4}$", "$10^{-3}$"):
+            assert any(g in t for t in legend), legend
+
+
+def test_series_hold_the_rows_values():
+    """The p/gamma_dot series of each rate are the rows' values at that rate, by phi."""
+    rows = synthetic_rows(rates=THREE_RATES)
+    fig = plotting.FIGURES["rheology"].build(rows, [])
+    drawn = series(fig.axes[0])
+    for (shape, g), (x, y) in drawn.items():
+        sub = sorted((r for r in rows if r["shape"] == shape and r["gamma_dot"] == g),
+                     key=lambda r: r["phi"])
+        np.testing.assert_allclose(x, [r["phi"] for r in sub], rtol=1e-12)
+        np.testing.assert_allclose(y, [r["p_over_gamma_dot"] for r in sub], rtol=1e-12)
+
+
+def test_rates_beyond_two_are_named_where_phi_1_uses_two():
+    """phi_1 compares the two smallest rates: with three, the panel and the notes name the
+    third; with two, no such note."""
+    notes = []
+    fig = plotting.FIGURES["rheology"].build(synthetic_rows(rates=THREE_RATES), notes)
+    (note,) = notes_in(fig.axes[0])
+    assert "not used" in note and "$10^{-3}$" in note and "$10^{-5}$" not in note
+    assert any("not used" in n and "0.001" in n for n in notes)
+    fig = plotting.FIGURES["rheology"].build(synthetic_rows(), [])
+    assert notes_in(fig.axes[0]) == []
+
+
+def test_flow_curves_hold_p_over_gamma_dot_per_phi(tmp_path):
+    """One curve per (shape, phi): x the rates at that phi, y the synthetic rheology's
+    p/gamma_dot = 0.05/max(phi_J - phi, 0.02)^2 + 0.02 (phi - phi_J)_+ / gamma_dot."""
+    rows = synthetic_rows(rates=THREE_RATES)
+    fig = plotting.make_figure("flow", [write_csv(rows, tmp_path / "flow.csv")])
+    curves = {}
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            gid = line.get_gid() or ""
+            if gid.startswith("flow:"):
+                shape, phi = gid[len("flow:"):].rsplit("|", 1)
+                curves[(shape, float(phi))] = line
+    pairs = {(r["shape"], float(f"{r['phi']:.10g}")) for r in rows}
+    assert set(curves) == pairs
+    phi_J = {s[0]: s[4] for s in SYNTHETIC_SHAPES}
+    for (shape, phi), line in curves.items():
+        g = np.asarray(line.get_xdata())
+        np.testing.assert_allclose(g, THREE_RATES, rtol=1e-12)
+        expect = (0.05 / max(phi_J[shape] - phi, 0.02) ** 2
+                  + 0.02 * max(phi - phi_J[shape], 0.0) / g)
+        np.testing.assert_allclose(line.get_ydata(), expect, rtol=1e-9)
+    log_axes = [ax for ax in fig.axes if ax.get_xscale() == "log"]
+    assert len(log_axes) == len(SYNTHETIC_SHAPES[:2])
+    assert all(ax.get_yscale() == "log" for ax in log_axes)
+
+
+def test_one_rate_panels_degrade_with_a_note(tmp_path):
+    """With one rate phi_1, hence phi_J, is undefined: friction's panel (b) says so, no
+    panel title claims a dashed phi_1 or phi_J, and jamming draws the bound it has: phi_2
+    (Z = 6, by construction 0.01 above the synthetic phi_J) as a downward triangle."""
+    rows = synthetic_rows(rates=(1e-5,))
+    fig = plotting.FIGURES["friction"].build(rows, [])
+    a, b = fig.axes[:2]
+    assert "dashed" not in a.get_title(loc="left")
+    (note,) = notes_in(b)
+    assert note.startswith("$\\phi_J$ undefined") and "two rates" in note
+    fig = plotting.FIGURES["rheology"].build(rows, [])
+    assert "dashed" not in fig.axes[0].get_title(loc="left")
+    assert "$\\phi_2$" in fig.axes[1].get_title(loc="left")   # phi_2 needs one rate
+    path = write_csv(rows, tmp_path / "one.csv")
+    res = CliRunner().invoke(plot_cli.plot, [path, "-f", "jamming", "-o", str(tmp_path / "j.png")])
+    assert res.exit_code == 0, res.output
+    fig = plotting.make_figure("jamming", [path])
+    ax = fig.axes[0]
+    bounds = {ln.get_gid(): ln for ln in ax.get_lines() if (ln.get_gid() or "").startswith("phi_")}
+    assert set(bounds) == {f"phi_2:{s[0]}" for s in SYNTHETIC_SHAPES[:2]}
+    for label, *_, phi_J in SYNTHETIC_SHAPES[:2]:
+        line = bounds[f"phi_2:{label}"]
+        assert line.get_marker() == "v"
+        assert line.get_ydata()[0] == pytest.approx(phi_J + 0.01, abs=2e-3)
+    assert any("undefined" in n for n in notes_in(ax))
+
+
+def test_jamming_without_any_bound_exits_2(tmp_path):
+    """One rate (no phi_1) and Z below 6 everywhere (no phi_2): nothing to draw, one line."""
+    rows = synthetic_rows(rates=(1e-5,))
+    for r in rows:
+        r["Z"] = 3.0
+    path = write_csv(rows, tmp_path / "none.csv")
+    res = CliRunner().invoke(plot_cli.plot, [path, "-f", "jamming", "-o", str(tmp_path / "j.png")])
+    assert res.exit_code == 2
+    assert res.output.startswith("error: ") and len(res.output.strip().splitlines()) == 1
+    assert not (tmp_path / "j.png").exists()
+
+
+@pytest.mark.parametrize("name", ["rotation", "order"])
+def test_isolated_value_at_the_edge_keeps_the_phi_range(name):
+    """The isolated particle is a marker on the left edge at its Eq. (21) / (22) height; the
+    x axis spans the data's phi (with matplotlib's 5 % margin), not phi = 0."""
+    rows = synthetic_rows()
+    fig = plotting.FIGURES[name].build(rows, [])
+    ax = fig.axes[0]
+    phi = [r["phi"] for r in rows]
+    lo, hi = ax.get_xlim()
+    margin = 0.1 * (max(phi) - min(phi))
+    assert min(phi) - margin <= lo <= min(phi) and max(phi) <= hi <= max(phi) + margin
+    iso = {ln.get_gid()[len("isolated:"):]: ln.get_ydata()[0] for ln in ax.get_lines()
+           if (ln.get_gid() or "").startswith("isolated:")}
+    assert len(iso) == 2
+    for label, name_, alpha, beta, _ in SYNTHETIC_SHAPES[:2]:
+        shape = shapes.build_shape(name_, **({"alpha": alpha} if math.isnan(beta)
+                                             else {"alpha": alpha, "beta": beta}))
+        C = min(shape.C, 1.0)
+        if name == "rotation":
+            expect = 0.5 * math.sqrt(1 - C * C)                          # Eq. (21)
+        else:   # Eq. (22); a 4-fold shape's isolated order is 0 (uniform rotation)
+            expect = 0.0 if shape.C < 1e-9 else (1 - math.sqrt(1 - C * C)) / C
+        (value,) = [v for k, v in iso.items() if k.startswith(label.split("(")[0])]
+        assert value == pytest.approx(expect, rel=1e-12, abs=1e-15)
+
+
+def _log_labels(lo, hi, axis="y"):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from sheargear.viz.curves import plain_log_ticks
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.plot([lo, hi] if axis == "x" else [0, 1], [0, 1] if axis == "x" else [lo, hi])
+    getattr(ax, f"set_{axis}scale")("log")
+    getattr(ax, f"set_{axis}lim")(lo, hi)
+    plain_log_ticks(ax)
+    fig.canvas.draw()
+    ticks = getattr(ax, f"get_{axis}ticklabels")
+    return [t.get_text() for t in ticks() + ticks(minor=True) if t.get_text()]
+
+
+def test_short_log_axes_have_plain_tick_labels():
+    """Under two decades plain numbers (20, 30, 50), never 2x10^1; a long axis keeps the
+    powers of ten; a short axis of small numbers (rates) keeps its powers of ten only."""
+    labels = _log_labels(15.0, 70.0)
+    assert {"20", "30", "50"} <= set(labels)
+    assert not any("times" in t or "^" in t for t in labels)
+    labels = _log_labels(1.5, 120.0)
+    assert {"10", "100"} <= set(labels) and not any("^" in t for t in labels)
+    assert all("10^" in t for t in _log_labels(1e-3, 1e3))
+    labels = _log_labels(8e-5, 1.2e-3, axis="x")
+    assert labels and all("10^{-" in t and "times" not in t for t in labels)
+
+
+def test_sweep_directories_are_read_through_their_summary(tmp_path):
+    """`plot DIR/ DIR2/` reads DIR/summary.csv: the same series as the CSVs themselves."""
+    d1, d2 = tmp_path / "a", tmp_path / "b"
+    d1.mkdir()
+    d2.mkdir()
+    write_csv(synthetic_rows(SYNTHETIC_SHAPES[:1]), d1 / "summary.csv")
+    write_csv(synthetic_rows(SYNTHETIC_SHAPES[2:]), d2 / "summary.csv")
+    out = tmp_path / "r.png"
+    res = CliRunner().invoke(plot_cli.plot, [f"{d1}/", str(d2), "-f", "rheology", "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert_image(out)
+    by_dir = series(plotting.make_figure("rheology", [d1, d2]).axes[0])
+    by_csv = series(plotting.make_figure("rheology", [d1 / "summary.csv",
+                                                      d2 / "summary.csv"]).axes[0])
+    assert set(by_dir) == set(by_csv) and len(by_dir) == 4
+    for k in by_dir:
+        np.testing.assert_array_equal(by_dir[k][1], by_csv[k][1])

@@ -11,8 +11,8 @@ from .common import fail
 
 
 @click.command("plot", short_help="One of the paper's figures from summaries or runs.")
-@click.argument("sources", metavar="[SUMMARY.csv... | RUN.h5...]", nargs=-1,
-                type=click.Path(exists=True, dir_okay=False))
+@click.argument("sources", metavar="[SUMMARY.csv... | SWEEP_DIR... | RUN.h5...]", nargs=-1,
+                type=click.Path(exists=True))
 @click.option("-f", "--figure", "figure", required=True, type=click.Choice(list(FIGURES)),
               help="Which figure (paper figure in brackets): " + "; ".join(
                   f"{k} ({v.paper})" for k, v in FIGURES.items()))
@@ -20,20 +20,26 @@ from .common import fail
               help="Image file; .png, .pdf or .svg. Default: FIGURE.png.")
 @click.option("--dpi", type=int, default=200, show_default=True, help="Raster resolution.")
 def plot(sources, figure, output, dpi):
-    """Draw one of the paper's figures from summary CSVs or run files.
+    """Draw one of the paper's figures from summary CSVs, sweep directories or run files.
 
-    Summary figures (rheology, jamming, friction, rotation, order, rotation-order, director)
-    take SUMMARY.csv files; run figures (timeseries, contacts, correlations) take RUN.h5
-    files; isolated takes nothing.
+    Summary figures (rheology, flow, jamming, friction, rotation, order, rotation-order,
+    director) take SUMMARY.csv files or sweep directories (their summary.csv), every strain
+    rate drawn; run figures (timeseries, contacts, correlations) take RUN.h5 files; isolated
+    takes nothing.
 
     \b
     Example:
       sheargear plot sweep/*.summary.csv --figure rheology -o fig4.pdf
+      sheargear plot sweep_1e-4/ sweep_1e-5/ --figure flow -o flow.png
       sheargear plot cross_0.74.h5 --figure contacts -o fig14.png
       sheargear plot --figure isolated -o fig3.png
     """
-    from sheargear.viz.canvas import (SUFFIXES, MissingMatplotlib, require_matplotlib,
-                                      save_figure)
+    from sheargear.viz.canvas import (
+        SUFFIXES,
+        MissingMatplotlib,
+        require_matplotlib,
+        save_figure,
+    )
     from sheargear.viz.figures import make_figure
     try:
         require_matplotlib()

@@ -2,9 +2,9 @@
 run files.
 
 Summary figures (rheology.py, orientation.py) read one or more summary CSVs (analysis.summary,
-one row per run) and draw each shape with its own marker and colour at its two smallest
-strain rates (curves.py). Run figures (runs.py) read one or more run files (run.output
-layout). `isolated` needs no input.
+one row per run) or sweep directories (their summary.csv) and draw each shape with its own
+marker and colour at every strain rate (curves.py). Run figures (runs.py) read one or more run
+files (run.output layout). `isolated` needs no input.
 
     >>> fig = make_figure("rheology", ["sweep/a.h5.summary.csv", "sweep/b.h5.summary.csv"])
     >>> save_figure(fig, "fig4.pdf")
@@ -14,6 +14,7 @@ matplotlib is imported lazily (`require_matplotlib`), and figures are drawn with
 canvas through matplotlib.figure.Figure: no pyplot, no global backend state, no display.
 """
 
+import os
 from dataclasses import dataclass
 
 from sheargear.analysis.shape_trends import (
@@ -33,7 +34,7 @@ from .orientation import (
     fig_rotation,
     fig_rotation_order,
 )
-from .rheology import fig_friction, fig_jamming, fig_rheology
+from .rheology import fig_flow, fig_friction, fig_jamming, fig_rheology
 from .runs import fig_contacts, fig_correlations, fig_timeseries
 
 __all__ = [
@@ -50,6 +51,7 @@ __all__ = [
     "run_analysis",
     "save_figure",
     "shape_of",
+    "summary_sources",
 ]
 
 
@@ -62,6 +64,7 @@ class _Figure:
 
 FIGURES = {
     "rheology": _Figure(fig_rheology, "summary", "Fig. 4"),
+    "flow": _Figure(fig_flow, "summary", "-"),
     "jamming": _Figure(fig_jamming, "summary", "Fig. 5"),
     "friction": _Figure(fig_friction, "summary", "Figs. 6-7"),
     "rotation": _Figure(fig_rotation, "summary", "Fig. 9"),
@@ -75,8 +78,24 @@ FIGURES = {
 }
 
 
+def summary_sources(sources):
+    """sources with every directory replaced by the sweep summary in it (DIR/summary.csv).
+    Raises ValueError for a directory without one."""
+    from sheargear.sweep.files import SUMMARY
+    out = []
+    for s in sources:
+        if os.path.isdir(s):
+            path = os.path.join(s, SUMMARY)
+            if not os.path.isfile(path):
+                raise ValueError(f"SOURCE = {s!r}: a directory without {SUMMARY} (a sweep "
+                                 "directory holds one once a point has finished)")
+            s = path
+        out.append(s)
+    return out
+
+
 def make_figure(name, sources=(), notes=None):
-    """The Figure `name` (a key of FIGURES) from summary CSVs or run files.
+    """The Figure `name` (a key of FIGURES) from summary CSVs, sweep directories or run files.
 
     notes (a list) collects what was left out and why. Raises ValueError for the wrong
     kind or number of inputs, MissingMatplotlib without matplotlib.
@@ -86,7 +105,7 @@ def make_figure(name, sources=(), notes=None):
     if name not in FIGURES:
         raise ValueError(f"--figure = {name!r}: must be one of {', '.join(FIGURES)}")
     spec = FIGURES[name]
-    sources = [str(s) for s in sources]
+    sources = summary_sources([str(s) for s in sources])
     if spec.kind == "none":
         if sources:
             notes.append(f"--figure {name} is drawn from the shapes alone: inputs ignored")

@@ -18,10 +18,12 @@ from .canvas import new_figure
 from .curves import (
     PHI,
     ROTATION,
-    draw_isolated_point,
+    Drawn,
+    draw_isolated_marker,
     draw_jamming_arrows,
     draw_legend,
     draw_rates,
+    rate_styles,
     shape_styles,
 )
 from .data import need_columns, plain_number
@@ -42,27 +44,27 @@ def rotation_column(rows, notes):
 
 
 def fig_rotation(rows, notes):
-    """Fig. 9: -<theta_dot>/gamma_dot vs phi (net-angle estimator, `rotation_column`);
-    isolated particle at phi = 0 (Eq. 21); 1/2."""
+    """Fig. 9: -<theta_dot>/gamma_dot vs phi at every rate (net-angle estimator,
+    `rotation_column`); the isolated particle (Eq. 21) at the left edge; 1/2."""
     from sheargear.model.shapes import isolated_rotation
     need_columns(rows, ("rotation",), "rotation")
     column = rotation_column(rows, notes)
-    styles, est = shape_styles(rows), jamming_estimates(rows, [])
+    styles, rates, est = shape_styles(rows), rate_styles(rows), jamming_estimates(rows, [])
     fig = new_figure(4.4, 3.3)
     ax = fig.add_subplot()
-    rates = {}
+    drawn = Drawn()
     for label, sub in rows_by_shape(rows).items():
-        rates[label] = draw_rates(ax, sub, styles[label], column)
+        draw_rates(ax, sub, styles[label], column, rates, drawn)
         shape = shape_of(sub[0])
         if shape is None:
-            notes.append(f"{label}: shape not rebuilt (custom?): no isolated value at phi = 0")
+            notes.append(f"{label}: shape not rebuilt (custom?): no isolated value")
         else:
-            draw_isolated_point(ax, styles[label], float(isolated_rotation(min(shape.C, 1.0))))
+            draw_isolated_marker(ax, styles[label], float(isolated_rotation(min(shape.C, 1.0))))
     ax.axhline(0.5, color="0.4", ls="--", lw=0.8)
     draw_jamming_arrows(ax, est, styles)
-    ax.set(xlabel=PHI, ylabel=ROTATION, xlim=(-0.02, None))
-    ax.set_title("$\\phi = 0$: isolated particle, Eq. (21); dashed: 1/2", fontsize=8, loc="left")
-    draw_legend(ax, rates)
+    ax.set(xlabel=PHI, ylabel=ROTATION)
+    ax.set_title("left edge: isolated particle, Eq. (21); dashed: 1/2", fontsize=8, loc="left")
+    draw_legend(ax, drawn, rates)
     return fig
 
 
@@ -74,28 +76,28 @@ def _order_column(shape, kind):
 
 
 def fig_order(rows, notes):
-    """Fig. 10: S_2 vs phi (S_4 for 4-fold shapes), isolated particle at phi = 0 (Eq. 22)."""
+    """Fig. 10: S_2 vs phi (S_4 for 4-fold shapes) at every rate, the isolated particle
+    (Eq. 22) at the left edge."""
     from sheargear.model.shapes import isolated_order
     need_columns(rows, ("S2", "S4"), "order")
-    styles, est = shape_styles(rows), jamming_estimates(rows, [])
+    styles, rates, est = shape_styles(rows), rate_styles(rows), jamming_estimates(rows, [])
     fig = new_figure(4.4, 3.3)
     ax = fig.add_subplot()
-    rates, any4 = {}, False
+    drawn, any4 = Drawn(), False
     for label, sub in rows_by_shape(rows).items():
         shape = shape_of(sub[0])
         col, suffix = _order_column(shape, "S")
         any4 |= bool(suffix)
-        rates[label] = draw_rates(ax, sub, styles[label], col, label_suffix=suffix)
+        draw_rates(ax, sub, styles[label], col, rates, drawn, label_suffix=suffix)
         if shape is None:
             notes.append(f"{label}: shape not rebuilt (custom?): S_2 shown, no isolated value")
         else:  # an isolated 4-fold particle rotates uniformly: S_m = 0 for all m
             iso = 0.0 if is_fourfold(shape) else float(isolated_order(min(shape.C, 1.0)))
-            draw_isolated_point(ax, styles[label], iso)
+            draw_isolated_marker(ax, styles[label], iso)
     draw_jamming_arrows(ax, est, styles)
-    ax.set(xlabel=PHI, ylabel="$S_2$" + (" ($S_4$ for 4-fold shapes)" if any4 else ""),
-           xlim=(-0.02, None))
-    ax.set_title("$\\phi = 0$: isolated particle, Eq. (22)", fontsize=8, loc="left")
-    draw_legend(ax, rates)
+    ax.set(xlabel=PHI, ylabel="$S_2$" + (" ($S_4$ for 4-fold shapes)" if any4 else ""))
+    ax.set_title("left edge: isolated particle, Eq. (22)", fontsize=8, loc="left")
+    draw_legend(ax, drawn, rates)
     return fig
 
 
@@ -107,39 +109,38 @@ def fig_rotation_order(rows, notes):
     """
     need_columns(rows, ("rotation", "S2", "S4"), "rotation-order")
     column = rotation_column(rows, notes)
-    styles = shape_styles(rows)
+    styles, rates = shape_styles(rows), rate_styles(rows)
     fig = new_figure(4.4, 3.3)
     ax = fig.add_subplot()
     S = np.linspace(0.0, 1.0, 101)
     ax.plot(S, 0.5 * (1 - S**2) / (1 + S**2), color="0.6", lw=1.0, label="isolated, Eqs. (21)-(22)")
-    rates, any4 = {}, False
+    drawn, any4 = Drawn(), False
     for label, sub in rows_by_shape(rows).items():
         col, suffix = _order_column(shape_of(sub[0]), "S")
         any4 |= bool(suffix)
-        rates[label] = draw_rates(ax, sub, styles[label], column, xcol=col,
-                                   label_suffix=suffix)
+        draw_rates(ax, sub, styles[label], column, rates, drawn, xcol=col, label_suffix=suffix)
     ax.axhline(0.5, color="0.4", ls="--", lw=0.8)
     ax.set(xlabel="$S_2$" + (" ($S_4$ for 4-fold shapes)" if any4 else ""), ylabel=ROTATION)
-    draw_legend(ax, rates)
+    draw_legend(ax, drawn, rates)
     return fig
 
 
 def fig_director(rows, notes):
-    """Fig. 12: theta_2 vs phi (theta_4 for 4-fold shapes)."""
+    """Fig. 12: theta_2 vs phi (theta_4 for 4-fold shapes) at every rate."""
     need_columns(rows, ("theta2", "theta4"), "director")
-    styles, est = shape_styles(rows), jamming_estimates(rows, [])
+    styles, rates, est = shape_styles(rows), rate_styles(rows), jamming_estimates(rows, [])
     fig = new_figure(4.4, 3.3)
     ax = fig.add_subplot()
-    rates, any4 = {}, False
+    drawn, any4 = Drawn(), False
     for label, sub in rows_by_shape(rows).items():
         col, suffix = _order_column(shape_of(sub[0]), "theta")
         any4 |= bool(suffix)
-        rates[label] = draw_rates(ax, sub, styles[label], col, label_suffix=suffix)
+        draw_rates(ax, sub, styles[label], col, rates, drawn, label_suffix=suffix)
     ax.axhline(0.0, color="0.6", lw=0.6)
     draw_jamming_arrows(ax, est, styles)
     ax.set(xlabel=PHI, ylabel="director $\\theta_2$" + (" ($\\theta_4$ for 4-fold)" if any4 else "")
            + " [rad]")
-    draw_legend(ax, rates)
+    draw_legend(ax, drawn, rates)
     return fig
 
 
