@@ -282,7 +282,9 @@ def series(ax):
 
 
 def notes_in(ax):
-    return [t.get_text() for t in ax.texts if t.get_gid() == "note"]
+    """The notes of a panel: in it, or after the entries of its figure's legend."""
+    texts = list(ax.texts) + [t for lg in ax.get_figure().legends for t in lg.get_texts()]
+    return [t.get_text() for t in texts if t.get_gid() == "note"]
 
 
 # (figure, index of its per-phi axes)
@@ -300,7 +302,7 @@ def test_every_rate_is_drawn(name, k):
     ax = fig.axes[k]
     assert set(series(ax)) == pairs
     assert len(ax.containers) == len(pairs)
-    legend = [t.get_text() for t in ax.get_legend().get_texts()] if ax.get_legend() else []
+    legend = [t.get_text() for lg in fig.legends for t in lg.get_texts()]
     if k == 0:   # the legend names each rate
         for g in ("$10^{-5}$", "$10^{-4}$", "$10^{-3}$"):
             assert any(g in t for t in legend), legend

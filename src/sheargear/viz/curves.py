@@ -21,7 +21,7 @@ from .data import display_label, format_rate
 __all__ = [
     "COLORS", "CONVEXITY", "MARKERS", "PHI", "ROTATION", "Drawn", "RateStyle", "Style",
     "by_rate", "column_by_rate", "draw_isolated_marker", "draw_jamming_arrows", "draw_legend",
-    "draw_rates", "panel_note", "plain_log_ticks", "rate_styles", "rates_left_out",
+    "draw_rates", "figure_legend", "panel_note", "plain_log_ticks", "rate_styles", "rates_left_out",
     "shape_styles",
 ]
 
@@ -135,9 +135,9 @@ def draw_rates(ax, rows, style, ycol, rates, drawn, xcol="phi", logy=False, labe
     return out
 
 
-def draw_legend(ax, drawn, rates, **kw):
+def draw_legend(ax, drawn, rates, notes=()):
     """Shapes by colour and marker, then every rate drawn by its fill and line style, after
-    any labelled artist of the panel (a reference curve)."""
+    any labelled artist of the panel (a reference curve), then notes (figure_legend)."""
     from matplotlib.lines import Line2D
     handles, labels = ax.get_legend_handles_labels()
     for label, s in drawn.shapes.items():
@@ -148,7 +148,21 @@ def draw_legend(ax, drawn, rates, **kw):
         handles.append(Line2D([], [], color="0.3", marker="o", fillstyle=rs.fill, ls=rs.ls,
                               alpha=rs.alpha, lw=0.8, ms=4.5))
         labels.append(f"$\\dot\\gamma$ = {format_rate(g)}")
-    ax.legend(handles, labels, fontsize=7, frameon=False, **kw)
+    return figure_legend(ax.get_figure(), handles, labels, notes)
+
+
+def figure_legend(fig, handles, labels, notes=()):
+    """The legend in the figure's right margin (five shapes and their rates would cover the
+    data inside a panel), notes (str) after its entries, in grey with gid ``note``: a note
+    about the data sits where no data can be under it."""
+    from matplotlib.lines import Line2D
+    handles = list(handles) + [Line2D([], [], ls="none") for _ in notes]
+    legend = fig.legend(handles, list(labels) + list(notes), fontsize=7, frameon=False,
+                        loc="outside right upper")
+    for text in legend.get_texts()[len(legend.get_texts()) - len(notes):]:
+        text.set_color("0.3")
+        text.set_gid("note")
+    return legend
 
 
 def rates_left_out(rows_of_shape, used=2):

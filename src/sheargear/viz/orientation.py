@@ -50,7 +50,7 @@ def fig_rotation(rows, notes):
     need_columns(rows, ("rotation",), "rotation")
     column = rotation_column(rows, notes)
     styles, rates, est = shape_styles(rows), rate_styles(rows), jamming_estimates(rows, [])
-    fig = new_figure(4.4, 3.3)
+    fig = new_figure(6.0, 3.3)
     ax = fig.add_subplot()
     drawn = Drawn()
     for label, sub in rows_by_shape(rows).items():
@@ -81,7 +81,7 @@ def fig_order(rows, notes):
     from sheargear.model.shapes import isolated_order
     need_columns(rows, ("S2", "S4"), "order")
     styles, rates, est = shape_styles(rows), rate_styles(rows), jamming_estimates(rows, [])
-    fig = new_figure(4.4, 3.3)
+    fig = new_figure(6.0, 3.3)
     ax = fig.add_subplot()
     drawn, any4 = Drawn(), False
     for label, sub in rows_by_shape(rows).items():
@@ -110,7 +110,7 @@ def fig_rotation_order(rows, notes):
     need_columns(rows, ("rotation", "S2", "S4"), "rotation-order")
     column = rotation_column(rows, notes)
     styles, rates = shape_styles(rows), rate_styles(rows)
-    fig = new_figure(4.4, 3.3)
+    fig = new_figure(6.0, 3.3)
     ax = fig.add_subplot()
     S = np.linspace(0.0, 1.0, 101)
     ax.plot(S, 0.5 * (1 - S**2) / (1 + S**2), color="0.6", lw=1.0, label="isolated, Eqs. (21)-(22)")
@@ -129,7 +129,7 @@ def fig_director(rows, notes):
     """Fig. 12: theta_2 vs phi (theta_4 for 4-fold shapes) at every rate."""
     need_columns(rows, ("theta2", "theta4"), "director")
     styles, rates, est = shape_styles(rows), rate_styles(rows), jamming_estimates(rows, [])
-    fig = new_figure(4.4, 3.3)
+    fig = new_figure(6.0, 3.3)
     ax = fig.add_subplot()
     drawn, any4 = Drawn(), False
     for label, sub in rows_by_shape(rows).items():

@@ -24,6 +24,7 @@ from .curves import (
     column_by_rate,
     draw_legend,
     draw_rates,
+    figure_legend,
     panel_note,
     plain_log_ticks,
     rate_styles,
@@ -60,7 +61,7 @@ def fig_rheology(rows, notes):
     every rate."""
     need_columns(rows, ("p_over_gamma_dot", "Z"), "rheology")
     styles, rates, est = shape_styles(rows), rate_styles(rows), jamming_estimates(rows, notes)
-    fig = new_figure(7.2, 3.0)
+    fig = new_figure(9.0, 3.0)
     a, b = fig.subplots(1, 2)
     drawn, with_phi_1, with_phi_2 = Drawn(), [], False
     for label, sub in rows_by_shape(rows).items():
@@ -81,12 +82,10 @@ def fig_rheology(rows, notes):
     a.set(xlabel=PHI, ylabel="$p/\\dot\\gamma$ [$k_e t_0/D^2$]")
     b.set(xlabel=PHI, ylabel="contacts per particle $Z$")
     a.set_title("(a) dashed: $\\phi_1$" if with_phi_1 else "(a)", fontsize=8, loc="left")
-    b.set_title("(b) dashed: $\\phi_2$ ($Z = Z_{\\mathrm{iso}}$ at the smallest rate)"
+    b.set_title("(b) dashed: $\\phi_2$ ($Z = Z_{\\mathrm{iso}}$ at $\\dot\\gamma_1$)"
                 if with_phi_2 else "(b)", fontsize=8, loc="left")
     note = two_rate_note([r for r in rows if r["shape"] in with_phi_1], styles, "phi_1", notes)
-    if note:
-        panel_note(a, note)
-    draw_legend(a, drawn, rates, loc="upper left")
+    draw_legend(a, drawn, rates, [note] if note else [])
     plain_log_ticks(a)
     return fig
 
@@ -127,7 +126,7 @@ def fig_jamming(rows, notes):
         raise ValueError("--figure jamming: no shape has phi_1 or phi_2 (phi_1 needs two rates "
                          "whose p/gamma_dot agree, phi_2 Z crossing 6)")
     styles = shape_styles(rows)
-    fig = new_figure(5.6, 3.3)
+    fig = new_figure(7.0, 3.3)
     ax = fig.add_subplot()
     full = [p for p in pts if finite(p["phi_J"])]
     for p in pts:
@@ -156,10 +155,8 @@ def fig_jamming(rows, notes):
     if len(full) < len(pts):
         lines += [BOUNDS_KEY, UNDEFINED_PHI_J]
     lines += [n for n in [two_rate_note(rows, styles, "phi_1", notes)] if n]
-    if lines:
-        panel_note(ax, "\n".join(lines), x=0.02, y=0.98, ha="left", va="top")
     ax.set(xlim=(0.0, 1.02), xlabel=CONVEXITY, ylabel="jamming packing $\\phi_J$")
-    ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    figure_legend(fig, *ax.get_legend_handles_labels(), lines)
     return fig
 
 
@@ -168,7 +165,7 @@ def fig_friction(rows, notes):
     panel where no shape has phi_J)."""
     need_columns(rows, ("mu",), "friction")
     styles, rates, est = shape_styles(rows), rate_styles(rows), jamming_estimates(rows, [])
-    fig = new_figure(7.2, 3.0)
+    fig = new_figure(8.8, 3.0)
     a, b = fig.subplots(1, 2)
     drawn, with_phi_J = Drawn(), False
     for label, sub in rows_by_shape(rows).items():
