@@ -5,19 +5,19 @@
 What it does, in order:
   1. runs the demo (configs/demo.yaml) with `sheargear run` into a temporary directory (never
      into the repository) and analyses it with `sheargear analyze`;
-  2. draws the run figures (timeseries, contacts, correlations) and a snapshot (`render`) of
-     that run, the summary figures (rheology, jamming, friction, rotation, order,
-     rotation-order, director) of results/reproduction/*.csv, and the isolated-particle
-     curves, with the functions that `sheargear plot` and `sheargear render` call;
+  2. draws every figure that `sheargear plot` has (its FIGURES table): the run figures
+     (timeseries, contacts, correlations) and a snapshot (`render`) of that run, the summary
+     figures (rheology, flow, jamming, friction, rotation, order, rotation-order, director) of
+     results/reproduction/*.csv, and the isolated-particle curves, with the functions that
+     `sheargear plot` and `sheargear render` call;
   3. writes docs/gallery/demo_summary.txt: the demo's wall time and steady-state results,
      the only source of demo numbers quoted in the documentation.
 
 Every text of a figure is raised to at least MIN_PT points (the plot command's legends and
 panel titles use 6.5-8 pt), so that the images stay legible where the documentation shows them
 at their size in inches (96 px per inch on screen; the PNGs are DPI px per inch). A PNG larger
-than MAX_BYTES is stored with a 256-colour palette. A figure that the inputs cannot make (the
-jamming estimate needs two strain rates whose p/gamma_dot agree below jamming) is skipped with
-a note, and an old image of it removed.
+than MAX_BYTES is stored with a 256-colour palette. A figure that the inputs cannot make at all
+is skipped with a note, and an old image of it removed.
 """
 
 import argparse
@@ -34,9 +34,6 @@ OUT = Path(__file__).resolve().parent
 DPI = 150
 MIN_PT = 9.0
 MAX_BYTES = 200_000
-SUMMARY_FIGURES = ("rheology", "jamming", "friction", "rotation", "order", "rotation-order",
-                   "director")
-RUN_FIGURES = ("timeseries", "contacts", "correlations")
 # the demo's observables quoted in demo_summary.txt: (column, meaning)
 QUOTED = (("p_over_gamma_dot", "p / gamma_dot [k_e t0 / D^2]"),
           ("Z", "contacts per particle"),
@@ -120,6 +117,7 @@ def main(argv=None):
     p.add_argument("--workdir", help="directory for the demo's run files (default: a "
                    "temporary directory, removed at the end)")
     args = p.parse_args(argv)
+    from sheargear.viz.figures import FIGURES
     from sheargear.viz.render import read_run, snapshot_figure
 
     with tempfile.TemporaryDirectory(prefix="sheargear-gallery-") as tmp:
@@ -137,9 +135,9 @@ def main(argv=None):
 
         run = read_run(run_file)
         save(snapshot_figure(run.frame(-1), "orientation"), "snapshot")
-        figures = [(kind, [run_file]) for kind in RUN_FIGURES]
         results = sorted((REPO / "results" / "reproduction").glob("*.csv"))
-        figures += [(kind, results) for kind in SUMMARY_FIGURES] + [("isolated", [])]
+        inputs = {"run": [run_file], "summary": results, "none": []}
+        figures = [(name, inputs[spec.kind]) for name, spec in FIGURES.items()]
         for kind, sources in figures:
             fig = figure(kind, sources)
             if fig is not None:

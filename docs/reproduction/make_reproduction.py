@@ -25,7 +25,8 @@ SHAPES = (("rods", 0.906), ("cross_beta0.25", 0.78), ("cross_beta0.5", None),
 # Fig. 5: phi_J linear in A/A_env, through the rods (1, 0.906) with intercept ~ 0.28
 PAPER_INTERCEPT, PAPER_RODS = 0.28, 0.906
 # (figure, paper figure, which sweeps)
-FIGURES = (("rheology", "Fig. 4", "cross_"), ("jamming", "Fig. 5", ""),
+FIGURES = (("rheology", "Fig. 4", "cross_"), ("flow", "flow curves (not a paper figure)", ""),
+           ("jamming", "Fig. 5", ""),
            ("friction", "Figs. 6-7", ""), ("rotation", "Fig. 9", ""), ("order", "Fig. 10", ""),
            ("rotation-order", "Fig. 11", ""), ("director", "Fig. 12", ""))
 
