@@ -136,6 +136,19 @@ def test_validate_accepts_every_shipped_config(path):
     assert "L" in res.output and "integration_steps" in res.output and "tick" not in res.output
 
 
+@pytest.mark.parametrize("integrator", ["euler", "heun"])
+def test_validate_reports_steps_and_force_evaluations(tmp_path, integrator):
+    """TINY: strain 0.2 at gamma_dot 0.01, dt 0.02: 0.2 / (0.01 x 0.02) = 1000 steps, of one
+    force evaluation each (Euler) or two (Heun's predictor and corrector)."""
+    res = cli("validate", config_for(tmp_path, integrator))
+    assert res.exit_code == 0, res.output
+    derived = dict(line.split(None, 1) for line in res.output.split("derived:")[1].splitlines()
+                   if line.strip())
+    assert derived["integration_steps"].strip() == "1000"
+    assert derived["force_evaluations"].strip() == {"euler": "1000", "heun": "2000"}[integrator]
+    assert "particle_steps" not in derived
+
+
 def test_validate_prints_every_resolved_key(tmp_path):
     from sheargear.config.schema import KEYS
     cfg_path = write_config(tmp_path, dt=None)    # heun's default step

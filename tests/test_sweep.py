@@ -420,34 +420,68 @@ def test_adding_a_ladder_to_done_points_is_refused(tmp_path, warm):
 
 
 @pytest.mark.parametrize("integrator", ["heun", "adaptive"])
-def test_calibration_rate_is_in_the_clock_of_the_point(warm, tmp_path, integrator):
-    """The dry run divides a point's clock (n_steps: steps, or adaptive ticks) by the
-    calibration's rate: that rate must count the same clock. An adaptive step covers between
-    one tick and dt_max (int(dt // tick) ticks), so the clock rate is 1 to that many times the
-    step rate (the calibration once timed 300 ticks, a step or two, and overestimated an
-    adaptive sweep 30x)."""
+def test_calibration_counts_steps_in_the_clock_of_the_point(warm, tmp_path, integrator):
+    """The dry run divides a point's clock (n_steps: steps, or ticks for a controller) by the
+    calibration's ticks per step. A Heun step is one tick and two force evaluations; an
+    adaptive step covers between one tick and dt_max (int(dt // tick) ticks) and costs two
+    evaluations and one per rejected try (the calibration once timed 300 ticks, a step or
+    two, and overestimated an adaptive sweep 30x)."""
     cfg = config.load_config({"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 32,
                               "phi": 0.6, "gamma_dot": 1e-3, "strain": 0.1,
                               "integrator": integrator, "output": str(tmp_path / "c.h5")})
-    clock, steps = sweep.calibrate(cfg, steps=40)
+    cal = sweep.calibrate(cfg, steps=40)
+    assert 0 < cal.step_rate < float("inf")
     if integrator == "heun":
-        assert clock == steps
+        assert (cal.ticks_per_step, cal.evaluations_per_step) == (1.0, 2.0)
     else:
-        assert steps < clock <= int(cfg.dt // cfg.tick) * steps
+        assert 1 < cal.ticks_per_step <= int(cfg.dt // cfg.tick)
+        assert cal.evaluations_per_step >= 2.0
+        cost = sweep.point_cost(cfg, cal)
+        assert cost.estimated and cost.steps == pytest.approx(cfg.n_steps / cal.ticks_per_step)
+
+
+def _dry_table(text):
+    """{file: (steps, force_evaluations)} of the dry run's table, as printed."""
+    head, *rows = [line.split() for line in text.splitlines() if line.startswith("  ")]
+    i, j = head.index("steps"), head.index("force_evaluations")
+    return {r[head.index("file")]: (r[i], r[j]) for r in rows}
 
 
 def test_dry_run_prints_points_cost_and_estimate(local_sweep, tmp_path):
     path = write_sweep(tmp_path / "sweep.yaml", local_sweep,
-                       axes={"phi": [0.5, 0.55, 0.6], "seed": [1, 2]})
-    res = invoke(path, "--dry-run", "--calibration-steps", "50")
+                       axes={"phi": [0.5, 0.55, 0.6], "seed": [1, 2]},
+                       base={"strain": 0.3, "gamma_dot": 0.005})
+    res = invoke(path, "--dry-run", "--calibration-steps", "50", "--force")
     assert res.exit_code == 0, res.output
     text = res.output
-    for n in NAMES:
-        assert f"{n}.h5" in text
-    assert text.count(" skip ") == 4 and text.count(" new ") == 2
-    assert "to run: 2 points, 3.2e+04 particle-steps" in text   # 2 x 16 x 1000
-    assert "particle-steps/s" in text and "estimated wall time" in text
+    assert "particle" not in text and "tick" not in text
+    table = _dry_table(text)
+    # heun: strain / (gamma_dot dt) = 0.3 / (0.005 x 0.02) = 3000 steps, two evaluations each
+    assert set(table.values()) == {("3000", "6000")} and len(table) == 6
+    assert text.count(" changed ") == 4 and text.count(" new ") == 2
+    # the totals are the sums over the points to run
+    assert "to run: 6 points, 18000 steps, 36000 force evaluations" in text
+    assert "steps/s" in text and "estimated wall time" in text
     assert not (local_sweep / "phi=0.6_seed=1.h5").exists()
+
+
+def test_dry_run_estimates_a_controllers_steps(tmp_path, warm):
+    """Adaptive points: their steps and evaluations marked as estimates, from one
+    calibration per system (the two seeds share one), the totals their sums."""
+    import re
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out", axes={"seed": [1, 2]},
+                       base={"integrator": "adaptive", "dt": 0.3})
+    res = invoke(path, "--dry-run", "--calibration-steps", "20")
+    assert res.exit_code == 0, res.output
+    assert res.output.count("calibration: 20 steps of seed=1 ") == 1, res.output
+    assert "seed=2 (N" not in res.output
+    steps = [float(s[1:]) for s, _ in _dry_table(res.output).values()]
+    assert all(s.startswith("~") for row in _dry_table(res.output).values() for s in row)
+    total = re.search(r"to run: 2 points, ~(\S+) steps", res.output)
+    assert float(total.group(1)) == pytest.approx(sum(steps), rel=0.01)
+    # between the fewest steps (every step dt_max) and one per tick
+    cfg = config.load_config(dict(TINY, integrator="adaptive", dt=0.3))
+    assert cfg.n_steps / int(cfg.dt // cfg.tick) <= steps[0] < cfg.n_steps
 
 
 # ----------------------------------------------------------------------------------------------
@@ -486,15 +520,17 @@ def test_sigint_stops_every_worker_with_its_checkpoint(tmp_path):
 
 @pytest.mark.parametrize("integrator", ["euler", "heun", "adaptive", "rkc"])
 def test_calibration_of_every_integrator(warm, integrator):
-    """The dry run's calibration counts a fixed-step scheme's clock in its steps (the two
-    rates equal) and a controlled one's in ticks, several per step."""
+    """The dry run's calibration: a fixed-step scheme's step is one tick and EVALUATIONS_PER_STEP
+    evaluations (Euler one, Heun two); a controlled one's covers several ticks and costs at
+    least two evaluations (adaptive: Heun's two; RKC: two stages at least)."""
     from sheargear.config import load_config
     from sheargear.sweep.estimate import calibrate
     cfg = load_config({"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 32,
                        "phi": 0.5, "gamma_dot": 1e-3, "strain": 1.0, "integrator": integrator})
-    clock_rate, step_rate = calibrate(cfg, steps=20)
-    assert 0 < step_rate < float("inf")
+    cal = calibrate(cfg, steps=20)
+    assert 0 < cal.step_rate < float("inf")
     if integrator in ("euler", "heun"):
-        assert clock_rate == step_rate
+        assert cal.ticks_per_step == 1.0
+        assert cal.evaluations_per_step == {"euler": 1, "heun": 2}[integrator]
     else:
-        assert clock_rate > step_rate
+        assert cal.ticks_per_step > 1.0 and cal.evaluations_per_step >= 2.0

@@ -133,10 +133,12 @@ def validate(config, phi, gamma_dot, seed, sets):
 
 
 def integration_steps(cfg, d):
-    """derived() with the run's length in integration steps instead of clock ticks: steps and
-    particle_steps (N steps) for euler and heun; for a scheme with a step controller, which
-    chooses its steps, the fewest it can take (every step the largest, dt) and a note."""
+    """derived() with the run's length in integration steps and force evaluations instead of
+    clock ticks: exact for euler and heun (one and two evaluations a step); for a scheme with
+    a step controller, which chooses its steps, the fewest it can take (every step the
+    largest, dt) and a note."""
     from sheargear.kernels.layout import TICKED
+    from sheargear.sweep.estimate import EVALUATIONS_PER_STEP
     out = {}
     for k, v in d.items():
         if k == "n_steps":
@@ -144,11 +146,11 @@ def integration_steps(cfg, d):
                 fewest = -(-v // int(cfg.dt // cfg.tick))   # ceil over ticks per largest step
                 out["integration_steps"] = (f"chosen by the {cfg.integrator} controller; "
                                             f"at least {fewest} (every step dt = {cfg.dt:g})")
+                out["force_evaluations"] = (f"chosen by the {cfg.integrator} controller; "
+                                            "sheargear sweep --dry-run estimates them")
             else:
                 out["integration_steps"] = v
-        elif k == "particle_steps":
-            if cfg.integrator not in TICKED:
-                out[k] = v
-        else:
+                out["force_evaluations"] = v * EVALUATIONS_PER_STEP[cfg.integrator]
+        elif k != "particle_steps":
             out[k] = v
     return out

@@ -113,14 +113,16 @@ added, removed or reordered), is refused with exit code 2 and one line naming wh
 
 Dry run. ``sheargear sweep sweep.yaml --dry-run`` prints the table of points, their files,
 what a run would do with each (new, skip, resume, rerun, or changed: refused without
---force), the particle-steps (N times the point's clock: its steps, or for the adaptive
-scheme its ticks of dt_max / 4096), and a wall time estimated from a short calibration run of
-the first point in this process (``--calibration-steps`` integration steps, 0 to skip) at
-threads_per_worker threads: particle-steps to run / (particle-steps per second x workers), or
-the longest ladder if that takes longer, the calibration's rate counted in the same clock.
-The calibration runs from the random initial state, whose contact count differs from the
-steady state's (and whose adaptive steps are shorter: the estimate errs long for adaptive
-points), and the first point stands for all: treat the estimate as a factor-of-two guide.
+--force), their integration steps, force evaluations and wall time, and the totals of the
+points to run. A fixed-step scheme's steps are exact (total / (gamma_dot dt)) and so are its
+evaluations (Euler one a step, Heun two); a step controller's (adaptive, rkc) are estimates,
+marked ~, from a short calibration run of each point's system (``--calibration-steps``
+integration steps, 0 to skip) in this process at threads_per_worker threads, which also gives
+the wall times (for fixed-step points the first point to run stands for all). The total wall
+time shares the points among the workers, or is the longest ladder if that takes longer. The
+calibration runs from the random initial state, whose contact count differs from the steady
+state's and whose controlled steps start short (the estimate errs long for them): treat it as
+a factor-of-two guide.
 
 Exit codes: 0 every point is done, 1 some point failed, 2 a bad sweep file or a refused
 change (one line naming the key), 130 stopped by Ctrl-C, 143 stopped by SIGTERM.
@@ -130,7 +132,7 @@ the manifest), executor (where points run), runner (the loop), estimate (the dry
 (the sweep directory).
 """
 
-from sheargear.sweep.estimate import calibrate, dry_run
+from sheargear.sweep.estimate import calibrate, dry_run, point_cost
 from sheargear.sweep.executor import (
     DaskExecutor,
     Executor,
@@ -175,6 +177,7 @@ __all__ = [
     "inspect_file",
     "load_sweep",
     "plan_points",
+    "point_cost",
     "point_main",
     "point_name",
     "point_result",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from dataclasses import dataclass
 
 import click
 
@@ -20,25 +21,54 @@ from sheargear.sweep.plan import (
 )
 from sheargear.sweep.spec import Sweep, format_value
 
-__all__ = ["calibrate", "dry_run"]
+__all__ = ["EVALUATIONS_PER_STEP", "Calibration", "Cost", "calibrate", "dry_run", "point_cost"]
 
 
 def _duration(seconds):
     if not math.isfinite(seconds):
-        return "unknown"
+        return "?"
     for unit, size in (("days", 86400), ("h", 3600), ("min", 60)):
         if seconds >= 2 * size:
             return f"{seconds / size:.3g} {unit}"
     return f"{seconds:.3g} s"
 
 
-def calibrate(cfg, steps=300, threads=1):
-    """(particle clock units per second, particle-steps per second) of cfg's system at
-    `threads` numba threads: a warm-up call (compilation or cache load), then `steps` timed
-    integration steps from the point's initial state. The clock unit is a step for fixed-step
-    schemes and a tick (config.clock_quantum) for the adaptive one, whose steps grow from
-    dt_max / 16 and cover many ticks each: the first rate is what a point's clock (its
-    n_steps) costs, the second what its steps do."""
+# Force evaluations per integration step of the fixed-step schemes: Euler one, Heun two (the
+# predictor's and the corrector's). A controller's schemes take steps of their own choosing
+# at a varying cost (rejected tries, RKC's stages): a calibration measures both.
+EVALUATIONS_PER_STEP = {"euler": 1, "heun": 2}
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A short timed run of one point's system: step_rate [integration steps/s] at the
+    sweep's threads per point; ticks_per_step and evaluations_per_step, the clock ticks and
+    force evaluations of a step on average (1 and EVALUATIONS_PER_STEP for the fixed-step
+    schemes, measured for a controller's)."""
+
+    step_rate: float
+    ticks_per_step: float
+    evaluations_per_step: float
+
+
+@dataclass(frozen=True)
+class Cost:
+    """What one point costs: integration steps, force evaluations, wall [s] on this machine
+    (nan when unknown); estimated: the steps come from a calibration (a controller chooses
+    them), not from the config alone."""
+
+    steps: float
+    force_evaluations: float
+    wall: float
+    estimated: bool
+
+
+def calibrate(cfg, steps=300, threads=1) -> Calibration:
+    """The Calibration of cfg's system at `threads` numba threads: a warm-up call (compilation
+    or cache load), then `steps` timed integration steps from the point's initial state. An
+    adaptive scheme's steps grow from a fraction of dt_max and an RKC one's from dt_max / 1024,
+    so a short calibration takes shorter steps than the run's steady state will: its step
+    count errs high."""
     import numba
 
     from sheargear.model.preparation import prepare_state
@@ -49,10 +79,11 @@ def calibrate(cfg, steps=300, threads=1):
         system = cfg.system()
         sim = Simulation(system, gamma_dot=cfg.gamma_dot, dt=cfg.dt,
                          integrator=cfg.integrator, pos=prepare_state(system, cfg.seed),
-                         skin=cfg.skin, pair_kernel=cfg.pair_kernel,
+                         skin=cfg.skin, tol=cfg.tol, error_norm=cfg.error_norm,
+                         pair_kernel=cfg.pair_kernel,
                          tick=cfg.tick if cfg.integrator in TICKED else None)
         sim.run(5)
-        clock0, steps0 = sim.step_count, sim.steps_taken
+        clock0, steps0, evals0 = sim.step_count, sim.steps_taken, sim.force_evaluations
         tic = time.perf_counter()
         if sim.adaptive:
             while sim.steps_taken - steps0 < steps:
@@ -60,30 +91,98 @@ def calibrate(cfg, steps=300, threads=1):
         else:
             sim.run(steps)
         wall = max(time.perf_counter() - tic, 1e-9)
-        return (cfg.N * (sim.step_count - clock0) / wall,
-                cfg.N * (sim.steps_taken - steps0) / wall)
+        taken = max(sim.steps_taken - steps0, 1)
+        return Calibration(taken / wall, (sim.step_count - clock0) / taken,
+                           (sim.force_evaluations - evals0) / taken)
     finally:
         numba.set_num_threads(before)
 
 
-def _table(sw, points, on_disk, echo):
-    """Print the sweep's line and its table of points; return (particle-steps in all, to run,
-    {ladder root: particle-steps it runs}, points to run)."""
-    keys = sw.axis_keys
-    rows, total, to_run, chain_cost = [], 0, 0, {}
+def point_cost(cfg, cal: Calibration | None) -> Cost:
+    """cfg's cost: a fixed-step scheme's steps exactly (its clock's ticks: total /
+    (gamma_dot dt)) and EVALUATIONS_PER_STEP of them each; a controller's from the
+    calibration (ticks / ticks per step). Wall time from the calibration's step rate."""
+    nan = float("nan")
+    if cfg.integrator in EVALUATIONS_PER_STEP:
+        steps = cfg.n_steps
+        wall = steps / cal.step_rate if cal is not None else nan
+        return Cost(steps, steps * EVALUATIONS_PER_STEP[cfg.integrator], wall, False)
+    if cal is None:
+        return Cost(nan, nan, nan, True)
+    steps = cfg.n_steps / cal.ticks_per_step
+    return Cost(steps, steps * cal.evaluations_per_step, steps / cal.step_rate, True)
+
+
+def _system_key(cfg):
+    """What a calibration depends on: the config without its length, sampling and seed."""
+    d = cfg.result_key()
+    for k in ("strain", "time", "transient", "sample_interval", "snapshot_interval", "seed"):
+        d.pop(k, None)
+    return repr(d)
+
+
+def _count(value, estimated):
+    """A step or evaluation count: exact as an integer, an estimate as ~3 digits."""
+    if not math.isfinite(value):
+        return "?"
+    return f"~{value:.3g}" if estimated else str(int(value))
+
+
+def _calibrations(points, to_run, steps, threads, say):
+    """{system key: Calibration or None} for the points to run: one per system of a
+    controller's scheme (its steps depend on the point), one for all the fixed-step points
+    (their steps are exact; the first stands for the others' speed). Each said in a line."""
+    cals = {}
+    for p in points:
+        if p.index not in to_run or steps <= 0:
+            continue
+        cfg = p.config
+        key = "fixed" if cfg.integrator in EVALUATIONS_PER_STEP else _system_key(cfg)
+        if key in cals:
+            continue
+        try:
+            cal = calibrate(cfg, steps, threads)
+        except Exception as e:  # noqa: BLE001 - no estimate, but the table stands
+            say(f"calibration of {p.name} failed ({type(e).__name__}: {e}); no estimate "
+                 "from it")
+            cal = None
+        else:
+            per_step = cal.ticks_per_step * cfg.per_step
+            say(f"calibration: {steps} steps of {p.name} (N = {cfg.N}, {cfg.integrator}) at "
+                 f"{threads} thread(s): {cal.step_rate:.3g} steps/s, {per_step:.3g} "
+                 f"{cfg.clock} and {cal.evaluations_per_step:.3g} force evaluations per step")
+        cals[key] = cal
+    return cals
+
+
+def _costs(points, cals):
+    """{index: Cost} of every valid point (a controller's point without a calibration of its
+    system: unknown)."""
+    out = {}
     for p in points:
         if p.config is None:
-            action, ps = "invalid", 0
+            continue
+        fixed = p.config.integrator in EVALUATIONS_PER_STEP
+        out[p.index] = point_cost(p.config, cals.get("fixed" if fixed
+                                                     else _system_key(p.config)))
+    return out
+
+
+def _table(sw, points, on_disk, costs, echo):
+    """Print the sweep's line and its table of points (their costs)."""
+    keys = sw.axis_keys
+    rows = []
+    for p in points:
+        if p.config is None:
+            cells = ["invalid", "", "", ""]
         else:
-            action, ps = ACTION[on_disk[p.index][0]], p.config.N * p.config.n_steps
-            total += ps
-            if action != "skip":
-                to_run += ps
-                root = ladder_root(points, p.index)
-                chain_cost[root] = chain_cost.get(root, 0) + ps
+            c = costs[p.index]
+            cells = [ACTION[on_disk[p.index][0]], _count(c.steps, c.estimated),
+                     _count(c.force_evaluations, c.estimated),
+                     ("~" if math.isfinite(c.wall) else "") + _duration(c.wall)]
         rows.append([str(p.index)] + [format_value(p.params[k]) for k in keys]
-                    + [os.path.basename(p.file), action, f"{ps:.3g}"])
-    head = ["#"] + list(keys) + ["file", "action", "particle_steps"]
+                    + [os.path.basename(p.file)] + cells)
+    head = ["#"] + list(keys) + ["file", "action", "steps", "force_evaluations", "wall"]
     widths = [max(len(r[c]) for r in rows + [head]) for c in range(len(head))]
     echo(f"sweep {sw.path or '(mapping)'}: {len(points)} points ({sw.combine}"
          f"{', ladder ' + sw.ladder if sw.ladder else ''}), output in {sw.output_dir}")
@@ -94,8 +193,6 @@ def _table(sw, points, on_disk, echo):
             echo(f"invalid: {p.name}: {p.error}")
         elif p.note:
             echo(f"warning: {p.name}: {p.note}")
-    n_run = sum(r[-2] not in ("skip", "invalid") for r in rows)
-    return total, to_run, chain_cost, n_run
 
 
 def _workers(sw, scheduler, scheduler_file):
@@ -109,11 +206,36 @@ def _workers(sw, scheduler, scheduler_file):
     return workers, f"{workers} local workers"
 
 
+def _totals(points, to_run, costs, workers, where, echo):
+    """The points to run in all: steps, force evaluations (sums over the table's rows) and
+    the wall time (the points shared among the workers, or the longest ladder if longer)."""
+    run = [costs[i] for i in sorted(to_run)]
+    estimated = any(c.estimated for c in run)
+    steps = sum(c.steps for c in run)
+    evals = sum(c.force_evaluations for c in run)
+    total = (f"~{steps:.3g} steps, ~{evals:.3g} force evaluations" if estimated else
+             f"{steps} steps, {evals} force evaluations")
+    if not math.isfinite(steps):
+        total = "steps and force evaluations unknown (no calibration)"
+    echo(f"to run: {len(run)} points, {total}")
+    if estimated and math.isfinite(steps):
+        echo("~: estimated from a calibration of the point's system (a step controller "
+             "chooses its steps; the calibration's first steps are short, so it errs high)")
+    chains = {}
+    for i in to_run:
+        root = ladder_root(points, i)
+        chains[root] = chains.get(root, 0.0) + costs[i].wall
+    wall = max(sum(c.wall for c in run) / workers, max(chains.values(), default=0.0))
+    if run and math.isfinite(wall):
+        echo(f"estimated wall time: {_duration(wall)} on {where}")
+
+
 def dry_run(sw: Sweep, *, force=False, calibration_steps=300, scheduler=None,
             scheduler_file=None, out=None) -> int:
-    """Print the points, their files, the planned action, the particle-steps and a wall time
-    estimate; write nothing. Returns the exit code a real run would start with (0, or 2 when
-    it would refuse a changed config)."""
+    """Print the points, their files, the planned action, their integration steps, force
+    evaluations and wall time, and the totals of the points to run; write nothing. Returns
+    the exit code a real run would start with (0, or 2 when it would refuse a changed
+    config)."""
     echo = out or (lambda m: click.echo(m))
     points = sweep_points(sw)
     manifest = read_manifest(sw.output_dir)
@@ -123,22 +245,16 @@ def dry_run(sw: Sweep, *, force=False, calibration_steps=300, scheduler=None,
     except ConfigError as e:
         refusal = str(e)
         on_disk = plan_points(sw, points, True, manifest)   # the changed points marked
-    total, to_run, chain_cost, n_run = _table(sw, points, on_disk, echo)
-    echo(f"total: {total:.4g} particle-steps; to run: {n_run} points, {to_run:.4g} "
-         "particle-steps")
+    to_run = {p.index for p in points
+              if p.config is not None and ACTION[on_disk[p.index][0]] != "skip"}
     workers, where = _workers(sw, scheduler, scheduler_file)
-    first = next((p for p in points if p.config is not None), None)
-    if calibration_steps > 0 and first is not None and to_run > 0:
-        try:
-            rate, step_rate = calibrate(first.config, calibration_steps,
-                                        sw.threads_per_worker)
-        except Exception as e:  # noqa: BLE001 - no estimate, but the table stands
-            echo(f"calibration failed ({type(e).__name__}: {e}); no wall time estimate")
-        else:
-            wall = max(to_run / (rate * workers), max(chain_cost.values()) / rate)
-            echo(f"calibration: {calibration_steps} steps of {first.name} (N = {first.config.N}) "
-                 f"at {sw.threads_per_worker} thread(s): {step_rate:.3g} particle-steps/s")
-            echo(f"estimated wall time: {_duration(wall)} on {where}")
+    said = []
+    cals = _calibrations(points, to_run, calibration_steps, sw.threads_per_worker, said.append)
+    costs = _costs(points, cals)
+    _table(sw, points, on_disk, costs, echo)
+    for line in said:
+        echo(line)
+    _totals(points, to_run, costs, workers, where, echo)
     if refusal:
         echo(f"error: {refusal}")
         return 2
