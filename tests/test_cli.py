@@ -304,12 +304,13 @@ def test_a_slow_start_says_that_it_compiles(warm, tmp_path, monkeypatch):
     assert res.exit_code == 0 and "compiling the kernels" not in res.output
 
 
-@pytest.mark.parametrize("integrator,clock", [("heun", "step"), ("adaptive", "tick")])
+@pytest.mark.parametrize("integrator", ["heun", "adaptive"])
 def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypatch,
-                                                         integrator, clock):
+                                                         integrator):
     """SIGINT that lands while the file is being made (after compilation) is a flag like any
     later one: the run stops after its first chunk with a checkpoint, and resumes. The message
-    names the run's clock (an adaptive run counts ticks of dt_max / TICKS, not steps)."""
+    says where in strain (the checkpoint's, of the total 0.2), never clock ticks."""
+    import re
     from sheargear.runs import driver
     create = driver.output.create
 
@@ -320,10 +321,14 @@ def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypa
     cfg = config_for(tmp_path, integrator)
     res = cli("run", cfg, "-q")
     assert res.exit_code == 130, res.output
-    assert f"SIGINT: stopped at {clock} " in res.output
     path = tmp_path / "run.h5"
     assert output.read_attrs(path)["status"] == "interrupted"
-    assert 0 < output.read_checkpoint(path)["step"] < load_config(str(cfg)).n_steps
+    step = output.read_checkpoint(path)["step"]
+    assert 0 < step < load_config(str(cfg)).n_steps
+    m = re.search(r"SIGINT: stopped at strain (\S+) of 0\.2; checkpoint written", res.output)
+    assert m and float(m.group(1)) == pytest.approx(load_config(str(cfg)).clock_at(step),
+                                                    rel=1e-5), res.output
+    assert "tick" not in res.output
     monkeypatch.setattr(driver.output, "create", create)
     assert cli("run", cfg, "-q", "--resume").exit_code == 0
     assert output.read_attrs(path)["status"] == "complete"

@@ -419,6 +419,37 @@ def test_adding_a_ladder_to_done_points_is_refused(tmp_path, warm):
     assert m["gamma_dot=0.02"]["initial_from"] == "gamma_dot=0.01.h5"
 
 
+def test_sweep_log_speaks_strain(tmp_path, warm, monkeypatch):
+    """sweep.log says where a point stopped and resumed in strain, and its done line gives the
+    strain, the steps (heun: 0.1 / (0.01 x 0.02) = 500), the force evaluations (two a step)
+    and the rate; never ticks or particle-steps."""
+    import re
+
+    from sheargear.sweep import executor
+    doc = {"base": dict(TINY, strain=0.1), "axes": {"seed": [1]}, "output_dir": str(tmp_path)}
+    create = driver.output.create
+
+    def create_then_sigint(*args, **kw):   # the run stops after its first chunk
+        create(*args, **kw)
+        os.kill(os.getpid(), signal.SIGINT)
+    monkeypatch.setattr(driver.output, "create", create_then_sigint)
+    assert sweep.run_sweep(sweep.load_sweep(doc), pool=InlinePool(), quiet=True) == 1
+    monkeypatch.setattr(driver.output, "create", create)
+    monkeypatch.setattr(executor, "_STOP", False)   # the stop ends with the sweep
+    step = output.read_checkpoint(tmp_path / "seed=1.h5")["step"]
+    reached = config.load_config(TINY).clock_at(step)
+    assert sweep.run_sweep(sweep.load_sweep(doc), pool=InlinePool(), quiet=True) == 0
+    log = (tmp_path / "sweep.log").read_text()
+    stop = re.search(r"seed=1: SIGINT: stopped at strain (\S+) of 0\.1;", log)
+    resume = re.search(r"seed=1: resuming \S+ at strain (\S+) of 0\.1$", log, re.MULTILINE)
+    assert stop and resume, log
+    assert float(stop.group(1)) == float(resume.group(1)) == pytest.approx(reached, rel=1e-5)
+    done = re.search(r"seed=1: done in \S+ s on \S+: strain 0\.1, 500 steps, 1000 force "
+                     r"evaluations, (\S+) steps/s$", log, re.MULTILINE)
+    assert done and float(done.group(1)) > 0, log
+    assert "tick" not in log and "particle" not in log
+
+
 @pytest.mark.parametrize("integrator", ["heun", "adaptive"])
 def test_calibration_counts_steps_in_the_clock_of_the_point(warm, tmp_path, integrator):
     """The dry run divides a point's clock (n_steps: steps, or ticks for a controller) by the

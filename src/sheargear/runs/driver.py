@@ -280,11 +280,10 @@ def _resume(config, sim, ck, ident, log):
             log(f"{path}: dropped the analysis of the partial run (run sheargear "
                 "analyze again when it is complete)")
     except output.WriteFailed as e:
-        raise RunError(f"{e} (stopped at {progress.clock_unit(sim)} {sim.step_count})") from None
+        raise RunError(f"{e} (stopped at {progress.position(config, sim)})") from None
     except BlockingIOError as e:
         raise RunError(f"{e.strerror}; nothing was run") from None
-    log(f"resuming {path} at {progress.clock_unit(sim)} {sim.step_count} ({config.clock} "
-        f"{config.clock_at(sim.step_count):.6g})")
+    log(f"resuming {path} at {progress.position(config, sim)}")
     if not (np.array_equal(sim.pos, ck["pos"]) and np.array_equal(sim.turns, ck["turns"])):
         log(f"the resumed state differs from the checkpoint's by up to "
             f"{np.abs(sim.pos - ck['pos']).max():.3g} (another machine or numba "
@@ -351,9 +350,8 @@ class _RunFile:
         except output.WriteFailed as e:
             raise self._failed(e, sim) from None
 
-    @staticmethod
-    def _failed(e, sim):
-        return RunError(f"{e} (stopped at {progress.clock_unit(sim)} {sim.step_count})")
+    def _failed(self, e, sim):
+        return RunError(f"{e} (stopped at {progress.position(self.config, sim)})")
 
 
 @dataclass(frozen=True)
@@ -498,7 +496,7 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, lo
         late = sigs.caught   # a signal after the last step: the run is whole, say so
     done = sim.steps_taken - taken0
     if caught is not None:
-        progress.stopped(sim, caught, path, log)
+        progress.stopped(config, sim, caught, log)
         return RunResult(INTERRUPTED, path, None, done, wall, caught)
     progress.finished(sim, config, row, done, sim.step_count - tick0, wall, late, quiet, log,
                       summary_path(path))

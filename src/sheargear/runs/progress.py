@@ -16,9 +16,10 @@ from sheargear.analysis.summary import format_table
 from . import triggers
 
 
-def clock_unit(sim):
-    """The unit of the run's clock (step_count): an adaptive run counts ticks of dt_max / TICKS."""
-    return "tick" if sim.adaptive else "step"
+def position(config, sim):
+    """Where the run is on its clock, for the log lines: "strain 22 of 30" (time when
+    relaxing), never ticks."""
+    return f"{config.clock} {config.clock_at(sim.step_count):.6g} of {config.total:.6g}"
 
 
 def compile_note(seconds, log, quiet):
@@ -121,10 +122,10 @@ class Progress:
         self.bar.close()
 
 
-def stopped(sim, signum, path, log):
+def stopped(config, sim, signum, log):
     """The line of a run stopped by a signal, its checkpoint written."""
-    log(f"{signal.Signals(signum).name}: stopped at {clock_unit(sim)} {sim.step_count} (strain "
-        f"{sim.strain:.6g}); checkpoint written to {path}; continue with --resume")
+    log(f"{signal.Signals(signum).name}: stopped at {position(config, sim)}; checkpoint "
+        f"written to {config.output}; continue with --resume")
 
 
 def finished(sim, config, row, done, ticks, wall, late, quiet, log, csv_path):
@@ -141,7 +142,7 @@ def finished(sim, config, row, done, ticks, wall, late, quiet, log, csv_path):
         return
     how = (f" (adaptive; {ticks} ticks of {config.per_step:g} {config.clock})"
            if sim.adaptive else "")
-    log(f"{done} steps{how} in {wall:.1f} s ({done * sim.system.N / max(wall, 1e-9):.3g} "
-        f"particle-steps/s); neighbour-list builds: {sim.rebuilds}")
+    log(f"{done} steps{how} in {wall:.1f} s ({done / max(wall, 1e-9):.3g} steps/s); "
+        f"neighbour-list builds: {sim.rebuilds}")
     print(format_table(row))
     print(f"wrote {path} and {csv_path}")

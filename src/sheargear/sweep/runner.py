@@ -103,6 +103,25 @@ def _stored_row(point):
     return {k: v for k, v in row.items() if k not in summary.FILE_ONLY}
 
 
+def _count(row, key):
+    """An integer count of a summary row (numbers, or strings read from a CSV), or '?'."""
+    try:
+        return str(int(float(row[key])))
+    except (KeyError, TypeError, ValueError, OverflowError):
+        return "?"
+
+
+def _done_line(cfg, res):
+    """'done in 146.8 s on host: strain 30, 408806 steps, 817612 force evaluations, 2.78e+03
+    steps/s': the point's clock, the whole run's integration steps and force evaluations (its
+    summary row), the rate of this attempt's steps."""
+    row = res.get("summary") or {}
+    rate = res["steps"] / max(res["wall"], 1e-9)
+    return (f"done in {res['wall']:.1f} s on {res.get('host')}: {cfg.clock} {cfg.total:.6g}, "
+            f"{_count(row, 'integration_steps')} steps, {_count(row, 'force_evaluations')} "
+            f"force evaluations, {rate:.3g} steps/s")
+
+
 def _echo(msg, quiet=False):
     if not quiet:
         from tqdm import tqdm
@@ -240,9 +259,7 @@ class _Run:
         status = res["status"]
         if status == "complete":
             s.status, s.wall, s.row, s.error = DONE, res["wall"], res["summary"], None
-            rate = res["steps"] * p.config.N / max(res["wall"], 1e-9)
-            self.log(f"{p.name}: done in {res['wall']:.1f} s on {s.host} ({res['steps']} "
-                     f"steps, {rate:.3g} particle-steps/s)")
+            self.log(f"{p.name}: {_done_line(p.config, res)}")
             self.bar.update(1)
             j = self.successors.get(i)
             if (j is not None and self.states[j].status == PENDING and not stopping
