@@ -450,6 +450,57 @@ def test_sweep_log_speaks_strain(tmp_path, warm, monkeypatch):
     assert "tick" not in log and "particle" not in log
 
 
+# ----------------------------------------------------------------------------------------------
+# Progress while points run
+# ----------------------------------------------------------------------------------------------
+
+def test_sweep_progress_counts_running_points_by_their_strain(tmp_path):
+    """One point ended, two running at strain 0.5 and 1.5 of 2 (their progress files): 1 +
+    0.25 + 0.75 = 2 of 3 points; a point without a file yet (compiling) counts 0."""
+    from sheargear.sweep.files import progress_path
+    from sheargear.sweep.progress import PointWatch, SweepProgress, read_fraction
+    files = {i: str(tmp_path / f"p{i}.h5") for i in range(3)}
+    PointWatch(progress_path(files[0]))(0.5, 2.0)
+    PointWatch(progress_path(files[1]))(1.5, 2.0)
+    assert read_fraction(progress_path(files[2])) is None
+    log = tmp_path / "sweep.log"
+    shown = SweepProgress(4, quiet=True, log_path=str(log), every=0.0, tty=False)
+    shown.end(3)
+    shown.last_read = -float("inf")   # read now
+    shown.poll(files)
+    assert shown.n == pytest.approx(2.0)
+    assert "progress points=2.00/4 running=3 ended=1 " in log.read_text()
+    watch = PointWatch(progress_path(files[0]))
+    watch.close()
+    assert not os.path.exists(progress_path(files[0]))
+
+
+def test_a_running_sweep_logs_each_points_progress(tmp_path, warm):
+    """Three points, two workers, a checkpoint every 0.5 of strain 2: sweep.log holds each
+    point's checkpoint lines at strain 0.5, 1, 1.5, 2; the sweep's own lines (on stderr too,
+    a pipe here) count points done, running ones by their strain, never going back, and end
+    at 3 of 3; no progress file is left."""
+    import re
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out", axes={"seed": [1, 2, 3]},
+                       base={"strain": 2.0, "transient": 0.5, "sample_interval": 0.01,
+                             "snapshot_interval": None, "checkpoint": {"strain": 0.5}})
+    proc = subprocess.run(
+        [sys.executable, "-m", "sheargear.cli", "sweep", str(path), "--log-every", "0.5s"],
+        capture_output=True, text=True, timeout=600, check=False)
+    assert proc.returncode == 0, proc.stderr
+    log = (tmp_path / "out" / "sweep.log").read_text()
+    for seed in (1, 2, 3):
+        strains = re.findall(rf"seed={seed}: checkpoint strain=(\S+)/2 p=", log)
+        assert [float(x) for x in strains] == [0.5, 1.0, 1.5, 2.0], log
+        assert re.search(rf"seed={seed}: done in .*: strain 2, 10000 steps, 20000 force "
+                         "evaluations", log), log
+    for text in (log, proc.stderr):
+        counts = [float(x) for x in re.findall(r"progress points=(\S+)/3 ", text)]
+        assert counts and counts == sorted(counts) and counts[-1] == 3.0, text
+    assert "progress points=3.00/3 running=0 ended=3 " in proc.stderr
+    assert not [f for f in os.listdir(tmp_path / "out") if f.endswith(".progress")]
+
+
 @pytest.mark.parametrize("integrator", ["heun", "adaptive"])
 def test_calibration_counts_steps_in_the_clock_of_the_point(warm, tmp_path, integrator):
     """The dry run divides a point's clock (n_steps: steps, or ticks for a controller) by the

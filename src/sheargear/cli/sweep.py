@@ -23,8 +23,12 @@ import click
 @click.option("--calibration-steps", type=int, default=300, show_default=True,
               help="Steps timed by --dry-run for its estimate (0: none).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no report.")
+@click.option("--log-every", default=None, metavar="DURATION",
+              help="A progress line this often (e.g. 30s, 5min, 1h; 'never'; default 10min) "
+                   "in sweep.log, each running point's besides one at its checkpoints, and "
+                   "the sweep's on stderr when it is not a terminal.")
 def sweep(sweep_file, dry, force, scheduler, scheduler_file, workers,
-                  threads_per_worker, retries, output_dir, calibration_steps, quiet):
+                  threads_per_worker, retries, output_dir, calibration_steps, quiet, log_every):
     """Run every point of SWEEP_FILE (a base run config and axes), resuming a previous run.
 
     \b
@@ -38,9 +42,12 @@ def sweep(sweep_file, dry, force, scheduler, scheduler_file, workers,
     """
     from sheargear.config import ConfigError
     from sheargear.sweep import dry_run, load_sweep, run_sweep
+
+    from .run import wall_seconds
     if scheduler and scheduler_file:
         click.echo("error: --scheduler and --scheduler-file: give one of them", err=True)
         sys.exit(2)
+    every = None if log_every is None else wall_seconds("--log-every", log_every)
     try:
         sw = load_sweep(sweep_file, output_dir=output_dir, workers=workers,
                         threads_per_worker=threads_per_worker, retries=retries)
@@ -49,7 +56,7 @@ def sweep(sweep_file, dry, force, scheduler, scheduler_file, workers,
                            scheduler=scheduler, scheduler_file=scheduler_file)
         else:
             code = run_sweep(sw, scheduler=scheduler, scheduler_file=scheduler_file,
-                             force=force, quiet=quiet)
+                             force=force, quiet=quiet, log_every=every)
     except ConfigError as e:
         click.echo(f"error: {e}", err=True)
         sys.exit(2)

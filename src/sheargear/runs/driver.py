@@ -129,7 +129,7 @@ class _Signals:
 
 
 def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=None,
-        exit_at_start=False, log_every=None, extend=False):
+        exit_at_start=False, log_every=None, extend=False, watch=None):
     """Run the config's strain ramp to its output file; see the module docstring for the order.
 
     Raises ConfigError for anything wrong with the input or the output path (nothing written;
@@ -144,6 +144,9 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     (None: LOG_EVERY_S; inf: none; a line at each checkpoint all the same).
     extend: continue the complete run at the output (this config to a smaller total:
     preflight.check_extend) to the config's total, bit for bit as if asked for it at once.
+    watch: told the clock after every advance, watch(clock, total) (a sweep's point reports
+    its progress with it); a watched run writes its batch lines to log even when quiet
+    (progress.Progress).
     """
     log = log or (lambda msg: print(msg, file=sys.stderr))
     path = str(config.output)
@@ -151,7 +154,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     held = preflight.take_lock(path)
     try:
         return _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held,
-                    LOG_EVERY_S if log_every is None else float(log_every), extend)
+                    LOG_EVERY_S if log_every is None else float(log_every), extend, watch)
     finally:
         held.release()
 
@@ -461,7 +464,7 @@ def _ramp(config, sim, writer, sigs, fresh, shown):
 
 
 def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, log_every,
-         extend):
+         extend, watch):
     """run() with the output's lock held: set-up, the ramp (_ramp, its loop _loop), the
     closing lines."""
     from sheargear.runs.lock import describe
@@ -490,7 +493,7 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, lo
             if mode == "extend":
                 _extend(config, system, sim, ident, log)
             _resume(config, sim, ck, ident, log)
-        shown = progress.Progress(config, sim, quiet, log, log_every)
+        shown = progress.Progress(config, sim, quiet, log, log_every, watch=watch)
         caught, row, wall = _ramp(config, sim, _RunFile(config, ident, log), sigs, ck is None,
                                   shown)
         late = sigs.caught   # a signal after the last step: the run is whole, say so

@@ -61,14 +61,17 @@ class Progress:
     never changes it.
 
     config: the RunConfig; sim: the Simulation, where the run starts from; tty: whether
-    stderr is a terminal (None: ask it); every: seconds between wall-time lines (inf: none).
+    stderr is a terminal (None: ask it); every: seconds between wall-time lines (inf: none);
+    watch: None, or a callable told the clock after every advance, watch(clock, total)
+    [strain, or time]; a watched run (a sweep's point) writes the batch lines to log even when
+    quiet or on a terminal, and never draws the bar.
     """
 
-    def __init__(self, config, sim, quiet, log, every, tty=None, file=None):
+    def __init__(self, config, sim, quiet, log, every, tty=None, file=None, watch=None):
         from tqdm import tqdm
-        self.config, self.log = config, log
-        self.tty = sys.stderr.isatty() if tty is None else tty
-        self.batch = not quiet and not self.tty
+        self.config, self.log, self.watch = config, log, watch
+        self.tty = (sys.stderr.isatty() if tty is None else tty) and watch is None
+        self.batch = watch is not None or (not quiet and not self.tty)
         self.start = time.monotonic()
         self.clock0, self.steps0 = self._clock(sim), sim.steps_taken
         self.wall = triggers.WallClock(every if self.batch else math.inf)
@@ -99,6 +102,8 @@ class Progress:
         self.bar.set_postfix_str(f"{per_min:.3g} {symbol(self.config)}/min, {steps_s:.3g} "
                                  "steps/s", refresh=False)
         self.bar.update(self._clock(sim) - self.bar.n)
+        if self.watch is not None:
+            self.watch(self._clock(sim), self.config.total)
         if self.wall():
             self.line("progress", sim)
             self.wall.reset()

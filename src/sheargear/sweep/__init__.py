@@ -39,7 +39,9 @@ significant digits, only the characters ``A-Z a-z 0-9 . _ = -``), with the run's
 its axis values, then the run's summary row), rewritten atomically whenever a point finishes;
 ``manifest.yaml``, human-readable: each point's parameters, file, status (pending, running,
 done, failed, interrupted), attempts, wall seconds, host and error; ``sweep.log``, a line per
-event (start, resume, done, failure, retry) with its time.
+event (start, resume, done, failure, retry) with its time, each running point's progress
+lines (at its checkpoints and every --log-every) and the sweep's own; while a point runs,
+``<name>.h5.progress`` beside its file (its strain and total, removed when it ends).
 
 Ladders. ``ladder: gamma_dot`` runs the values of gamma_dot in the order listed within each
 combination of the other axes, each point starting from the final state (the last
@@ -64,7 +66,8 @@ same trajectory, so the points after it stay valid.
 Local runs (the default). ``workers`` processes each run one point at a time with
 ``threads_per_worker`` numba threads (NUMBA_NUM_THREADS is set in each worker before numba
 loads); workers x threads_per_worker must not exceed the cores this process may use
-(os.sched_getaffinity). A progress bar counts points done and estimates the time left.
+(os.sched_getaffinity). A progress bar counts points done, each running one by the fraction
+of its strain done (sweep.progress), and estimates the time left.
 Ctrl-C (or SIGTERM) stops the sweep: every running point writes its checkpoint and is marked
 interrupted; a second Ctrl-C kills the workers at once (their files keep the last
 checkpoint). Run the same command again to continue.
@@ -72,9 +75,9 @@ checkpoint). Run the same command again to continue.
 Clusters. ``--scheduler tcp://host:8786`` (or ``--scheduler-file scheduler.json``) sends the
 points to a running Dask distributed scheduler instead (``pip install "sheargear[sweep]"``).
 Every worker must have sheargear installed, and **output_dir must be on a filesystem shared
-by this machine and every worker, mounted at the same path** (the workers write the run files
-and sweep.log there; this machine writes the manifest and the summary and reads the run files
-back). Each point runs in a fresh child process of its Dask worker, with NUMBA_NUM_THREADS =
+by this machine and every worker, mounted at the same path** (the workers write the run files,
+their progress files and sweep.log there; this machine writes the manifest and the summary
+and reads the run and progress files back). Each point runs in a fresh child process of its Dask worker, with NUMBA_NUM_THREADS =
 threads_per_worker, so give each Dask worker one thread (one point at a time) and a budget of
 threads_per_worker cores. On a workstation with 4 cores and threads_per_worker: 2::
 
@@ -128,8 +131,9 @@ Exit codes: 0 every point is done, 1 some point failed, 2 a bad sweep file or a 
 change (one line naming the key), 130 stopped by Ctrl-C, 143 stopped by SIGTERM.
 
 The modules, one job each: spec (the sweep file), plan (its points, what their files hold,
-the manifest), executor (where points run), runner (the loop), estimate (the dry run), files
-(the sweep directory).
+the manifest), executor (where points run), runner (the loop), progress (how far the
+running points are, and what the sweep shows), estimate (the dry run), files (the sweep
+directory).
 """
 
 from sheargear.sweep.estimate import calibrate, dry_run, point_cost

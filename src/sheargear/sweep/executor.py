@@ -19,7 +19,8 @@ import time
 from typing import Protocol
 
 from sheargear.config import ConfigError, load_config
-from sheargear.sweep.files import LOG, log_line
+from sheargear.sweep.files import LOG, log_line, progress_path
+from sheargear.sweep.progress import PointWatch
 
 __all__ = [
     "RESULT_MARK",
@@ -47,15 +48,17 @@ def _note_stop(signum, frame):
 # One point
 # ----------------------------------------------------------------------------------------------
 
-def point_spec(sw, p, points, mode, attempt):
+def point_spec(sw, p, points, mode, attempt, log_every=None):
     """The spec of point p's next attempt: index, name, config (RunConfig.to_dict), mode (the
     driver's: new, resume or force), attempt, threads, log (sweep.log), initial_from (the
-    ladder predecessor's file or None) and scale (L_new / L_old of a phi ladder)."""
+    ladder predecessor's file or None), scale (L_new / L_old of a phi ladder) and log_every
+    (seconds between the run's progress lines in sweep.log, besides one at each checkpoint;
+    None: the driver's default)."""
     return {"index": p.index, "name": p.name, "config": p.config.to_dict(), "mode": mode,
             "attempt": attempt, "threads": sw.threads_per_worker,
             "log": os.path.join(sw.output_dir, LOG),
             "initial_from": points[p.prev].file if p.prev is not None else None,
-            "scale": p.scale}
+            "scale": p.scale, "log_every": log_every}
 
 
 def point_result(spec, status, **kw):
@@ -105,9 +108,14 @@ def execute_point(spec):
         initial = None
         if spec["mode"] != "resume" and spec.get("initial_from"):
             initial = _initial_state(spec, cfg)
-        res = driver.run(cfg, resume=spec["mode"] == "resume", force=spec["mode"] == "force",
-                         quiet=True, log=lambda m: log_line(log_path, f"{name}: {m}"),
-                         initial_pos=initial)
+        watch = PointWatch(progress_path(cfg.output))
+        try:
+            res = driver.run(cfg, resume=spec["mode"] == "resume",
+                             force=spec["mode"] == "force", quiet=True,
+                             log=lambda m: log_line(log_path, f"{name}: {m}"),
+                             initial_pos=initial, log_every=spec.get("log_every"), watch=watch)
+        finally:
+            watch.close()
     except Exception as e:  # noqa: BLE001 - a point's failure is reported, never raised
         from sheargear.runs.driver import RunError
         kind = ("config" if isinstance(e, ConfigError) else

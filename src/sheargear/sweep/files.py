@@ -18,9 +18,16 @@ __all__ = [
     "directory_lock",
     "log_line",
     "now",
+    "progress_path",
 ]
 
 MANIFEST, SUMMARY, LOG, LOCK = "manifest.yaml", "summary.csv", "sweep.log", ".sweep.lock"
+
+
+def progress_path(run_file):
+    """The small file beside a running point's run file that says how far it is
+    (sweep.progress): run.h5 -> run.h5.progress."""
+    return f"{run_file}.progress"
 
 
 def now():

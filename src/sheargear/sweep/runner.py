@@ -11,6 +11,7 @@ docstring).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import os
@@ -28,7 +29,14 @@ from sheargear.sweep.executor import (
     available_cores,
     point_spec,
 )
-from sheargear.sweep.files import LOG, SUMMARY, atomic_write, directory_lock, log_line
+from sheargear.sweep.files import (
+    LOG,
+    SUMMARY,
+    atomic_write,
+    directory_lock,
+    log_line,
+    progress_path,
+)
 from sheargear.sweep.plan import (
     ACTION,
     DONE,
@@ -45,6 +53,7 @@ from sheargear.sweep.plan import (
     sweep_points,
     write_manifest,
 )
+from sheargear.sweep.progress import SweepProgress
 from sheargear.sweep.spec import Sweep
 
 __all__ = ["EXIT_SIGNAL", "run_sweep", "write_summary"]
@@ -185,9 +194,9 @@ class _Run:
     """One invocation over a sweep's points: their states, the points ready to start (a ladder
     point once its predecessor is done), and what a result does to them."""
 
-    def __init__(self, sw, points, states, log_path, quiet):
+    def __init__(self, sw, points, states, log_path, quiet, log_every):
         self.sw, self.points, self.states = sw, points, states
-        self.log_path, self.quiet = log_path, quiet
+        self.log_path, self.quiet, self.log_every = log_path, quiet, log_every
         self.successors = {p.prev: p.index for p in points if p.prev is not None}
         for p in points:
             if states[p.index].status == FAILED:
@@ -197,7 +206,7 @@ class _Run:
         self.ready = deque(i for i in self.todo if points[i].prev is None
                            or states[i].action == "resume"
                            or states[points[i].prev].status == DONE)
-        self.bar = None
+        self.shown = None   # the SweepProgress of the loop
 
     def log(self, message):
         log_line(self.log_path, message)
@@ -234,7 +243,8 @@ class _Run:
             s.attempts += 1
             s.tries_now += 1
             s.status, s.error = RUNNING, None
-            pool.submit(point_spec(self.sw, p, self.points, mode, s.attempts))
+            pool.submit(point_spec(self.sw, p, self.points, mode, s.attempts,
+                                   self.log_every))
             submitted.append(i)
         return submitted
 
@@ -257,10 +267,12 @@ class _Run:
         p, s = self.points[i], self.states[i]
         s.host = res.get("host")
         status = res["status"]
+        with contextlib.suppress(OSError):   # left by a process that died
+            os.remove(progress_path(p.file))
         if status == "complete":
             s.status, s.wall, s.row, s.error = DONE, res["wall"], res["summary"], None
             self.log(f"{p.name}: {_done_line(p.config, res)}")
-            self.bar.update(1)
+            self.shown.end(i)
             j = self.successors.get(i)
             if (j is not None and self.states[j].status == PENDING and not stopping
                     and j not in self.ready):
@@ -290,7 +302,7 @@ class _Run:
         s.status = FAILED
         self.log(f"{p.name}: failed: {s.error}")
         _echo(f"failed: {p.name}: {s.error}", self.quiet)
-        self.bar.update(1 + self.block_successors(
+        self.shown.end(i, 1 + self.block_successors(
             i, f"not run: its ladder predecessor {p.name} failed"))
 
 
@@ -320,9 +332,9 @@ def _stop(run, sigs, pool, running, forwarded_at):
 
 def _loop(run, pool):
     """Run the points until none is ready or running; the signal that stopped it, or None."""
-    from tqdm import tqdm
-    run.bar = tqdm(total=len(run.todo), unit="point", dynamic_ncols=True, file=sys.stderr,
-                   disable=run.quiet or not sys.stderr.isatty(), desc="sweep")
+    from sheargear.runs.driver import LOG_EVERY_S
+    run.shown = SweepProgress(len(run.todo), run.quiet, run.log_path,
+                              LOG_EVERY_S if run.log_every is None else run.log_every)
     running = set()
     forwarded_at = None
     sigs = _Signals()
@@ -339,11 +351,12 @@ def _loop(run, pool):
                 run.finish(spec["index"], res, stopping=sigs.count > 0)
             if finished:
                 run.write()
+            run.shown.poll({i: run.points[i].file for i in running})
             if sigs.count:
                 forwarded_at = _stop(run, sigs, pool, len(running), forwarded_at)
             if not pool.busy() and (not run.ready or sigs.count):
                 break
-    run.bar.close()
+    run.shown.close()
     return sigs.first if sigs.count else None
 
 
@@ -364,12 +377,12 @@ def _report(sw, points, states, n_done_before, quiet, log_path):
     return n[DONE]
 
 
-def _run_locked(sw, points, force, quiet, pool, workers):
+def _run_locked(sw, points, force, quiet, pool, workers, log_every):
     manifest = read_manifest(sw.output_dir)
     on_disk = plan_points(sw, points, force, manifest)
     log_path = os.path.join(sw.output_dir, LOG)
     states = _initial_states(points, on_disk, manifest, log_path)
-    run = _Run(sw, points, states, log_path, quiet)
+    run = _Run(sw, points, states, log_path, quiet, log_every)
     n_done_before = sum(states[p.index].status == DONE for p in points)
     run.write()
     for p in points:
@@ -411,13 +424,16 @@ def _writable(output_dir):
 
 
 def run_sweep(sw: Sweep, *, scheduler=None, scheduler_file=None, force=False, quiet=False,
-              pool=None) -> int:
+              pool=None, log_every=None) -> int:
     """Run every point of the sweep that is not done; return the exit code (package
     docstring).
 
     scheduler / scheduler_file: a Dask scheduler's address or scheduler file (default: local
-    worker processes). pool: an Executor (tests), closed at the end. Raises ConfigError for a
-    bad sweep, an unreachable scheduler or a refused change (exit code 2: nothing is run).
+    worker processes). pool: an Executor (tests), closed at the end. log_every: seconds
+    between progress lines (the sweep's, and each running point's besides one at its
+    checkpoints) in sweep.log, and the sweep's on stderr off a terminal unless quiet (None:
+    driver.LOG_EVERY_S; inf: only the last). Raises ConfigError for a bad sweep, an
+    unreachable scheduler or a refused change (exit code 2: nothing is run).
     """
     points = sweep_points(sw)
     valid = [p for p in points if p.config is not None]
@@ -436,7 +452,7 @@ def run_sweep(sw: Sweep, *, scheduler=None, scheduler_file=None, force=False, qu
     try:
         _writable(sw.output_dir)
         with directory_lock(sw.output_dir):
-            return _run_locked(sw, points, force, quiet, pool, workers)
+            return _run_locked(sw, points, force, quiet, pool, workers, log_every)
     finally:
         if pool is not None:
             pool.close()
