@@ -56,6 +56,16 @@ def test_the_bar_of_an_adaptive_run_shows_strain_not_ticks():
     assert "337000000" not in text
 
 
+def test_log_lines_say_where_in_strain():
+    """position: the clock at the tick, of the total (3.37e8 adaptive ticks of 1e-8 strain are
+    strain 3.37), never the tick itself."""
+    from sheargear.runs.progress import position
+    cfg = load_config(dict(BASE, gamma_dot=1e-3, strain=8.0, integrator="adaptive", dt=0.2))
+    assert position(cfg, SimpleNamespace(step_count=337_000_000)) == "strain 3.37 of 8"
+    relax = load_config(dict(BASE, gamma_dot=0.0, time=4.0, transient=0.0, sample_interval=0.1))
+    assert position(relax, SimpleNamespace(step_count=75)) == "time 1.5 of 4"
+
+
 LINE = re.compile(r"^checkpoint strain=(\S+)/(\S+) p=(\S+) Z=(\S+) strain_per_min=(\S+) "
                   r"steps_per_s=(\S+) eta=(\S+)$", re.MULTILINE)
 

@@ -72,6 +72,9 @@ class SweepProgress:
         self.total, self.quiet, self.log_path, self.every = total, quiet, log_path, every
         self.tty = sys.stderr.isatty() if tty is None else tty
         self.ended, self.fractions = 0, {}
+        # the time left goes by the progress made here: a resumed point's first reading (its
+        # strain before this sweep) is not part of it
+        self.first, self.gained = {}, 0.0
         self.start = self.last_line = self.last_read = time.monotonic()
         self.bar = tqdm(total=total, desc="sweep", bar_format=BAR_FORMAT, dynamic_ncols=True,
                         file=sys.stderr, disable=quiet or not self.tty)
@@ -85,6 +88,7 @@ class SweepProgress:
         """Point `index` ended (and count - 1 others with it: a failed ladder's successors)."""
         self.fractions.pop(index, None)
         self.ended += count
+        self.gained += count - self.first.pop(index, 0.0)
         self._show()
 
     def poll(self, running):
@@ -98,6 +102,7 @@ class SweepProgress:
                 f = read_fraction(progress_path(file))
                 if f is not None:
                     self.fractions[i] = f
+                    self.first.setdefault(i, f)
             self._show()
         if now - self.last_line >= self.every:
             self.line(len(running))
@@ -108,10 +113,11 @@ class SweepProgress:
 
     def line(self, running):
         """One parseable line: points done of the total (running ones by fraction), how many
-        run and have ended, the time left at the rate since the start."""
+        run and have ended, the time left at the rate of the progress made since the start."""
         self.last_line = time.monotonic()
         n = self.n
-        rate = n / max(self.last_line - self.start, 1e-9)
+        gained = self.gained + sum(f - self.first[i] for i, f in self.fractions.items())
+        rate = gained / max(self.last_line - self.start, 1e-9)
         left = (self.total - n) / rate if rate > 0 else math.inf
         text = (f"progress points={n:.2f}/{self.total} running={running} ended={self.ended} "
                 f"eta={duration(left)}")

@@ -243,6 +243,8 @@ class _Run:
             s.attempts += 1
             s.tries_now += 1
             s.status, s.error = RUNNING, None
+            with contextlib.suppress(OSError):   # a stopped sweep's: not this attempt's
+                os.remove(progress_path(p.file))
             pool.submit(point_spec(self.sw, p, self.points, mode, s.attempts,
                                    self.log_every))
             submitted.append(i)
