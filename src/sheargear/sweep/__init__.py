@@ -123,9 +123,8 @@ marked ~, from a short calibration run of each point's system (``--calibration-s
 integration steps, 0 to skip) in this process at threads_per_worker threads, which also gives
 the wall times (for fixed-step points the first point to run stands for all). The total wall
 time shares the points among the workers, or is the longest ladder if that takes longer. The
-calibration runs from the random initial state, whose contact count differs from the steady
-state's and whose controlled steps start short (the estimate errs long for them): treat it as
-a factor-of-two guide.
+calibration runs from the random initial state, whose contact count (and so a controller's
+step) differs from the steady state's: treat the estimate as a factor-of-two guide.
 
 Exit codes: 0 every point is done, 1 some point failed, 2 a bad sweep file or a refused
 change (one line naming the key), 130 stopped by Ctrl-C, 143 stopped by SIGTERM.

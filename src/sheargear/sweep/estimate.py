@@ -65,10 +65,9 @@ class Cost:
 
 def calibrate(cfg, steps=300, threads=1) -> Calibration:
     """The Calibration of cfg's system at `threads` numba threads: a warm-up call (compilation
-    or cache load), then `steps` timed integration steps from the point's initial state. An
-    adaptive scheme's steps grow from a fraction of dt_max and an RKC one's from dt_max / 1024,
-    so a short calibration takes shorter steps than the run's steady state will: its step
-    count errs high."""
+    or cache load), then `steps` timed integration steps from the point's initial state (the
+    random placement, whose contacts differ from the steady state's: a controller's steps
+    there may differ from the run's)."""
     import numba
 
     from sheargear.model.preparation import prepare_state
@@ -86,8 +85,15 @@ def calibrate(cfg, steps=300, threads=1) -> Calibration:
         clock0, steps0, evals0 = sim.step_count, sim.steps_taken, sim.force_evaluations
         tic = time.perf_counter()
         if sim.adaptive:
+            # calls of growing length, as the driver's chunks: a call ends with a step cut
+            # short to land on its tick, so calls of dt_max each (the first chunk) would
+            # count half-length steps
+            chunk = sim.max_ticks
             while sim.steps_taken - steps0 < steps:
-                sim.run(sim.max_ticks)   # at most dt_max of clock: a step or more per call
+                taken = sim.steps_taken
+                sim.run(chunk)
+                if sim.steps_taken - taken < max(steps // 8, 1):
+                    chunk *= 2
         else:
             sim.run(steps)
         wall = max(time.perf_counter() - tic, 1e-9)
@@ -220,7 +226,7 @@ def _totals(points, to_run, costs, workers, where, echo):
     echo(f"to run: {len(run)} points, {total}")
     if estimated and math.isfinite(steps):
         echo("~: estimated from a calibration of the point's system (a step controller "
-             "chooses its steps; the calibration's first steps are short, so it errs high)")
+             "chooses its steps; the calibration starts from the random initial state)")
     chains = {}
     for i in to_run:
         root = ladder_root(points, i)
