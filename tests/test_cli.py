@@ -311,6 +311,7 @@ def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypa
     later one: the run stops after its first chunk with a checkpoint, and resumes. The message
     says where in strain (the checkpoint's, of the total 0.2), never clock ticks."""
     import re
+
     from sheargear.runs import driver
     create = driver.output.create
 
@@ -328,7 +329,7 @@ def test_ctrl_c_while_the_output_is_created_checkpoints(warm, tmp_path, monkeypa
     m = re.search(r"SIGINT: stopped at strain (\S+) of 0\.2; checkpoint written", res.output)
     assert m and float(m.group(1)) == pytest.approx(load_config(str(cfg)).clock_at(step),
                                                     rel=1e-5), res.output
-    assert "tick" not in res.output
+    assert not re.search(r"\bticks?\b", res.output)
     monkeypatch.setattr(driver.output, "create", create)
     assert cli("run", cfg, "-q", "--resume").exit_code == 0
     assert output.read_attrs(path)["status"] == "complete"
@@ -398,27 +399,25 @@ def test_jamming_command_on_a_synthetic_table(tmp_path):
 
 @pytest.mark.parametrize("integrator", ["heun", "adaptive"])
 def test_the_run_reports_integration_steps_not_clock_ticks(warm, tmp_path, integrator):
-    """An adaptive run's clock counts decimal ticks of strain (the largest 10^-p at most
-    gamma_dot dt_max / TICKS): the steps it reports (and the rate from them) are its
-    integration steps, each between one tick and dt_max long."""
+    """The closing line gives the integration steps and the strain they covered, never the
+    clock's ticks (an adaptive run counts decimal ticks of 1e-7 strain here): heun takes
+    0.2 / (0.01 x 0.02) = 1000 steps; the adaptive scheme at least 0.2 / (0.01 x dt_max 0.3)
+    = 67 and fewer than one per tick."""
     import re
 
     cfg = config_for(tmp_path, integrator)
     res = cli("run", cfg)
     assert res.exit_code == 0, res.output
-    m = re.search(r"^(\d+) steps(?: \(adaptive; (\d+) ticks of (\S+) strain\))? in ",
-                  res.output, re.M)
+    m = re.search(r"^(\d+) steps over strain (\S+) in \S+ s \((\S+) steps/s\)", res.output,
+                  re.MULTILINE)
     assert m, res.output
-    steps = int(m.group(1))
+    steps, strain = int(m.group(1)), float(m.group(2))
+    assert strain == 0.2 and float(m.group(3)) > 0
+    assert not re.search(r"\bticks?\b", res.output)
     if integrator == "heun":
-        assert steps == 1000 and m.group(2) is None   # TINY: strain 0.2 = 1000 steps of 0.02
+        assert steps == 1000
     else:
-        ticks, tick = int(m.group(2)), float(m.group(3))
-        # gamma_dot dt_max / TICKS = 0.01 x 0.3 / 4096 = 7.3e-7: the tick is 1e-7 of strain
-        assert tick == 1e-7
-        assert ticks == round(0.2 / tick)   # the clock covers the strain
-        largest = int(0.3 // (tick / 0.01))  # dt_max in ticks (Simulation.max_ticks)
-        assert ticks / largest <= steps < ticks
+        assert 67 <= steps < round(0.2 / 1e-7)
 
 
 def test_the_command_list_shows_whole_summaries():

@@ -137,7 +137,8 @@ def finished(sim, config, row, done, ticks, wall, late, quiet, log, csv_path):
     """The closing lines of a complete run: its speed and summary table, or, when a signal
     came after the last step (late), that the run is whole all the same.
 
-    done: integration steps this call took; ticks: clock ticks it advanced; wall [s].
+    done: integration steps this call took; ticks: clock ticks it advanced (said as the
+    strain, or time, they cover); wall [s].
     """
     path = str(config.output)
     if late is not None:
@@ -145,9 +146,7 @@ def finished(sim, config, row, done, ticks, wall, late, quiet, log, csv_path):
         return
     if quiet:
         return
-    how = (f" (adaptive; {ticks} ticks of {config.per_step:g} {config.clock})"
-           if sim.adaptive else "")
-    log(f"{done} steps{how} in {wall:.1f} s ({done / max(wall, 1e-9):.3g} steps/s); "
-        f"neighbour-list builds: {sim.rebuilds}")
+    log(f"{done} steps over {config.clock} {config.clock_at(ticks):.6g} in {wall:.1f} s "
+        f"({done / max(wall, 1e-9):.3g} steps/s); neighbour-list builds: {sim.rebuilds}")
     print(format_table(row))
     print(f"wrote {path} and {csv_path}")
