@@ -475,6 +475,14 @@ def test_sweep_progress_counts_running_points_by_their_strain(tmp_path):
     assert not os.path.exists(progress_path(files[0]))
 
 
+def test_a_bad_log_interval_is_refused_with_one_line(tmp_path):
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out")
+    res = invoke(path, "--log-every", "soon")
+    assert res.exit_code == 2 and res.output.count("\n") == 1, res.output
+    assert res.output.startswith("error: --log-every = 'soon': must be a positive duration")
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_running_sweep_logs_each_points_progress(tmp_path, warm):
     """Three points, two workers, a checkpoint every 0.5 of strain 2: sweep.log holds each
     point's checkpoint lines at strain 0.5, 1, 1.5, 2; the sweep's own lines (on stderr too,
