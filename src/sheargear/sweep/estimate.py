@@ -1,4 +1,5 @@
-"""what a sweep will cost: a calibration run's rate, and the dry run's table and estimate."""
+"""what a sweep will cost: each point's integration steps, force evaluations and wall time
+(exact from its config, or from a short calibration run), and the dry run's table."""
 
 from __future__ import annotations
 
@@ -150,13 +151,13 @@ def _calibrations(points, to_run, steps, threads, say):
             cal = calibrate(cfg, steps, threads)
         except Exception as e:  # noqa: BLE001 - no estimate, but the table stands
             say(f"calibration of {p.name} failed ({type(e).__name__}: {e}); no estimate "
-                 "from it")
+                "from it")
             cal = None
         else:
             per_step = cal.ticks_per_step * cfg.per_step
             say(f"calibration: {steps} steps of {p.name} (N = {cfg.N}, {cfg.integrator}) at "
-                 f"{threads} thread(s): {cal.step_rate:.3g} steps/s, {per_step:.3g} "
-                 f"{cfg.clock} and {cal.evaluations_per_step:.3g} force evaluations per step")
+                f"{threads} thread(s): {cal.step_rate:.3g} steps/s, {per_step:.3g} "
+                f"{cfg.clock} and {cal.evaluations_per_step:.3g} force evaluations per step")
         cals[key] = cal
     return cals
 
