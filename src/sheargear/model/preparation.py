@@ -20,7 +20,8 @@ bit-identical for any thread count: a state is a function of (system, seed, phi0
 Compression: the box shrinks in steps, affinely about the origin (x, y times L_new / L_old,
 angles kept), the last step onto the target System itself, so L = system.L exactly. After
 each step the state relaxes by RELAX_STEPS Heun steps of Eqs. (13)-(14) at gamma_dot = 0
-(FINAL_STEPS at the target), dt half limits.stability_bound.
+(FINAL_STEPS at the target), dt half limits.stability_bound. The same steps expand a state
+into a larger box (a run started from another run's state at a lower phi: runs/start.py).
 
 Why no spines cross:
 - the affine step: spines of particles whose centres are r_ij apart move relative to each
@@ -74,8 +75,8 @@ import dataclasses
 
 import numpy as np
 
-from sheargear.model.limits import stability_bound
 from sheargear.kernels.placement import CROSS_TOL
+from sheargear.model.limits import stability_bound
 
 from .initial import PlacementError, random_state, spatial_order
 from .simulation import Simulation, Unstable
@@ -168,12 +169,13 @@ def _relax(system, pos, w, n_steps):
     return sim.pos.copy(), min(gap, w * float(system.D.min()))
 
 
-def compress(system, pos, L, log=None):
-    """Compress a state pos (N, 3) [D, D, rad] in a box of length L >= system.L [D] (no
-    crossed spines) to system's box, relaxing after each step (module docstring). Returns (N, 3) positions in
-    [0, system.L)^2, spatially ordered (initial.spatial_order), and a dict: "steps" (box steps
-    tried), "rejected", "width" (the last relaxation's arm width w [D_i]) and "L" [D], the box
-    length reached (system.L).
+def compress(system, pos, L, log=None, order=True):
+    """Compress a state pos (N, 3) [D, D, rad] in a box of length L [D] (no crossed spines)
+    to system's box, relaxing after each step (module docstring); for L < system.L the same
+    steps expand it (the affine bound on spine distances holds for either sign). Returns
+    (N, 3) positions in [0, system.L)^2, spatially ordered (initial.spatial_order) if order,
+    else numbered as pos, and a dict: "steps" (box steps tried), "rejected", "width" (the
+    last relaxation's arm width w [D_i]) and "L" [D], the box length reached (system.L).
 
     log, if given, is called with one line per box step. Raises CompressionError if a step
     crosses spines even at WIDTH_MIN, or after MAX_STEPS box steps.
@@ -181,8 +183,7 @@ def compress(system, pos, L, log=None):
     shape, mixture, N = system.shape, system.mixture, system.N
     total_area = float(system.areas.sum())
     reach = 2.0 * float((system.pdata[:, 1] - 0.5 * system.D).max())
-    if L < system.L:
-        raise ValueError(f"compress: L = {L:g} is below the target box length {system.L:g}")
+    shrink = L > system.L   # else the box grows
     phi0 = total_area / L**2
     # the smallest spine distance of the start: a relaxation of zero steps measures it
     first = _relax(System(shape, mixture, N=N, phi=phi0), pos, 1.0, 0)
@@ -198,10 +199,11 @@ def compress(system, pos, L, log=None):
                                    f"{r_min:.2g} D)")
         stats["steps"] += 1
         d = min(step, 0.5 * r_min / (reach + r_min))
-        if L * (1.0 - d) <= system.L:
+        L_next = L * (1.0 - d) if shrink else L * (1.0 + d)
+        if (L_next <= system.L) if shrink else (L_next >= system.L):
             target = system  # exactly the requested box
         else:
-            target = System(shape, mixture, N=N, phi=total_area / (L * (1.0 - d))**2)
+            target = System(shape, mixture, N=N, phi=total_area / L_next**2)
         n = FINAL_STEPS if target is system else RELAX_STEPS
         done = _relax(target, rescale(pos, L, target.L), w, n)
         if log is not None:
@@ -222,6 +224,8 @@ def compress(system, pos, L, log=None):
         L = target.L
         step = min(STEP_GROWTH * d, STEP_MAX)
     stats["width"], stats["L"] = w, L
+    if not order:
+        return pos, stats
     return pos[spatial_order(pos, system.D, 2.0 * system.R_max)], stats
 
 
