@@ -25,12 +25,21 @@ from .common import DEMO, common_overrides, fail, load, output_options, override
 @click.option("--extend-to", type=float, default=None, metavar="TOTAL",
               help="Continue the complete run at the output to this larger total strain (time "
                    "for a relaxation), as if asked for it from the start.")
+@click.option("--from", "from_", default=None, metavar="OLD.h5",
+              type=click.Path(dir_okay=False),
+              help="Start from the state of another run of the same particles (its last "
+                   "checkpoint; its box strain is not carried over: docs/output.md).")
+@click.option("--frame", type=int, default=None, metavar="K",
+              help="With --from: start from its snapshot K instead (negative: from the end).")
+@click.option("--rescale", is_flag=True,
+              help="With --from at another phi: map its state onto this box (positions "
+                   "scaled affinely, angles kept, overlaps relaxed).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar, no summary table.")
 @click.option("--log-every", default=None, metavar="DURATION",
               help="When stderr is not a terminal: a progress line this often (e.g. 30s, "
                    "5min, 1h; 'never'; default 10min), besides one at each checkpoint.")
 def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, strain, time_,
-        extend_to, quiet, log_every):
+        extend_to, from_, frame, rescale, quiet, log_every):
     """Run the strain ramp of CONFIG (default: the embedded demo) to HDF5 and a summary CSV.
 
     \b
@@ -39,6 +48,7 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, stra
       sheargear run run.yaml --resume
       sheargear run run.yaml --strain 2 --set transient=0.5
       sheargear run run.yaml --extend-to 40
+      sheargear run fast.yaml --from slow.h5 --frame -1
     """
     if resume and force:   # before anything is read: --force would discard the checkpoint
         fail("--force = given with --resume: use one of them (--resume continues the run at "
@@ -46,6 +56,7 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, stra
     if extend_to is not None and force:
         fail(f"--extend-to = {extend_to:g}: not with --force (it continues the run at the "
              "output, which --force would discard)")
+    _check_from(from_, frame, rescale, resume, extend_to)
     from sheargear.config import ConfigError
     from sheargear.runs.driver import RunError
     from sheargear.runs.driver import run as run_config
@@ -56,18 +67,46 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, stra
                hint=lambda e: _shorter_transient(e, strain, time_))
     if extend_to is not None:
         cfg = _extended(cfg, extend_to)
+    start = None if from_ is None else _start(from_, frame, rescale, cfg)
     if config is None and not quiet:
         click.echo(f"no config given: running the embedded demo ({DEMO}) to {cfg.output}",
                    err=True)
     try:
         result = run_config(cfg, resume=resume, force=force, quiet=quiet, exit_at_start=True,
-                            log_every=every, extend=extend_to is not None)
+                            log_every=every, extend=extend_to is not None, start=start)
     except ConfigError as e:
         fail(str(e))
     except RunError as e:
         fail(str(e), code=1)
     if result.signal == signal.SIGINT:   # also one that came after the last step
         sys.exit(130)
+
+
+def _check_from(from_, frame, rescale, resume, extend_to):
+    """Fail on options that go with --from but came without it, or that exclude it."""
+    if from_ is None:
+        for option, given in (("--frame", frame is not None), ("--rescale", rescale)):
+            if given:
+                fail(f"{option} = given without --from: it chooses the state of the run "
+                     "given by --from OLD.h5")
+        return
+    if resume:
+        fail(f"--from = {from_!r}: not with --resume (--resume continues the run at the "
+             "output from its own checkpoint; --from starts a new one)")
+    if extend_to is not None:
+        fail(f"--from = {from_!r}: not with --extend-to (that continues the run at the output)")
+
+
+def _start(from_, frame, rescale, cfg):
+    """The start.Start of --from, checked against cfg before anything is written."""
+    from sheargear.config import ConfigError
+    from sheargear.runs import start
+    try:
+        source = start.read_source(from_, frame)
+        start.check_particles(source, cfg, rescale)
+    except ConfigError as e:
+        fail(str(e))
+    return start.Start(source)
 
 
 def _shorter_transient(error, strain, time):

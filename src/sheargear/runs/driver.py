@@ -129,7 +129,7 @@ class _Signals:
 
 
 def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=None,
-        exit_at_start=False, log_every=None, extend=False):
+        exit_at_start=False, log_every=None, extend=False, start=None):
     """Run the config's strain ramp to its output file; see the module docstring for the order.
 
     Raises ConfigError for anything wrong with the input or the output path (nothing written;
@@ -138,6 +138,8 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     full, moved or deleted: it keeps its last checkpoint).
     initial_pos: (N, 3) [D, D, rad] state inside the box that a new run starts from at step 0
     instead of a random placement (sweep ladders); a resumed run continues its checkpoint.
+    start: a start.Start, another run's state that a new run starts from (its positions
+    made at start-up, start.Start.positions; its attrs written into the new file).
     exit_at_start: SIGINT before the first step ends the process (exit 130) instead of raising
     KeyboardInterrupt (the command line; see _exit_on_sigint).
     log_every: seconds of wall time between progress lines when stderr is not a terminal
@@ -150,8 +152,8 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     preflight.check_dir(path, summary_path(path))
     held = preflight.take_lock(path)
     try:
-        return _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held,
-                    LOG_EVERY_S if log_every is None else float(log_every), extend)
+        return _run(config, resume, force, quiet, log, (initial_pos, start), exit_at_start,
+                    held, LOG_EVERY_S if log_every is None else float(log_every), extend)
     finally:
         held.release()
 
@@ -229,10 +231,11 @@ def _simulation(config, system, ck, initial_pos):
     return Simulation(system, pos=prepare_state(system, config.seed), **kw)
 
 
-def _start_up(config, system, ck, initial_pos, quiet, log, exit_at_start, held):
+def _start_up(config, system, ck, initial, quiet, log, exit_at_start, held):
     """The Simulation, its kernels compiled (or loaded from the cache) before anything is
     written: Ctrl-C during a first run's minute of compilation stops at once, the file not yet
-    created or changed. None when SIGINT came first (KeyboardInterrupt, not exit_at_start)."""
+    created or changed. None when SIGINT came first (KeyboardInterrupt, not exit_at_start).
+    initial: (initial_pos, start) of run()."""
     path = str(config.output)
     note = progress.compile_note(COMPILE_NOTE_S, log, quiet)
 
@@ -242,6 +245,9 @@ def _start_up(config, system, ck, initial_pos, quiet, log, exit_at_start, held):
 
     try:
         with _exit_on_sigint(exit_at_start, stopped_at_start):
+            initial_pos, start = initial
+            if start is not None and ck is None:
+                initial_pos = start.positions(system, log)
             sim = _simulation(config, system, ck, initial_pos)
             sim.compile()
     except PlacementError as e:
@@ -257,12 +263,12 @@ def _start_up(config, system, ck, initial_pos, quiet, log, exit_at_start, held):
     return sim
 
 
-def _create(config, system):
+def _create(config, system, origin):
     """The new run file, made under a temporary name and renamed into place; its identity."""
     path = str(config.output)
     tmp = f"{path}.creating"
     try:
-        output.create(tmp, config.to_dict(), system, config.n_steps)
+        output.create(tmp, config.to_dict(), system, config.n_steps, origin)
         os.replace(tmp, path)
     except output.WriteFailed as e:
         raise RunError(f"{e}; nothing was run") from None
@@ -462,12 +468,12 @@ def _ramp(config, sim, writer, sigs, fresh, shown):
         shown.close()
 
 
-def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, log_every,
+def _run(config, resume, force, quiet, log, initial, exit_at_start, held, log_every,
          extend):
     """run() with the output's lock held: set-up, the ramp (_ramp, its loop _loop), the
     closing lines."""
     from sheargear.runs.lock import describe
-    path = str(config.output)
+    path, start = str(config.output), initial[1]
     mode = preflight.check_output(config, resume, force, summary_path(path), extend)
     if held.previous and held.previous.get("pid") != os.getpid():
         log(f"{path}: took over the lock left by {describe(held.previous)}, no longer running")
@@ -479,7 +485,7 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, lo
     goes_on = mode in ("resume", "extend")
     ck = preflight.checkpoint_to_resume(config, system, path) if goes_on else None
     ident = transaction.identity(path) if goes_on else None
-    sim = _start_up(config, system, ck, initial_pos, quiet, log, exit_at_start, held)
+    sim = _start_up(config, system, ck, initial, quiet, log, exit_at_start, held)
     if sim is None:
         return RunResult(INTERRUPTED, path, None, 0, 0.0, signal.SIGINT)
     tick0, taken0 = sim.step_count, sim.steps_taken
@@ -487,7 +493,7 @@ def _run(config, resume, force, quiet, log, initial_pos, exit_at_start, held, lo
     # no step is long), so the file is never left half-made, up to the summary and its CSV
     with _Signals() as sigs:
         if mode == "new":
-            ident = _create(config, system)
+            ident = _create(config, system, None if start is None else start.attrs())
         else:
             if mode == "extend":
                 _extend(config, system, sim, ident, log)

@@ -104,8 +104,9 @@ def create_bytes(N):
     return 64 * 1024 + 16 * N + 2 * (2 * N * 24 + 8 * N_META)
 
 
-def create(path, config_dict, system, n_steps):
-    """A new run file at path with every dataset created empty (SWMR allows no new objects).
+def create(path, config_dict, system, n_steps, origin=None):
+    """A new run file at path with every dataset created empty (SWMR allows no new objects),
+    origin's items (start.Start.attrs: where its state came from) among its root attributes.
 
     Raises WriteFailed when the file system has no room for it or a write fails (the caller
     removes what is at path then)."""
@@ -116,6 +117,8 @@ def create(path, config_dict, system, n_steps):
         raise WriteFailed(f"cannot create {path} ({_reason(e)})") from None
     try:
         _layout(f, config_dict, system, n_steps)
+        for k, v in (origin or {}).items():
+            f.attrs[k] = v
         f.close()
     except (OSError, RuntimeError) as e:
         _abandon(f)

@@ -156,6 +156,16 @@ class RunFile:
         return Box(self.L, self.L, float(self.snapshots.box_strain[frame]))
 
     @property
+    def origin(self):
+        """Where the run's step-0 state came from, for a run started from another run's state
+        (`sheargear run --from`; root attributes from.*): path, frame ("checkpoint" or a
+        snapshot index), step, strain, box_strain and phi there, sheargear_version that wrote
+        it. None for a run started from a placement."""
+        out = {k.removeprefix("from."): (v.item() if isinstance(v, np.generic) else v)
+               for k, v in self.attrs.items() if k.startswith("from.")}
+        return out or None
+
+    @property
     def summary(self):
         """The steady-state summary (/summary's values as Python scalars; empty until the
         run is complete)."""

@@ -71,21 +71,12 @@ def point_result(spec, status, **kw):
 
 def _initial_state(spec, cfg):
     """The handed-on state of a ladder point (its predecessor's final checkpoint, mapped onto
-    this box for a phi ladder), or None for a random placement."""
-    import numpy as np
-
-    from sheargear.runs import output
+    this box for a phi ladder: start.handed_on), or None for a random placement."""
+    from sheargear.runs import output, start
     ck = output.read_checkpoint(spec["initial_from"])
     if ck is None:
         raise RuntimeError(f"{spec['initial_from']} has no checkpoint to start from")
-    initial = ck["pos"].copy()
-    if spec["scale"] != 1.0:  # phi ladder: affine map onto the new box, angles kept
-        L = cfg.system().L
-        xy = initial[:, :2] * spec["scale"]
-        xy -= np.floor(xy / L) * L   # the offset is 0 at step 0: a plain wrap
-        xy[xy >= L] = 0.0
-        initial[:, :2] = xy
-    return initial
+    return start.handed_on(ck["pos"], spec["scale"], cfg.system().L)
 
 
 def execute_point(spec):
