@@ -18,9 +18,12 @@ import yaml
 from click.testing import CliRunner
 
 import sheargear
+from sheargear import sweep
 from sheargear.cli import main
+from sheargear.config import ConfigError, load_config
 from sheargear.kernels.placement import CROSS_TOL
-from sheargear.runs import output
+from sheargear.model import initial
+from sheargear.runs import output, start
 
 # strain 1 at 0.001 per step: the last checkpoint is at an integer strain (box strain 0), as
 # are snapshots 0 and 4
@@ -184,3 +187,34 @@ def test_the_source_is_never_the_output(old):
     res = cli("run", cfg, "--force", "--from", src)
     assert res.exit_code == 2 and "is this run's output" in res.output
     assert os.path.getmtime(src) == before
+
+
+def test_a_state_with_crossed_spines_is_not_rescaled(tmp_path, warm):
+    """Particle 1 put on particle 0, turned by 0.3 rad: their spines cross, as many arm pairs as
+    the brute force counts, and --rescale refuses to carry them into the new box."""
+    cfg = load_config({**TINY, "output": str(tmp_path / "old.h5")})
+    system = cfg.system()
+    pos = initial.random_state(system, 1)
+    pos[1] = pos[0] + [0.0, 0.0, 0.3]
+    n = len(_crossed(system, pos))
+    assert n > 0
+    src = start.Source(str(tmp_path / "old.h5"), None, pos, 0, 0.0, 0.0, cfg, "0")
+    new = cfg.with_overrides([("phi", 0.6)]).system()
+    with pytest.raises(ConfigError, match=f"has {n} crossed arm pairs"):
+        start.Start(src).positions(new, log=lambda msg: None)
+
+
+def test_a_ladder_point_records_its_predecessor(old, tmp_path):
+    """A sweep's ladder point (execute_point, as a worker runs it) starts from its
+    predecessor's final checkpoint through the same start and records it in from.*."""
+    src, _ = old
+    cfg = load_config({**TINY, "gamma_dot": 0.02, "strain": 0.2, "snapshot_interval": 0.05,
+                       "output": str(tmp_path / "next.h5")})
+    spec = {"index": 1, "name": "next", "config": cfg.to_dict(), "mode": "new", "attempt": 1,
+            "threads": 1, "log": str(tmp_path / "sweep.log"), "initial_from": str(src),
+            "scale": 1.0}
+    assert sweep.execute_point(spec)["status"] == "complete"
+    assert np.array_equal(_first_snapshot(tmp_path / "next.h5"),
+                          output.read_checkpoint(src)["pos"])
+    origin = sheargear.open(tmp_path / "next.h5").origin
+    assert origin["path"] == str(src) and origin["frame"] == "checkpoint"

@@ -1,13 +1,15 @@
 """a run that starts from another run's state: the state read, checked, mapped onto the box.
 
 `sheargear run NEW.yaml --from OLD.h5 [--frame K] [--rescale]` and the ladders of a sweep
-start a new run from a state of an earlier one instead of a random placement. read_source
+start a new run from a state of an earlier one instead of a random placement (driver.run's
+start). read_source
 reads that state (OLD's last checkpoint, exactly, or its snapshot K), check_particles refuses
 another shape, mixture or N, and another phi unless the box is rescaled; Start.positions
 gives the new run's state at step 0: the same positions when phi is the same, else
 preparation.compress's affine steps to the new box (positions scaled, angles kept, overlaps
 relaxed after each step, the last step onto the new box itself, so phi is exactly the new
-run's), the particles numbered as in OLD.
+run's), the particles numbered as in OLD; a sweep's phi ladder maps its predecessor's
+state in one affine step instead, unrelaxed (handed_on).
 
 The Lees-Edwards box strain is not carried over: the new run's clock starts at 0 and with it
 its box strain (its offset is computed from its own clock, box.box_strain). A state taken at
@@ -142,9 +144,11 @@ def handed_on(pos, scale, L):
 @dataclass(frozen=True)
 class Start:
     """A new run's start from source (read_source), its box rescaled to the run's phi if
-    that differs (check_particles allowed it)."""
+    that differs (check_particles allowed it): by preparation.compress when scale is None,
+    by handed_on(scale) when it is given (a sweep's ladder)."""
 
     source: Source
+    scale: float | None = None
 
     def positions(self, system, log):
         """(N, 3) [D, D, rad] the run's state at step 0 in system's box (module docstring);
@@ -155,6 +159,8 @@ class Start:
                 f"{src.box_strain:+.4g}; this run starts at box strain 0, which moves the "
                 f"images across the top and bottom edges by {abs(src.box_strain) * system.L:.4g}"
                 " D (a state at an integer strain starts continuously)")
+        if self.scale is not None:
+            return handed_on(src.pos, self.scale, system.L)
         old = src.config.system()
         if old.L == system.L:
             return src.pos.copy()

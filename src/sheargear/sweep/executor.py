@@ -69,14 +69,11 @@ def point_result(spec, status, **kw):
     return out
 
 
-def _initial_state(spec, cfg):
-    """The handed-on state of a ladder point (its predecessor's final checkpoint, mapped onto
-    this box for a phi ladder: start.handed_on), or None for a random placement."""
-    from sheargear.runs import output, start
-    ck = output.read_checkpoint(spec["initial_from"])
-    if ck is None:
-        raise RuntimeError(f"{spec['initial_from']} has no checkpoint to start from")
-    return start.handed_on(ck["pos"], spec["scale"], cfg.system().L)
+def _start(spec):
+    """The start.Start of a ladder point: its predecessor's final checkpoint, mapped onto this
+    box by L_new / L_old for a phi ladder (start.handed_on)."""
+    from sheargear.runs import start
+    return start.Start(start.read_source(spec["initial_from"]), scale=spec["scale"])
 
 
 def execute_point(spec):
@@ -93,12 +90,10 @@ def execute_point(spec):
                            f"attempt {spec['attempt']}, {spec['mode']}")
         from sheargear.runs import driver
         cfg = load_config(spec["config"])
-        initial = None
-        if spec["mode"] != "resume" and spec.get("initial_from"):
-            initial = _initial_state(spec, cfg)
+        handed_on = spec["mode"] != "resume" and spec.get("initial_from")
         res = driver.run(cfg, resume=spec["mode"] == "resume", force=spec["mode"] == "force",
                          quiet=True, log=lambda m: log_line(log_path, f"{name}: {m}"),
-                         initial_pos=initial)
+                         start=_start(spec) if handed_on else None)
     except Exception as e:  # noqa: BLE001 - a point's failure is reported, never raised
         from sheargear.runs.driver import RunError
         kind = ("config" if isinstance(e, ConfigError) else
