@@ -138,8 +138,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     full, moved or deleted: it keeps its last checkpoint).
     initial_pos: (N, 3) [D, D, rad] state inside the box that a new run starts from at step 0
     instead of a random placement (sweep ladders); a resumed run continues its checkpoint.
-    start: a start.Start, another run's state that a new run starts from (its positions
-    made at start-up, start.Start.positions; its attrs written into the new file).
+    start: a start.Start, another run's state for a new run (positions made at start-up).
     exit_at_start: SIGINT before the first step ends the process (exit 130) instead of raising
     KeyboardInterrupt (the command line; see _exit_on_sigint).
     log_every: seconds of wall time between progress lines when stderr is not a terminal
@@ -234,8 +233,8 @@ def _simulation(config, system, ck, initial_pos):
 def _start_up(config, system, ck, initial, quiet, log, exit_at_start, held):
     """The Simulation, its kernels compiled (or loaded from the cache) before anything is
     written: Ctrl-C during a first run's minute of compilation stops at once, the file not yet
-    created or changed. None when SIGINT came first (KeyboardInterrupt, not exit_at_start).
-    initial: (initial_pos, start) of run()."""
+    created or changed; initial: run()'s (initial_pos, start). None when SIGINT came first
+    (KeyboardInterrupt, not exit_at_start)."""
     path = str(config.output)
     note = progress.compile_note(COMPILE_NOTE_S, log, quiet)
 
