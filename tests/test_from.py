@@ -66,15 +66,14 @@ def _first_snapshot(path):
 
 
 def test_a_run_from_the_last_checkpoint_starts_at_its_state_and_is_deterministic(old, tmp_path):
-    """Same config, another rate: the new run's step-0 state is OLD's final checkpoint to the
-    bit. Its clock starts at 0 (not at OLD's step), so it is not OLD continued; two such runs
-    are identical."""
+    """OLD's own config: the new run's step-0 state is OLD's final checkpoint to the bit. Its
+    clock starts at 0, not at OLD's step 1000 (the box strain of step n is computed from n,
+    and theta's whole turns start at 0), so it is not OLD continued bit for bit by
+    construction; two such runs are identical."""
     src, cfg = old
     files = [tmp_path / "a.h5", tmp_path / "b.h5"]
     for f in files:
-        res = cli("run", cfg, "-q", "--gamma-dot", 0.02, "--strain", 0.2,
-                  "--set", "snapshot_interval=0.05", "-o", f,
-                  "--from", src)
+        res = cli("run", cfg, "-q", "-o", f, "--from", src)
         assert res.exit_code == 0, res.output
         assert "box strain" not in res.output   # an integer strain: nothing moved
     assert np.array_equal(_first_snapshot(files[0]), output.read_checkpoint(src)["pos"])
@@ -82,8 +81,9 @@ def test_a_run_from_the_last_checkpoint_starts_at_its_state_and_is_deterministic
     assert a.keys() == b.keys()
     for k in a:
         assert np.array_equal(a[k], b[k], equal_nan=True), k
+    assert not np.array_equal(a["snapshots/pos"][-1], a["snapshots/pos"][0])   # it ran
     run = sheargear.open(files[0])
-    assert run.config.gamma_dot == 0.02
+    assert run.config.result_key() == sheargear.open(src).config.result_key()
     assert run.origin == {"path": str(src), "frame": "checkpoint", "step": 1000,
                           "strain": 1.0, "box_strain": run.origin["box_strain"], "phi": 0.5,
                           "sheargear_version": sheargear.__version__}

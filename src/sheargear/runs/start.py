@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sheargear.config import ConfigError
+from sheargear.config import ConfigError, RunConfig
 
 from . import metadata, output
 from .reader import RunFile
@@ -48,7 +48,7 @@ class Source:
     step: int
     strain: float
     box_strain: float
-    config: object
+    config: RunConfig
     version: str
 
 
@@ -76,8 +76,8 @@ def read_source(path, frame=None):
             raise ConfigError("--from", path, "holds no state yet (no checkpoint)")
         step = int(ck["step"])
         box = float(metadata.box_strain_at([step], spt)[0])
-        return Source(run.path, None, ck["pos"].copy(), step, _clock(cfg, step), box, cfg,
-                      version)
+        return Source(run.path, None, ck["pos"].copy(), step, float(cfg.clock_at(step)),
+                      box, cfg, version)
     m = len(snaps)
     if m == 0:
         raise ConfigError("--frame", frame, f"{path} holds no snapshots (snapshot_interval: "
@@ -89,11 +89,7 @@ def read_source(path, frame=None):
     k = frame % m
     step = int(snaps.step[k])
     return Source(run.path, k, np.array(snaps.pos[k], dtype=np.float64), step,
-                  _clock(cfg, step), float(snaps.box_strain[k]), cfg, version)
-
-
-def _clock(cfg, step):
-    return float(cfg.clock_at(step)) if cfg.gamma_dot > 0 else float(step * cfg.tick)
+                  float(cfg.clock_at(step)), float(snaps.box_strain[k]), cfg, version)
 
 
 # the keys that make the particles: a state belongs to these
