@@ -172,6 +172,19 @@ def test_bad_sources_and_frames_are_refused(old, tmp_path):
              out)
 
 
+@pytest.mark.parametrize("config", ["{shape: [", yaml.safe_dump(TINY)])
+def test_a_corrupted_source_is_refused(tmp_path, config):
+    """A file with sheargear's root attributes but a config that is not YAML, or a config and
+    none of the datasets: one line, nothing written."""
+    bad = tmp_path / "bad.h5"
+    with h5py.File(bad, "w") as f:
+        f.attrs["sheargear_version"] = "0"
+        f.attrs["config"] = config
+    cfg = write_config(tmp_path / "c.yaml", output=str(tmp_path / "x.h5"))
+    _refused(cli("run", cfg, "--from", bad), "cannot be read as a run to start from",
+             tmp_path / "x.h5")
+
+
 def test_frame_of_a_run_without_snapshots_is_refused(tmp_path, warm):
     cfg = write_config(tmp_path / "n.yaml", output=str(tmp_path / "n.h5"), strain=0.02,
                        transient=0.01, snapshot_interval=None)

@@ -21,6 +21,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+import yaml
 
 from sheargear.config import ConfigError, RunConfig
 
@@ -66,7 +67,7 @@ def read_source(path, frame=None):
             snaps = run.snapshots
     except output.NotARun as e:
         raise ConfigError("--from", path, str(e).split(": ", 1)[1]) from None
-    except (output.CorruptCheckpoint, ConfigError) as e:
+    except (OSError, RuntimeError, KeyError, ValueError, yaml.YAMLError) as e:   # corrupted
         raise ConfigError("--from", path, f"cannot be read as a run to start from "
                           f"({' '.join(str(e).split())})") from None
     version = str(run.attrs.get("sheargear_version", "unknown"))
