@@ -231,3 +231,14 @@ def test_a_ladder_point_records_its_predecessor(old, tmp_path):
                           output.read_checkpoint(src)["pos"])
     origin = sheargear.open(tmp_path / "next.h5").origin
     assert origin["path"] == str(src) and origin["frame"] == "checkpoint"
+
+
+def test_the_reader_gives_the_last_checkpoint_as_written(old):
+    """RunFile.last_state: the current checkpoint slot's positions and its step (meta[0]),
+    as h5py reads them."""
+    src, _ = old
+    with h5py.File(src, "r") as f:
+        slot = f[f"checkpoint/slot{int(f['checkpoint/current'][0])}"]
+        want_pos, want_step = slot["pos"][...], int(slot["meta"][0])
+    pos, step = sheargear.open(src).last_state
+    assert np.array_equal(pos, want_pos) and step == want_step == 1000

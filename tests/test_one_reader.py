@@ -25,8 +25,6 @@ ALLOWED = {
     "sweep/plan.py": ({"output.read_attrs", "output.read_checkpoint",
                        "output.read_timeseries"},
                       "whether a point's file is to be skipped, resumed or rerun"),
-    "sweep/executor.py": ({"output.read_checkpoint"},
-                          "the state a ladder point starts from"),
     "sweep/runner.py": ({"output.read_timeseries", "output.open_run"},
                         "the summary row of a skipped point's file"),
     "viz/render.py": ({"output.read_snapshots", "output.read_attrs", "output.open_run"},

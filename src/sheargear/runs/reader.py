@@ -201,9 +201,17 @@ class RunFile:
         (`sheargear run --from`; root attributes from.*): path, frame ("checkpoint" or a
         snapshot index), step, strain, box_strain and phi there, sheargear_version that wrote
         it. None for a run started from a placement."""
-        out = {k.removeprefix("from."): (v.item() if isinstance(v, np.generic) else v)
-               for k, v in self.attrs.items() if k.startswith("from.")}
+        out = {k.removeprefix("from."): _scalar(v) for k, v in self.attrs.items()
+               if k.startswith("from.")}
         return out or None
+
+    @property
+    def last_state(self):
+        """(pos (N, 3) [D, D, rad], step) of the last checkpoint, exactly: the state the run
+        ended or stopped at, and its clock tick; None before its first checkpoint. Raises
+        output.CorruptCheckpoint when the checkpoint cannot be read."""
+        ck = output.read_checkpoint(self.path)
+        return None if ck is None else (ck["pos"], int(ck["step"]))
 
     @property
     def summary(self):

@@ -62,7 +62,7 @@ def read_source(path, frame=None):
         run = RunFile(os.path.abspath(path))
         cfg = run.config
         if frame is None:
-            ck = output.read_checkpoint(run.path)
+            last = run.last_state
         else:
             snaps = run.snapshots
     except output.NotARun as e:
@@ -73,12 +73,12 @@ def read_source(path, frame=None):
     version = str(run.attrs.get("sheargear_version", "unknown"))
     spt = cfg.gamma_dot * cfg.tick
     if frame is None:
-        if ck is None:
+        if last is None:
             raise ConfigError("--from", path, "holds no state yet (no checkpoint)")
-        step = int(ck["step"])
+        pos, step = last
         box = float(metadata.box_strain_at([step], spt)[0])
-        return Source(run.path, None, ck["pos"].copy(), step, float(cfg.clock_at(step)),
-                      box, cfg, version)
+        return Source(run.path, None, pos.copy(), step, float(cfg.clock_at(step)), box, cfg,
+                      version)
     m = len(snaps)
     if m == 0:
         raise ConfigError("--frame", frame, f"{path} holds no snapshots (snapshot_interval: "
