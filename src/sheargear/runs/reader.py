@@ -196,6 +196,24 @@ class RunFile:
         return Box(self.L, self.L, float(self.snapshots.box_strain[frame]))
 
     @property
+    def origin(self):
+        """Where the run's step-0 state came from, for a run started from another run's state
+        (`sheargear run --from`; root attributes from.*): path, frame ("checkpoint" or a
+        snapshot index), step, strain, box_strain and phi there, sheargear_version that wrote
+        it. None for a run started from a placement."""
+        out = {k.removeprefix("from."): _scalar(v) for k, v in self.attrs.items()
+               if k.startswith("from.")}
+        return out or None
+
+    @property
+    def last_state(self):
+        """(pos (N, 3) [D, D, rad], step) of the last checkpoint, exactly: the state the run
+        ended or stopped at, and its clock tick; None before its first checkpoint. Raises
+        output.CorruptCheckpoint when the checkpoint cannot be read."""
+        ck = output.read_checkpoint(self.path)
+        return None if ck is None else (ck["pos"], int(ck["step"]))
+
+    @property
     def summary(self):
         """The steady-state summary (/summary's values as Python scalars; empty until the
         run is complete)."""
