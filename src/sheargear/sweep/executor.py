@@ -72,23 +72,11 @@ def point_result(spec, status, **kw):
     return out
 
 
-def _initial_state(spec, cfg):
-    """The handed-on state of a ladder point (its predecessor's final checkpoint, mapped onto
-    this box for a phi ladder), or None for a random placement."""
-    import numpy as np
-
-    from sheargear.runs import output
-    ck = output.read_checkpoint(spec["initial_from"])
-    if ck is None:
-        raise RuntimeError(f"{spec['initial_from']} has no checkpoint to start from")
-    initial = ck["pos"].copy()
-    if spec["scale"] != 1.0:  # phi ladder: affine map onto the new box, angles kept
-        L = cfg.system().L
-        xy = initial[:, :2] * spec["scale"]
-        xy -= np.floor(xy / L) * L   # the offset is 0 at step 0: a plain wrap
-        xy[xy >= L] = 0.0
-        initial[:, :2] = xy
-    return initial
+def _start(spec):
+    """The start.Start of a ladder point: its predecessor's final checkpoint, mapped onto this
+    box by L_new / L_old for a phi ladder (start.handed_on)."""
+    from sheargear.runs import start
+    return start.Start(start.read_source(spec["initial_from"]), scale=spec["scale"])
 
 
 def execute_point(spec):
@@ -105,15 +93,14 @@ def execute_point(spec):
                            f"attempt {spec['attempt']}, {spec['mode']}")
         from sheargear.runs import driver
         cfg = load_config(spec["config"])
-        initial = None
-        if spec["mode"] != "resume" and spec.get("initial_from"):
-            initial = _initial_state(spec, cfg)
+        handed_on = spec["mode"] != "resume" and spec.get("initial_from")
         watch = PointWatch(progress_path(cfg.output))
         try:
             res = driver.run(cfg, resume=spec["mode"] == "resume",
                              force=spec["mode"] == "force", quiet=True,
                              log=lambda m: log_line(log_path, f"{name}: {m}"),
-                             initial_pos=initial, log_every=spec.get("log_every"), watch=watch)
+                             start=_start(spec) if handed_on else None,
+                             log_every=spec.get("log_every"), watch=watch)
         finally:
             watch.close()
     except Exception as e:  # noqa: BLE001 - a point's failure is reported, never raised
