@@ -217,9 +217,11 @@ def test_a_state_with_crossed_spines_is_not_rescaled(tmp_path, warm):
         start.Start(src).positions(new, log=lambda msg: None)
 
 
-def test_a_ladder_point_records_its_predecessor(old, tmp_path):
+def test_a_ladder_point_records_its_predecessor(old, tmp_path, monkeypatch):
     """A sweep's ladder point (execute_point, as a worker runs it) starts from its
     predecessor's final checkpoint through the same start and records it in from.*."""
+    from sheargear.sweep import executor
+    monkeypatch.setattr(executor, "_STOP", False)   # a worker's stop flag, set by signal tests
     src, _ = old
     cfg = load_config({**TINY, "gamma_dot": 0.02, "strain": 0.2, "snapshot_interval": 0.05,
                        "output": str(tmp_path / "next.h5")})
