@@ -101,6 +101,7 @@ class RunConfig:
             gamma_dot = 0, else None).
         dt: [t0]. integrator: a key of INTEGRATORS.
         transient, sample_interval: [clock]. snapshot_interval: [clock] or None (none).
+        snapshot_fields: tuple of schema.SNAPSHOT_FIELDS stored with each snapshot.
         seed: placement seed. output: HDF5 path. threads: 0 = all cores.
         skin: neighbour-list skin [D] or None (engine default).
         checkpoint_strain: [clock] between checkpoints (inf: never by clock).
@@ -119,6 +120,7 @@ class RunConfig:
     transient: float
     sample_interval: float
     snapshot_interval: float | None
+    snapshot_fields: tuple = ()
     seed: int = DEFAULT_SEED
     output: str = DEFAULT_OUTPUT
     threads: int = 0
@@ -245,6 +247,9 @@ class RunConfig:
             # only when set: configs (and sweep point keys) written before the key existed
             # read back equal
             d["pair_kernel"] = self.pair_kernel
+        if self.snapshot_fields:
+            # only when set, as pair_kernel
+            d["snapshot_fields"] = list(self.snapshot_fields)
         return d
 
     def to_yaml(self) -> str:

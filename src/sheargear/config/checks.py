@@ -26,7 +26,8 @@ from .schema import (
     lookup,
 )
 
-__all__ = ["as_integer", "as_number", "check_top_level", "check_value", "resolve"]
+__all__ = ["as_integer", "as_number", "check_list", "check_top_level", "check_value",
+           "resolve"]
 
 TOP_LEVEL = "must be a mapping of keys such as shape, N, phi, gamma_dot, strain"
 
@@ -105,6 +106,8 @@ def check_value(key: Key, value, ctx, name=None):
         if not isinstance(value, str) or value not in key.choices:
             raise ConfigError(name, value, f"must be {what}")
         return value
+    if key.kind == "list":
+        return check_list(key, value, name, what)
     if key.kind == "path":
         if not isinstance(value, str) or not value.strip():
             raise ConfigError(name, value, f"must be {what}")
@@ -115,6 +118,18 @@ def check_value(key: Key, value, ctx, name=None):
         check_keys(value, SECTIONS[key.name], f"{name}.", name)
         return dict(value)
     return {"shape": check_shape, "mixture": check_mixture}[key.kind](key, value, ctx)
+
+
+def check_list(key: Key, value, name, what):
+    """A list of key.choices, each at most once, as a tuple in the order of key.choices."""
+    if isinstance(value, str) or not isinstance(value, (list, tuple)):
+        raise ConfigError(name, value, f"must be {what}")
+    for item in value:
+        if not isinstance(item, str) or item not in key.choices:
+            near = closest(item, key.choices) if isinstance(item, str) else None
+            hint = f" (did you mean {near!r}?)" if near else ""
+            raise ConfigError(name, value, f"must be {what}; {item!r} is not one of them{hint}")
+    return tuple(c for c in key.choices if c in value)
 
 
 def check_shape(key: Key, raw, ctx):

@@ -28,6 +28,7 @@ __all__ = [
     "PAPER_TOTAL",
     "box_holds_the_particles",
     "dt_within_stability_bound",
+    "fields_need_snapshots",
     "fits_in_memory",
     "one_run_length",
     "step_count_fits",
@@ -87,6 +88,14 @@ def one_run_length(raw, ctx) -> None:
         raise ConfigError("strain", raw["strain"],
                           "is meaningless for gamma_dot = 0; give the run length as `time` "
                           "[t0] instead")
+
+
+def fields_need_snapshots(raw, ctx) -> None:
+    """snapshot_fields are stored with the snapshots: they need snapshot_interval."""
+    if ctx["snapshot_fields"] and ctx["snapshot_interval"] is None:
+        raise ConfigError("snapshot_fields", raw["snapshot_fields"],
+                          "are stored with the snapshots, which snapshot_interval: none "
+                          "switches off; set snapshot_interval")
 
 
 def _dt_given(raw, ctx):

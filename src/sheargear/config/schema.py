@@ -31,6 +31,7 @@ __all__ = [
     "MIXTURE_KEYS",
     "REQUIRED",
     "SEED_LIMIT",
+    "SNAPSHOT_FIELDS",
     "TOP_KEYS",
     "Bound",
     "Context",
@@ -50,6 +51,9 @@ DEFAULT_OUTPUT = "run.h5"
 DEFAULT_CHECKPOINT_MINUTES = 10.0
 # Fractions of a mixture must sum to 1 within this.
 FRACTION_TOL = 1e-9
+# What a snapshot can store beside the positions (runs/fields.py): forces (per particle F, tau
+# and the contact number z), contacts (the contact list).
+SNAPSHOT_FIELDS = ("forces", "contacts")
 # Seeds must fit a signed 64-bit integer (stored as an HDF5 attribute beside the data).
 SEED_LIMIT = 2**63
 
@@ -144,8 +148,8 @@ class When:
 class Key:
     """One config key.
 
-    kind: number, integer, choice, path, shape, mixture or section (a mapping of keys that
-    follow as section.key). form: what a shape, mixture, section or path must look like.
+    kind: number, integer, choice, list (of choices), path, shape, mixture or section (a
+    mapping of keys that follow as section.key). form: what a shape, mixture, section or path must look like.
     null: what null stands for ('' = null not allowed; null is the default, or none for
     off keys); off: what null and 0 mean for a key that can be switched off; zero, inf: what
     0 and .inf mean; null_alias: the value stored as null (pair_kernel: auto); only_for: the
@@ -289,6 +293,11 @@ KEYS = (
         unit="clock", range=INTERVAL, off="none",
         default=Derived("total / 100, at least one step",
                         lambda c: max(c.per_step, c.total / 100))),
+    Key("snapshot_fields", "list", "what each snapshot stores beside the positions: forces "
+        "(force, torque and contact number of every particle), contacts (every contacting "
+        "arm pair: particles, arms, point, normal, force)", choices=SNAPSHOT_FIELDS,
+        default=(), form="a list of " + ", ".join(map(repr, SNAPSHOT_FIELDS)) + " (any of them)",
+        null="none", rules=(rules.fields_need_snapshots,)),
     Key("seed", "integer", "the seed of the initial placement",
         range=Range(0, SEED_END, hi_open=True), default=DEFAULT_SEED),
     Key("output", "path", "the HDF5 output file", form="a non-empty path string, e.g. run.h5",
