@@ -4,11 +4,16 @@ stored with every snapshot. They are the force evaluation at the snapshot's posi
 the contact list and the per-particle fields agree (z and F summed from the list), and they
 survive a resume and an extension bit for bit."""
 
+import h5py
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from sheargear.cli import main
 from sheargear.config import ConfigError, load_config
+from sheargear.model.simulation import Simulation
+from sheargear.runs import reader
+from sheargear.runs.driver import run
 
 BASE = {"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 24, "phi": 0.6,
         "gamma_dot": 0.01, "dt": 0.02, "integrator": "heun", "strain": 0.3,
@@ -54,3 +59,133 @@ def test_bad_snapshot_fields_exit_2(tmp_path):
     lines = [line for line in res.output.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].count("snapshot_fields = ['torques']") == 1
     assert "'forces', 'contacts'" in lines[0]
+
+
+# ----------------------------------------------------------------------------------------------
+# the stored fields
+# ----------------------------------------------------------------------------------------------
+
+def _run(path, **changes):
+    cfg = load_config(dict(BASE, output=str(path), **changes))
+    run(cfg, quiet=True)
+    return cfg
+
+
+@pytest.fixture(scope="module", params=["heun", "adaptive"])
+def pair(request, warm, tmp_path_factory):
+    """The same run with both snapshot_fields and without any: (config, with, without)."""
+    d = tmp_path_factory.mktemp(f"fields_{request.param}")
+    extra = {"integrator": request.param}
+    if request.param == "adaptive":
+        extra["dt"] = None
+    cfg = _run(d / "fields.h5", snapshot_fields=["forces", "contacts"], **extra)
+    _run(d / "plain.h5", **extra)
+    return cfg, d / "fields.h5", d / "plain.h5"
+
+
+def _datasets(path, group):
+    with h5py.File(path, "r") as f:
+        return {k: v[...] for k, v in f[group].items()}
+
+
+def test_fields_do_not_change_the_run(pair):
+    _, with_fields, plain = pair
+    for group in ("timeseries", "checkpoint/slot0", "checkpoint/slot1"):
+        a, b = _datasets(with_fields, group), _datasets(plain, group)
+        if "meta" in b:
+            # all but the counts of list builds and force evaluations (meta[3], meta[6]): an
+            # adaptive run's exact branches to a requested tick add to them where wall-clock
+            # chunks end, so two runs without fields differ there too
+            keep = [0, 1, 2, 4, 5, 7]
+            a["meta"], b["meta"] = a["meta"][keep], b["meta"][keep]
+        assert all(np.array_equal(a[k], b[k]) for k in b), group
+    a, b = _datasets(with_fields, "snapshots"), _datasets(plain, "snapshots")
+    assert set(b) < set(a)
+    assert all(np.array_equal(a[k], b[k]) for k in b)
+
+
+def test_forces_are_the_force_evaluation_at_each_snapshot(pair):
+    """Recomputed by a Simulation placed at each stored snapshot (its box strain from the
+    clock): the same F and tau; Newton's third law makes the pair forces sum to zero."""
+    cfg, path, _ = pair
+    r = reader.open(path)
+    sn = r.snapshots
+    system = cfg.system()
+    for k in range(len(sn)):
+        sim = Simulation(system, gamma_dot=cfg.gamma_dot, dt=cfg.tick, integrator="heun",
+                         pos=sn.pos[k], step=int(sn.step[k]))
+        assert sim.box_strain == sn.box_strain[k]
+        F = sim.forces()
+        assert np.array_equal(sn.force[k], F[:, :2]) and np.array_equal(sn.torque[k], F[:, 2])
+        scale = np.abs(sn.force[k]).max()
+        assert scale > 0 and np.abs(sn.force[k].sum(axis=0)).max() < 1e-12 * scale * cfg.N
+
+
+def test_contact_numbers_are_the_time_series_z(pair):
+    """z per particle sums to 2 (contacts + side-to-side), what the sample counts, at every
+    snapshot (samples fall on every snapshot's step)."""
+    _, path, _ = pair
+    sn = reader.open(path).snapshots
+    ts = _datasets(path, "timeseries")
+    rows = np.searchsorted(ts["step"], sn.step)
+    assert np.array_equal(ts["step"][rows], sn.step)
+    assert np.array_equal(sn.z.sum(axis=1), 2 * (ts["n_contacts"] + ts["n_side"])[rows])
+    assert np.array_equal(sn.z.mean(axis=1), ts["Z"][rows])
+
+
+def test_contact_list_gives_the_per_particle_fields(pair):
+    """Counted and summed per particle from the list: the stored z exactly, F and tau to
+    round-off (tau from the contact point: r_c x f on i, (r_c - s) x (-f) on j)."""
+    cfg, path, _ = pair
+    r = reader.open(path)
+    sn = r.snapshots
+    N = cfg.N
+    for k in range(len(sn)):
+        c = r.contacts(k)
+        assert len(c) == int(h5py.File(path, "r")["snapshots/contact_count"][k])
+        w = 1 + c.side.astype(int)
+        z = np.bincount(c.i, w, N) + np.bincount(c.j, w, N)
+        assert np.array_equal(z, sn.z[k])
+        F = np.zeros((N, 2))
+        tau = np.zeros(N)
+        np.add.at(F, c.i, c.force)
+        np.add.at(F, c.j, -c.force)
+        cross = c.point[:, 0] * c.force[:, 1] - c.point[:, 1] * c.force[:, 0]
+        arm_j = c.point - c.separation
+        cross_j = -(arm_j[:, 0] * c.force[:, 1] - arm_j[:, 1] * c.force[:, 0])
+        np.add.at(tau, c.i, cross)
+        np.add.at(tau, c.j, cross_j)
+        assert np.allclose(F, sn.force[k], rtol=0, atol=1e-13)
+        assert np.allclose(tau, sn.torque[k], rtol=0, atol=1e-12)
+        assert np.allclose(np.hypot(*c.normal.T), 1.0)
+
+
+def test_every_field_dataset_has_units_and_xarray_reads_them(pair):
+    _, path, _ = pair
+    with h5py.File(path, "r") as f:
+        names = [f"snapshots/{k}" for k in ("force", "torque", "z", "contact_start",
+                                              "contact_count")]
+        names += [f"contacts/{k}" for k in f["contacts"]]
+        assert all(f[n].attrs.get("units") for n in names)
+        force = f["snapshots/force"][...]
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    with xr.open_dataset(path, group="snapshots", engine="h5netcdf") as ds:
+        assert ds["force"].dims == ("strain", "particle", "component")
+        assert ds["z"].dims == ds["torque"].dims == ("strain", "particle")
+        assert np.array_equal(ds["force"].values, force)
+
+
+def test_a_run_without_fields_reads_none(pair):
+    _, _, plain = pair
+    r = reader.open(plain)
+    assert r.fields == () and r.contacts(0) is None
+    assert r.snapshots.force is None and r.snapshots.z is None
+    assert reader.open(pair[1]).fields == ("forces", "contacts")
+
+
+def test_forces_alone(warm, tmp_path):
+    _run(tmp_path / "f.h5", snapshot_fields=["forces"], strain=0.1)
+    r = reader.open(tmp_path / "f.h5")
+    assert r.fields == ("forces",) and r.contacts(-1) is None
+    assert r.snapshots.force.shape == (3, BASE["N"], 2)

@@ -437,10 +437,10 @@ def _contacts(ints, flts, side):
                     flts[:, 3:5], flts[:, 5:7], flts[:, 7:9], side)
 
 
-def contacts_at(system, pos, box_strain):
-    """Every contacting arm pair of a state that no Simulation holds (a snapshot): pos (N, 3)
-    [D, D, rad] in the box of `system` at Lees-Edwards box strain `box_strain` (only its value
-    mod 1 matters). The same record, in the same order, as Simulation.contacts at that state."""
+def _lists_at(system, pos, box_strain):
+    """(pos, world, trig, neighbour lists, offset [D]) of a state that no Simulation holds:
+    pos (N, 3) [D, D, rad] at Lees-Edwards box strain `box_strain` (only its value mod 1
+    matters), with lists of its own (the default skin), never a Simulation's buffers."""
     g = float(box_strain)
     g -= np.floor(g + 0.5)
     pos = np.ascontiguousarray(pos, dtype=np.float64)
@@ -455,7 +455,28 @@ def contacts_at(system, pos, box_strain):
         pairs, arm_pairs, fits = build(pos, world, system.body, system.n_arms, D, R, skin,
                                        system.L, g * system.L, lists)
         if fits:
-            break
+            return pos, world, trig, lists, g * system.L
         capacity, arm_capacity = int(1.5 * pairs) + 16, int(1.5 * arm_pairs) + 16
+
+
+def contacts_at(system, pos, box_strain):
+    """Every contacting arm pair of a state that no Simulation holds (a snapshot): pos (N, 3)
+    [D, D, rad] in the box of `system` at Lees-Edwards box strain `box_strain` (only its value
+    mod 1 matters). The same record, in the same order, as Simulation.contacts at that state."""
+    pos, world, _, lists, offset = _lists_at(system, pos, box_strain)
     return _contacts(*contact_list(pos, world, system.body, system.pdata, system.n_arms,
-                                   lists.nbr_start, lists.nbr_j, system.L, g * system.L))
+                                   lists.nbr_start, lists.nbr_j, system.L, offset))
+
+
+def forces_at(system, pos, box_strain, gamma_dot):
+    """(forces (N, 3) [k_e/D, k_e] F_x, F_y, tau; theta_dot (N,) [1/t0], Eq. (14) at
+    gamma_dot [1/t0]) of a state that no Simulation holds (as contacts_at): the kernel of
+    Simulation.measure, whose sums run in the canonical order of the neighbour list, so the
+    values are Simulation.forces() at that state bit for bit, whatever the lists' skin."""
+    pos, world, trig, lists, offset = _lists_at(system, pos, box_strain)
+    cap = lists.nbr_j.shape[0]
+    slots = Slots(np.zeros((cap, N_SLOT)), np.zeros((cap, N_EXT)))
+    forces, theta_dot = np.empty((system.N, 3)), np.empty(system.N)
+    dynamics.measure(pos, world, system.body, system.pdata, system.n_arms, lists, slots,
+                     system.L, float(gamma_dot), offset, forces, theta_dot, trig)
+    return forces, theta_dot

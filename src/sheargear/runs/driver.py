@@ -44,7 +44,7 @@ from sheargear.model.initial import PlacementError
 from sheargear.model.preparation import prepare_state
 from sheargear.model.simulation import BoxTooSmall, Simulation, Unstable
 
-from . import output, preflight, progress, transaction, triggers
+from . import fields, output, preflight, progress, transaction, triggers
 from .output import COMPLETE, FAILED, INTERRUPTED
 
 # Seconds of start-up (placement, compilation or cache load) after which a run says that it is
@@ -324,9 +324,12 @@ class _RunFile:
         self.samples.append(row)
 
     def snapshot(self, sim):
-        """Buffer a copy of (x, y, theta) with its tick and exact clock value."""
+        """Buffer a copy of (x, y, theta) with its tick and exact clock value, and the
+        config's snapshot_fields measured there (fields.measure: sim is not changed)."""
         n = sim.step_count
-        self.snapshots.append((n, self._clock_at(n), sim.pos.copy()))
+        extra = ((fields.measure(sim, self.config.snapshot_fields),)
+                 if self.config.snapshot_fields else ())
+        self.snapshots.append((n, self._clock_at(n), sim.pos.copy(), *extra))
 
     def drop(self):
         """Forget the buffered rows (a failed integration: they are not the run's)."""

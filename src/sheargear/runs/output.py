@@ -17,6 +17,7 @@ Layout (all datasets readable with plain h5py; units in each dataset's "units" a
     /snapshots/strain    (n_snapshots,), step (n_snapshots,) int64, time [t0], box_strain
                          (gamma mod 1 in [-1/2, 1/2)) and box_offset [D] (box_strain L);
                          particle (N,) and coordinate (3,) ("x", "y", "theta"): pos's axes
+    /snapshots/force, torque, z and /contacts: with snapshot_fields only (fields.py)
     The run's clock (strain, or time for a relaxation) is an HDF5 dimension scale of every
     time series and snapshot dataset, the other clock datasets their CF "coordinates"
     (metadata.attach_clock), so xarray's h5netcdf engine reads them as coordinates.
@@ -52,7 +53,7 @@ import yaml
 from sheargear._version import __version__
 from sheargear.analysis.observables import SAMPLE_FIELDS
 
-from . import metadata, superblock
+from . import fields, metadata, superblock
 from .lock import describe, holder
 from .transaction import (
     WriteFailed,
@@ -173,8 +174,10 @@ def _layout(f, config_dict, system, n_steps):
         sn[name].attrs["units"] = UNITS[name]
     for group in (ts, sn):
         group["step"].attrs["long_name"] = metadata.STEP_MEANING
-    metadata.attach_clock(ts, sn, "time" if config is not None and config.gamma_dot == 0
-                          else "strain")
+    clock = "time" if config is not None and config.gamma_dot == 0 else "strain"
+    metadata.attach_clock(ts, sn, clock)
+    if config is not None and config.snapshot_fields:
+        fields.create(f, config.snapshot_fields, N, clock)
     ck = f.create_group("checkpoint")
     for slot in ("slot0", "slot1"):
         # one checksummed chunk each: damaged bytes fail the read instead of resuming
@@ -239,21 +242,23 @@ def _append(ds, n0, values):
         ds[n0:] = values
 
 
-def commit_bytes(n_samples, n_snapshots, N):
+def commit_bytes(n_samples, n_snapshots, N, field_bytes=0):
     """An upper bound on what a commit of n_samples rows and n_snapshots snapshots of N
     particles adds to the file [bytes]: the time series' new chunks (one more at each end),
-    the snapshots, and both checkpoint slots (a rewritten checksummed chunk can move)."""
+    the snapshots and their fields (field_bytes: fields.nbytes), and both checkpoint slots
+    (a rewritten checksummed chunk can move)."""
     series = (n_samples // CHUNK + 2) * CHUNK * 8 * (len(SAMPLE_FIELDS) + 2)
-    snapshots = n_snapshots * (N * 24 + 16 + 8 * len(metadata.SNAPSHOT_CLOCK))
+    snapshots = n_snapshots * (N * 24 + 16 + 8 * len(metadata.SNAPSHOT_CLOCK)) + field_bytes
     return series + snapshots + 2 * (2 * N * 40 + 8 * N_META)
 
 
 def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, say=note):
     """One checkpoint transaction: append samples (list of dicts) and snapshots (list of
-    (step, strain, pos)), then the state (pos and turns (N,) at state.shown_step, and the
+    (step, strain, pos) or (step, strain, pos, fields.measure's dict)), then the state (pos and turns (N,) at state.shown_step, and the
     integrator's simulation.IntegratorState), then switch the checkpoint pointer. Raises
     WriteFailed (the last checkpoint kept) when it cannot; the caller holds the file's lock."""
-    need = commit_bytes(len(samples), len(snapshots), len(pos))
+    records = [s[3] if len(s) > 3 else None for s in snapshots]
+    need = commit_bytes(len(samples), len(snapshots), len(pos), fields.nbytes(records, len(pos)))
     with transaction(path, need, "a checkpoint", ident=ident, say=say) as f:
         # every dataset held open to the end: HDF5 writes a dataset's cached chunks when it is
         # closed, and a write that fails there (a full disk) can only be printed, never raised
@@ -283,6 +288,7 @@ def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, sa
             _append(sn["pos"], n_p, np.stack([s[2] for s in snapshots]))
         else:
             sn["pos"].resize(n_p, axis=0)
+        fields.append(f, n_p, records)
         slot["pos"][...] = pos
         slot["base_pos"][...] = state.pos
         slot["turns"][...] = turns

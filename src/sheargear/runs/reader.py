@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 import yaml
 
-from . import metadata, output
+from . import fields, metadata, output
 
 __all__ = ["Box", "RunFile", "Snapshots", "open"]
 
@@ -46,6 +46,8 @@ class Snapshots:
     gamma (0 in a relaxation); time: (M,) [t0]; step: (M,) int64 the run's clock (integration
     steps, or ticks of the adaptive scheme); box_strain: (M,) gamma mod 1 in [-1/2, 1/2), the
     tilt of the Lees-Edwards box; L: [D] box side, so that box_strain L is the offset [D].
+    With snapshot_fields "forces" (else None): force (M, N, 2) [k_e/D], torque (M, N) [k_e]
+    and z (M, N) int32 contact numbers at each snapshot (fields.py).
     """
 
     pos: np.ndarray
@@ -54,6 +56,9 @@ class Snapshots:
     step: np.ndarray
     box_strain: np.ndarray
     L: float
+    force: np.ndarray | None = None
+    torque: np.ndarray | None = None
+    z: np.ndarray | None = None
 
     def __len__(self):
         return len(self.step)
@@ -148,8 +153,25 @@ class RunFile:
             box_strain = metadata.box_strain_at(step, self._strain_per_step)
         else:
             time, box_strain = extra
+        with output.open_run(self.path) as f:
+            extra = fields.read(f, n)
         return Snapshots(np.asarray(pos), np.asarray(strain, dtype=np.float64), time,
-                         np.asarray(step), box_strain, self.L)
+                         np.asarray(step), box_strain, self.L, **extra)
+
+    @property
+    def fields(self):
+        """The snapshot_fields the file stores: a tuple of "forces", "contacts"."""
+        with output.open_run(self.path) as f:
+            return fields.stored(f)
+
+    def contacts(self, frame=-1):
+        """The contact list of snapshot `frame` (Python indexing) as a simulation.Contacts
+        (point relative to particle i's centre, force on i); None for a file without
+        snapshot_fields "contacts"."""
+        n = len(self.snapshots)
+        k = frame + n if frame < 0 else frame
+        with output.open_run(self.path) as f:
+            return fields.read_contacts(f, k, n)
 
     def box(self, frame=-1):
         """The Box (Lx, Ly, xy) of snapshot `frame` (Python indexing)."""
