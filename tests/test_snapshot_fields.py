@@ -4,6 +4,8 @@ stored with every snapshot. They are the force evaluation at the snapshot's posi
 the contact list and the per-particle fields agree (z and F summed from the list), and they
 survive a resume and an extension bit for bit."""
 
+import os
+
 import h5py
 import numpy as np
 import pytest
@@ -189,3 +191,87 @@ def test_forces_alone(warm, tmp_path):
     r = reader.open(tmp_path / "f.h5")
     assert r.fields == ("forces",) and r.contacts(-1) is None
     assert r.snapshots.force.shape == (3, BASE["N"], 2)
+
+
+# ----------------------------------------------------------------------------------------------
+# resume and extension
+# ----------------------------------------------------------------------------------------------
+
+HERE = os.path.dirname(__file__)
+LONG = dict(BASE, snapshot_fields=["forces", "contacts"], checkpoint={"strain": 0.05})
+
+
+def _fields(path):
+    """The committed snapshots' fields and their contact lists, whole."""
+    r = reader.open(path)
+    sn = r.snapshots
+    out = {"pos": sn.pos, "force": sn.force, "torque": sn.torque, "z": sn.z}
+    for k in range(len(sn)):
+        c = r.contacts(k)
+        for name in ("i", "j", "a", "b", "r", "point", "normal", "force", "separation",
+                     "side"):
+            out[f"contacts/{k}/{name}"] = getattr(c, name)
+    return out
+
+
+def _same_fields(a, b):
+    fa, fb = _fields(a), _fields(b)
+    assert set(fa) == set(fb)
+    for k in fa:
+        assert np.array_equal(fa[k], fb[k]), k
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(warm, tmp_path_factory):
+    path = tmp_path_factory.mktemp("fields_ref") / "ref.h5"
+    run(load_config(dict(LONG, output=str(path))), quiet=True)
+    return path
+
+
+@pytest.mark.parametrize("point,n", [("append", 100), ("written:checkpoint", 3),
+                                     ("open:checkpoint", 4)])
+def test_killed_and_resumed_fields_are_the_uninterrupted_ones(uninterrupted, tmp_path,
+                                                               point, n):
+    """SIGKILL inside a checkpoint (after some of its appends: the positions written, the
+    fields and the pointer not; after all its writes; just opened), then --resume: every
+    committed snapshot's fields and contacts equal an uninterrupted run's."""
+    import subprocess
+    import sys
+    path = tmp_path / "run.h5"
+    cfg = tmp_path / "run.yaml"
+    cfg.write_text(load_config(dict(LONG, output=str(path))).to_yaml())
+    env = dict(os.environ, PYTHONUNBUFFERED="1", NUMBA_NUM_THREADS="1")
+    killed = subprocess.run([sys.executable, os.path.join(HERE, "kill_at.py"), point, str(n),
+                             "run", str(cfg), "-q"], capture_output=True, text=True, env=env,
+                            check=False, timeout=300)
+    assert killed.returncode == -9, killed.stderr
+    r = reader.open(path)
+    assert len(r.snapshots) < 7 and r.snapshots.force.shape[0] == len(r.snapshots)
+    resumed = subprocess.run([sys.executable, "-m", "sheargear.cli", "run", str(cfg), "-q",
+                              "--resume"], capture_output=True, text=True, env=env,
+                             check=False, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    _same_fields(path, uninterrupted)
+
+
+def test_extended_fields_are_the_long_runs(uninterrupted, tmp_path):
+    """strain 0.15 with fields, then --extend-to 0.3: the fields of the run asked for 0.3."""
+    cfg = tmp_path / "short.yaml"
+    path = tmp_path / "run.h5"
+    cfg.write_text(load_config(dict(LONG, output=str(path), strain=0.15)).to_yaml())
+    assert CliRunner().invoke(main, ["run", str(cfg), "-q"]).exit_code == 0
+    res = CliRunner().invoke(main, ["run", str(cfg), "-q", "--extend-to", "0.3"])
+    assert res.exit_code == 0, res.output
+    _same_fields(path, uninterrupted)
+
+
+def test_resume_with_other_fields_is_refused(warm, tmp_path):
+    """The datasets are made with the file: a resume that asks for other fields says so."""
+    path = tmp_path / "run.h5"
+    cfg = tmp_path / "run.yaml"
+    cfg.write_text(load_config(dict(LONG, output=str(path), strain=0.1)).to_yaml())
+    assert CliRunner().invoke(main, ["run", str(cfg), "-q"]).exit_code == 0
+    res = CliRunner().invoke(main, ["run", str(cfg), "-q", "--extend-to", "0.2",
+                                    "--set", "snapshot_fields=[]"])
+    assert res.exit_code == 2
+    assert "snapshot_fields" in res.output and len(res.output.strip().splitlines()) == 1
