@@ -62,8 +62,12 @@ def plot(sources, figure, output, dpi):
 @click.option("--strain", type=float, default=None, help="The snapshot nearest this strain.")
 @click.option("-o", "--output", default=None,
               help="Picture (.png, .pdf, .svg); default RUN.png unless only --movie is given.")
-@click.option("--color", type=click.Choice(["particle", "orientation"]), default="particle",
-              show_default=True, help="Random fixed colour per particle, or theta (cyclic).")
+@click.option("--color", type=click.Choice(["particle", "orientation", "pressure", "Z",
+                                           "theta_dot"]), default="particle",
+              show_default=True,
+              help="Random fixed colour per particle, theta (cyclic), or per particle the "
+                   "virial pressure (needs snapshot_fields contacts), the contact number or "
+                   "theta_dot/gamma_dot (need snapshot_fields forces).")
 @click.option("--movie", default=None, help="Also write every snapshot as a movie (.gif, .mp4).")
 @click.option("--fps", type=int, default=10, show_default=True, help="Movie frames per second.")
 @click.option("--every", type=int, default=1, show_default=True,
@@ -78,6 +82,7 @@ def render(run_file, frame, strain, output, color, movie, fps, every, dpi):
     Example:
       sheargear render demo.h5 --strain 5 -o snap.png --color orientation
       sheargear render demo.h5 --movie demo.gif --every 2
+      sheargear render forces.h5 --color pressure -o pressure.png
     """
     from sheargear.viz.canvas import MissingMatplotlib, require_matplotlib, save_figure
     from sheargear.viz.render import read_run, save_movie, snapshot_figure
@@ -91,7 +96,7 @@ def render(run_file, frame, strain, output, color, movie, fps, every, dpi):
         run = read_run(run_file)
         if output is not None:
             k = run.index(frame=frame, strain=strain)
-            fig = snapshot_figure(run.frame(k), color)
+            fig = snapshot_figure(run.frame(k, color), color)
             save_figure(fig, output, dpi)
             click.echo(f"wrote {output} (snapshot {k}, strain {run.strain[k]:.6g})")
         if movie is not None:

@@ -33,6 +33,7 @@ transaction that appends the positions, so a checkpoint holds both or neither.
 
 import numpy as np
 
+from sheargear.analysis.particle_fields import contact_numbers
 from sheargear.model.simulation import Contacts, contacts_at, forces_at
 
 __all__ = ["CONTACT_COLUMNS", "UNITS", "append", "create", "measure", "nbytes", "read",
@@ -75,16 +76,6 @@ def measure(sim, fields):
     if "contacts" in fields:
         out["contacts"] = contacts
     return out
-
-
-def contact_numbers(contacts, N):
-    """(N,) int32 contacts per particle of a Contacts record, a side-to-side one counted
-    twice: sum over particles = 2 (contacts + side-to-side) = N Z."""
-    w = 1 + np.asarray(contacts.side, dtype=np.int32)
-    z = np.zeros(N, dtype=np.int32)
-    np.add.at(z, contacts.i, w)
-    np.add.at(z, contacts.j, w)
-    return z
 
 
 def create(f, fields, N, clock):

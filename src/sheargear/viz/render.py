@@ -13,6 +13,7 @@ straddling an edge appears on both sides.
 
     >>> run = read_run("demo.h5")
     >>> fig = snapshot_figure(run.frame(-1), color="orientation")
+    >>> fig = snapshot_figure(run.frame(-1, "pressure"), color="pressure")   # coloring.py
     >>> save_movie(run, "demo.gif")
 
 Geometry (`body_path`, `place`, `image_translations`) needs numpy and shapely only;
@@ -26,10 +27,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from .canvas import require_matplotlib
+from .coloring import (
+    COLORS,
+    QUANTITIES,
+    Scale,
+    particle_colors,
+    particle_quantity,
+    scale_of,
+)
 
 __all__ = [
-    "Run", "Frame", "read_run", "body_path", "place", "image_translations", "frame_images",
-    "particle_colors", "draw_particles", "snapshot_figure", "rasterize", "save_movie",
+    "COLORS", "Run", "Frame", "read_run", "body_path", "place", "image_translations",
+    "frame_images", "particle_colors", "draw_particles", "snapshot_figure", "rasterize",
+    "save_movie", "wrapped_offset",
 ]
 
 # Vertices per quarter circle of the drawn outlines: the chords lose a relative area of about
@@ -37,8 +47,9 @@ __all__ = [
 OUTLINE_SEGS = 16
 # Shapes with C = dI/I below this are 4-fold (as analysis.FOURFOLD_C): orientation mod pi/2.
 FOURFOLD_C = 1e-9
-# Seed of the per-particle colours: fixed, so that a particle keeps its colour in a movie.
-COLOR_SEED = 20190417
+# An offset within this fraction of L of 0 or L is drawn and labelled 0: the kernels' box
+# strain at a whole strain is step x (gamma_dot tick), a few ulps off the integer.
+OFFSET_ROUNDOFF = 1e-9
 # Opacity of the image row above the box.
 BAND_ALPHA = 0.35
 
@@ -53,7 +64,9 @@ class Frame:
 
     pos: (N, 3) [D, D, rad] x, y in [0, L), theta; D: (N,) [D] widths; arms: (A, 4) [D]
     spine end points in the body frame at width 1; L [D] box side; box_strain: gamma mod 1 in
-    [-1/2, 1/2); strain: total strain gamma; C: dI/I of the shape; title: a one-line caption.
+    [-1/2, 1/2); strain: total strain gamma; C: dI/I of the shape; title: a one-line caption;
+    values: (N,) the per-particle quantity named by `quantity` (coloring.QUANTITIES) or None;
+    gamma_dot [1/t0] of the run.
     """
 
     pos: np.ndarray
@@ -64,6 +77,9 @@ class Frame:
     strain: float
     C: float
     title: str = ""
+    values: np.ndarray | None = None
+    quantity: str = ""
+    gamma_dot: float = 1.0
 
     @property
     def offset(self):
@@ -89,7 +105,9 @@ def box_strain_of(strain):
 
 @dataclass(frozen=True)
 class Run:
-    """The snapshots of a run file: pos (M, N, 3), strain (M,), and the per-run tables."""
+    """The snapshots of a run file: pos (M, N, 3), strain (M,), box_strain (M,) (the kernels'
+    Lees-Edwards box strain of each), the per-run tables, and source, the reader.RunFile
+    that the per-particle quantities are read from."""
 
     path: str
     config: dict
@@ -99,6 +117,8 @@ class Run:
     arms: np.ndarray
     L: float
     C: float
+    box_strain: np.ndarray = None
+    source: object = None
 
     def __len__(self):
         return len(self.strain)
@@ -118,32 +138,34 @@ class Run:
             raise ValueError(f"--frame = {k}: must be in [{-M}, {M - 1}] ({M} snapshots)")
         return k % M
 
-    def frame(self, k):
+    def frame(self, k, color="particle"):
+        """Snapshot k as a Frame, with the per-particle values of `color` when it is one of
+        coloring.QUANTITIES (ValueError naming the snapshot_fields to set if the file lacks
+        them)."""
         from sheargear.analysis.summary import shape_label
         cfg = self.config
         label = shape_label(cfg["shape"], cfg["mixture"])
         s = float(self.strain[k])
         title = (f"{label}, N = {cfg['N']}, $\\phi$ = {cfg['phi']:g}, "
                  f"$\\dot\\gamma$ = {cfg['gamma_dot']:g}, $\\gamma$ = {s:.4g}")
-        return Frame(self.pos[k], self.D, self.arms, self.L, float(box_strain_of(s)), s,
-                     self.C, title)
+        box = float(box_strain_of(s) if self.box_strain is None else self.box_strain[k])
+        values = (particle_quantity(self.source, k % len(self), color)
+                  if color in QUANTITIES else None)
+        return Frame(self.pos[k], self.D, self.arms, self.L, box, s, self.C, title, values,
+                     color if values is not None else "", float(cfg["gamma_dot"]))
 
 
 def read_run(path):
-    """The snapshots and tables of a run file (output.py layout) as a Run."""
-    import yaml
-
-    from sheargear.runs import output
-    output.check_run_file(path)   # NotARun (a ValueError) for a file that is not a run
-    pos, strain, _ = output.read_snapshots(path)
-    attrs = output.read_attrs(path)
-    with output.open_run(path) as f:
-        D = f["particles/D"][...]
-        arms = f["shape/arms"][...]
-        C = float(f["shape"].attrs["C"])
-    return Run(str(path), yaml.safe_load(attrs["config"]), np.asarray(pos),
-               np.asarray(strain, dtype=np.float64), np.asarray(D, dtype=np.float64),
-               np.asarray(arms, dtype=np.float64), float(attrs["L"]), C)
+    """The snapshots and tables of a run file (output.py layout) as a Run, read through
+    sheargear.open (reader.RunFile)."""
+    from sheargear.runs import reader
+    source = reader.open(path)   # NotARun (a ValueError) for a file that is not a run
+    sn = source.snapshots
+    cfg = source.config
+    return Run(source.path, cfg.to_dict(), np.asarray(sn.pos),
+               np.asarray(sn.strain, dtype=np.float64), np.asarray(source.D, dtype=np.float64),
+               np.asarray(source.arms, dtype=np.float64), source.L,
+               float(cfg.shape_obj().C), np.asarray(sn.box_strain, dtype=np.float64), source)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -241,23 +263,6 @@ def frame_images(frame, window=None, quad_segs=OUTLINE_SEGS):
     return idx, placed[idx] + shift[:, None, :], codes
 
 
-def particle_colors(frame, color="particle"):
-    """(N, 4) RGBA per particle: fixed random hues ("particle") or a cyclic map of theta mod
-    pi, mod pi/2 for 4-fold shapes ("orientation"). Returns (colors, period or None)."""
-    mpl = require_matplotlib()
-    from matplotlib.colors import hsv_to_rgb
-    N = len(frame.pos)
-    if color == "particle":
-        rng = np.random.default_rng(COLOR_SEED)
-        hsv = np.column_stack([rng.random(N), rng.uniform(0.35, 0.75, N), rng.uniform(0.75, 0.95, N)])
-        return np.column_stack([hsv_to_rgb(hsv), np.ones(N)]), None
-    if color == "orientation":
-        period = np.pi / 2 if frame.fourfold else np.pi
-        cmap = mpl.colormaps["twilight_shifted"]
-        return cmap(np.mod(frame.pos[:, 2], period) / period), period
-    raise ValueError(f"--color = {color!r}: must be 'particle' or 'orientation'")
-
-
 # ----------------------------------------------------------------------------------------------
 # drawing
 # ----------------------------------------------------------------------------------------------
@@ -283,16 +288,18 @@ def _collection(ax, verts, codes, face, alpha, edges):
                           linewidths=0.3 if edges else 0.0, transform=ax.transData)
 
 
-def draw_particles(ax, frame, color="particle", band=0.0, edges=True):
+def draw_particles(ax, frame, color="particle", band=0.0, edges=True, scale=None):
     """Draw the frame's particles in the box and, faded, a band of the image row above.
 
     Args:
         ax: matplotlib Axes in data units [D].
         band: [D] height of the image row shown above the box (0: none).
         edges: thin dark outlines (the fill alone is the particle region).
-    Returns the colour period (rad) for "orientation", else None.
+        scale: the coloring.Scale of a quantity (default: the frame's own range).
+    Returns what the colour bar shows (coloring.particle_colors): the period (rad) for
+    "orientation", a coloring.Scale for a quantity, else None.
     """
-    colors, period = particle_colors(frame, color)
+    colors, period = particle_colors(frame, color, scale)
     L = frame.L
     verts, codes = body_path(frame.arms)
     placed = place(verts, frame.pos, frame.D)
@@ -310,10 +317,24 @@ def draw_particles(ax, frame, color="particle", band=0.0, edges=True):
     return period
 
 
+def wrapped_offset(offset, L):
+    """[D] the Lees-Edwards offset gamma L mod L in [0, L), 0 where it is within
+    OFFSET_ROUNDOFF L of 0 or L (a whole strain, up to the round-off of the kernels' box
+    strain, whose tiny negative values would otherwise wrap to L)."""
+    d = float(np.mod(offset, L))
+    return 0.0 if min(d, L - d) <= OFFSET_ROUNDOFF * L else d
+
+
+def offset_label(offset, L):
+    """The text of the offset's label: 'offset gamma L mod L = ... D'."""
+    return (f"offset $\\gamma\\mathcal{{L}}$ mod $\\mathcal{{L}}$ = "
+            f"{wrapped_offset(offset, L):.3g} $D$")
+
+
 def _draw_box(ax, frame, band):
     """The box, and the image box above displaced by the Lees-Edwards offset."""
     from matplotlib.patches import Rectangle
-    L, d = frame.L, np.mod(frame.offset, frame.L)
+    L, d = frame.L, wrapped_offset(frame.offset, frame.L)
     ax.add_patch(Rectangle((0, 0), L, L, fill=False, lw=1.0, ec="k", zorder=5))
     if band <= 0:
         return
@@ -324,7 +345,7 @@ def _draw_box(ax, frame, band):
     y = L + 0.5 * band
     ax.annotate("", xy=(d, y), xytext=(0, y), zorder=6,
                 arrowprops=dict(arrowstyle="->", lw=1.0, color="k", shrinkA=0, shrinkB=0))
-    ax.text(0.01 * L, y + 0.05 * band, f"offset $\\gamma\\mathcal{{L}}$ mod $\\mathcal{{L}}$ = {d:.3g} $D$",
+    ax.text(0.01 * L, y + 0.05 * band, offset_label(frame.offset, L),
             ha="left", va="bottom", fontsize=7, zorder=6,
             bbox=dict(fc="white", ec="none", alpha=0.7, pad=1))
 
@@ -336,7 +357,7 @@ def default_band(frame):
 
 def snapshot_figure(frame, color="particle", band=None, size=6.0):
     """A Figure of one frame: particles, box, the offset image row above, a caption, and a
-    colour bar for color="orientation"."""
+    colour bar for every color but "particle" (a quantity's frame from Run.frame(k, color))."""
     require_matplotlib()
     from matplotlib.figure import Figure
     band = default_band(frame) if band is None else float(band)
@@ -346,13 +367,19 @@ def snapshot_figure(frame, color="particle", band=None, size=6.0):
     return fig
 
 
-def _fill_snapshot(fig, ax, frame, color, band, colorbar):
-    period = draw_particles(ax, frame, color, band)
+def _fill_snapshot(fig, ax, frame, color, band, colorbar, scale=None):
+    period = draw_particles(ax, frame, color, band, scale=scale)
     _draw_box(ax, frame, band)
     ax.set_xlabel("$x$ [$D$]")
     ax.set_ylabel("$y$ [$D$]")
     ax.set_title(frame.title, fontsize=8)
-    if period is not None and colorbar:
+    if isinstance(period, Scale) and colorbar:
+        import matplotlib as mpl
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import Normalize
+        sm = ScalarMappable(Normalize(period.vmin, period.vmax), mpl.colormaps[period.cmap])
+        fig.colorbar(sm, ax=ax, shrink=0.6, pad=0.01).set_label(period.label)
+    elif period is not None and colorbar:
         import matplotlib as mpl
         from matplotlib.cm import ScalarMappable
         from matplotlib.colors import Normalize
@@ -405,16 +432,19 @@ def save_movie(run, path, color="particle", fps=10, every=1, dpi=120, band=None,
         raise ValueError(f"--movie = {path!r}: must end in .gif or .mp4")
     if len(run) == 0:
         raise ValueError(f"RUN = {run.path!r}: holds no snapshots (set snapshot_interval)")
-    first = run.frame(0)
+    frames = [run.frame(k, color) for k in range(0, len(run), max(1, int(every)))]
+    first = frames[0]
+    # one colour scale over every frame: the colour bar drawn once holds for all of them
+    scale = (scale_of(color, np.concatenate([fr.values for fr in frames]), first.gamma_dot)
+             if color in QUANTITIES else None)
     band = default_band(first) if band is None else float(band)
     fig = Figure(figsize=(size, size * (first.L + band) / first.L + 0.6), layout="constrained")
     ax = fig.add_subplot()
-    frames = range(0, len(run), max(1, int(every)))
     with writer.saving(fig, path, dpi):
-        for n, k in enumerate(frames):
+        for n, fr in enumerate(frames):
             if n:
                 ax.clear()  # the colour bar axes stay: it does not change between frames
-            _fill_snapshot(fig, ax, run.frame(k), color, band, colorbar=(n == 0))
+            _fill_snapshot(fig, ax, fr, color, band, colorbar=(n == 0), scale=scale)
             writer.grab_frame()
     return len(frames)
 
