@@ -275,3 +275,29 @@ def test_resume_with_other_fields_is_refused(warm, tmp_path):
                                     "--set", "snapshot_fields=[]"])
     assert res.exit_code == 2
     assert "snapshot_fields" in res.output and len(res.output.strip().splitlines()) == 1
+
+
+# ----------------------------------------------------------------------------------------------
+# GSD export
+# ----------------------------------------------------------------------------------------------
+
+def test_gsd_holds_the_per_particle_fields(pair, tmp_path):
+    """Read back with gsd.hoomd: force (F_x, F_y, 0), torque (0, 0, tau) and the contact
+    number of every particle in every frame, as stored; a run without fields writes none."""
+    gsd_hoomd = pytest.importorskip("gsd.hoomd")
+    from sheargear.runs import export
+    _, path, plain = pair
+    sn = reader.open(path).snapshots
+    out = tmp_path / "f.gsd"
+    assert export.export(path, out) == len(sn)
+    with gsd_hoomd.open(out, "r") as traj:
+        for k, fr in enumerate(traj):
+            force = fr.log["particles/sheargear/force"]
+            torque = fr.log["particles/sheargear/torque"]
+            assert force.shape == torque.shape == (BASE["N"], 3)
+            assert np.array_equal(force[:, :2], sn.force[k]) and not force[:, 2].any()
+            assert np.array_equal(torque[:, 2], sn.torque[k]) and not torque[:, :2].any()
+            assert np.array_equal(fr.log["particles/sheargear/contact_number"], sn.z[k])
+    export.export(plain, tmp_path / "p.gsd")
+    with gsd_hoomd.open(tmp_path / "p.gsd", "r") as traj:
+        assert not any(key.startswith("particles/") for key in traj[0].log)

@@ -22,7 +22,11 @@ freud, HOOMD-blue and MDAnalysis. One frame per snapshot:
     type's mesh, triangulated inside the concave outline (its triangles cover the polygon's
     area exactly, tests/test_export.py), and draws every particle as that flat shape, rotated
     by its orientation; a viewer that assumes convex polygons would fill the notches;
-  - log/sheargear/strain, log/sheargear/time, log/sheargear/box_strain per frame (float64).
+  - log/sheargear/strain, log/sheargear/time, log/sheargear/box_strain per frame (float64);
+  - with snapshot_fields forces (runs/fields.py), per particle (GSD's per-particle log arrays,
+    which OVITO reads as particle properties): log/particles/sheargear/force (N, 3) [k_e/D]
+    (F_x, F_y, 0), log/particles/sheargear/torque (N, 3) [k_e] (0, 0, tau) and
+    log/particles/sheargear/contact_number (N,) int32, float64 as stored.
 GSD's configuration/step is the run's clock (integration steps; ticks of the adaptive scheme).
 
 Extended XYZ (`write_xyz`, no dependency): one line per arm, a spherocylinder, in the form
@@ -199,7 +203,22 @@ def write_gsd(path, run, frames):
             fr.log["sheargear/strain"] = np.array([snaps.strain[k]])
             fr.log["sheargear/time"] = np.array([snaps.time[k]])
             fr.log["sheargear/box_strain"] = np.array([tilt])
+            fr.log.update(_particle_logs(snaps, k))
             traj.append(fr)
+
+
+def _particle_logs(snaps, k):
+    """The per-particle log arrays of snapshot k (module docstring): force and torque as 3D
+    vectors in the plane's convention, the contact number; none without the fields."""
+    if snaps.force is None:
+        return {}
+    N = snaps.force.shape[1]
+    force = np.zeros((N, 3))
+    force[:, :2] = snaps.force[k]
+    torque = np.zeros((N, 3))
+    torque[:, 2] = snaps.torque[k]
+    return {"particles/sheargear/force": force, "particles/sheargear/torque": torque,
+            "particles/sheargear/contact_number": np.asarray(snaps.z[k], dtype=np.int32)}
 
 
 def write_xyz(path, run, frames):
