@@ -301,3 +301,37 @@ def test_gsd_holds_the_per_particle_fields(pair, tmp_path):
     export.export(plain, tmp_path / "p.gsd")
     with gsd_hoomd.open(tmp_path / "p.gsd", "r") as traj:
         assert not any(key.startswith("particles/") for key in traj[0].log)
+
+
+def test_a_commit_with_fields_grows_the_file_by_less_than_its_bound(warm, tmp_path):
+    """The free-space check before a checkpoint counts the fields: what a commit of 20
+    snapshots with fields (some 3000 contacts, several chunks of the list) adds to the file
+    stays below output.commit_bytes with fields.nbytes."""
+    import os as _os
+
+    from sheargear.analysis.observables import sample
+    from sheargear.runs import fields, output
+    cfg = load_config(dict(BASE, N=64, phi=0.7, snapshot_fields=["forces", "contacts"],
+                           output=str(tmp_path / "c.h5")))
+    system = cfg.system()
+    path = str(tmp_path / "c.h5")
+    output.create(path, cfg.to_dict(), system, cfg.n_steps)
+    sim = Simulation(system, gamma_dot=cfg.gamma_dot, dt=cfg.dt, seed=1)
+    samples, snaps = [], []
+    for _ in range(20):
+        sim.run(5)
+        row = sample(sim)
+        row["step"] = sim.step_count
+        samples.append(row)
+        snaps.append((sim.step_count, sim.strain, sim.pos.copy(),
+                      fields.measure(sim, cfg.snapshot_fields)))
+    records = [s[3] for s in snaps]
+    assert sum(len(r["contacts"]) for r in records) > 2 * fields.CHUNK
+    before = _os.path.getsize(path)
+    output.commit(path, samples, snaps, sim.pos, sim.turns, sim.state(), sim.rebuilds)
+    grown = _os.path.getsize(path) - before
+    bound = output.commit_bytes(len(samples), len(snaps), cfg.N,
+                                fields.nbytes(records, cfg.N))
+    assert 0 < grown <= bound
+    assert bound - output.commit_bytes(len(samples), len(snaps), cfg.N) >= sum(
+        sum(np.asarray(v).nbytes for v in (r["force"], r["torque"], r["z"])) for r in records)
