@@ -6,6 +6,8 @@
     >>> df = run.to_pandas()                       # the time series, indexed by strain
     >>> snaps = run.snapshots                      # pos (M, N, 3), strain, time, box_strain
     >>> box = freud.Box.from_box(run.box(-1))      # the Lees-Edwards box of the last snapshot
+    >>> F, z = snaps.force, snaps.z                # with snapshot_fields: [forces] (else None)
+    >>> c = run.contacts(-1)                       # with [contacts]: the last one's contact list
 
 Everything is read once, when asked for, and only the committed rows (up to the file's last
 checkpoint: output.read_timeseries, output.read_snapshots), so a file being written reads
