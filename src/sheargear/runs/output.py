@@ -255,8 +255,9 @@ def commit_bytes(n_samples, n_snapshots, N, field_bytes=0):
 
 def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, say=note):
     """One checkpoint transaction: append samples (list of dicts) and snapshots (list of
-    (step, strain, pos) or (step, strain, pos, fields.measure's dict)), then the state (pos and turns (N,) at state.shown_step, and the
-    integrator's simulation.IntegratorState), then switch the checkpoint pointer. Raises
+    (step, strain, pos) or (step, strain, pos, fields.measure's dict)), then the state (pos
+    and turns (N,) at state.shown_step, and the integrator's simulation.IntegratorState),
+    then switch the checkpoint pointer. Raises
     WriteFailed (the last checkpoint kept) when it cannot; the caller holds the file's lock."""
     records = [s[3] if len(s) > 3 else None for s in snapshots]
     need = commit_bytes(len(samples), len(snapshots), len(pos), fields.nbytes(records, len(pos)))
