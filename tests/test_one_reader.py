@@ -2,9 +2,9 @@
 (sheargear.open) reads it for everything that comes after a run (analyze, plot, export). No
 other module of the package opens an HDF5 file (h5py.File) or calls output's readers
 (output.read_*, output.open_run), except the write path, which reads the checkpoint it
-resumes from and the summary of the file it writes, and viz/render.py, whose Run does not
-read through RunFile yet; the calls each of those makes are listed below (ALLOWED), so that a
-new reading of a run file goes through the reader or shows up here."""
+resumes from and the summary of the file it writes; the calls each of those makes are listed
+below (ALLOWED), so that a new reading of a run file goes through the reader or shows up
+here."""
 
 import ast
 import re
@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1] / "src" / "sheargear"
 # modules that read run files however they need to: the layout and the reader
 READERS = {"runs/output.py", "runs/reader.py"}
 
-# module -> (the reading calls it makes, why): the write path, and render's Run
+# module -> (the reading calls it makes, why): the write path
 ALLOWED = {
     "runs/transaction.py": ({"h5py.File"}, "opens the file for one write"),
     "runs/driver.py": ({"output.read_timeseries", "output.open_run"},
@@ -27,8 +27,6 @@ ALLOWED = {
                       "whether a point's file is to be skipped, resumed or rerun"),
     "sweep/runner.py": ({"output.read_timeseries", "output.open_run"},
                         "the summary row of a skipped point's file"),
-    "viz/render.py": ({"output.read_snapshots", "output.read_attrs", "output.open_run"},
-                      "not yet on RunFile: its Run reads the snapshots and tables itself"),
 }
 
 _OUTPUT_READER = re.compile(r"read_\w+|open_run")
@@ -106,6 +104,7 @@ def test_run_files_are_read_through_the_reader():
 def test_the_analysis_and_plotting_modules_use_the_reader():
     """The modules that come after a run reach the file only through the reader."""
     for rel in ("runs/analyze.py", "runs/export.py", "viz/data.py", "viz/runs.py",
-                "viz/figures.py", "cli/analyze.py", "cli/plot.py", "cli/export.py"):
+                "viz/figures.py", "viz/render.py", "cli/analyze.py", "cli/plot.py",
+                "cli/export.py"):
         assert reading_calls((ROOT / rel).read_text()) == set(), rel
         assert rel not in ALLOWED

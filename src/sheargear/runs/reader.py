@@ -8,6 +8,8 @@
     >>> box = freud.Box.from_box(run.box(-1))      # the Lees-Edwards box of the last snapshot
     >>> frames = run.frames()                      # [(pos, box_strain)] after the transient
     >>> run.analysis["g_x"]                        # what `sheargear analyze` wrote
+    >>> F, z = snaps.force, snaps.z                # with snapshot_fields: [forces] (else None)
+    >>> c = run.contacts(-1)                       # with [contacts]: the last one's contact list
 
 The one reader of run files: `sheargear analyze`, plot's run figures and export read
 through it (output.py holds the layout and its low-level readers). Everything is read once,
@@ -24,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 import yaml
 
-from . import metadata, output
+from . import fields, metadata, output
 
 __all__ = ["Box", "RunFile", "Snapshots", "open"]
 
@@ -50,6 +52,8 @@ class Snapshots:
     gamma (0 in a relaxation); time: (M,) [t0]; step: (M,) int64 the run's clock (integration
     steps, or ticks of the adaptive scheme); box_strain: (M,) gamma mod 1 in [-1/2, 1/2), the
     tilt of the Lees-Edwards box; L: [D] box side, so that box_strain L is the offset [D].
+    With snapshot_fields "forces" (else None): force (M, N, 2) [k_e/D], torque (M, N) [k_e]
+    and z (M, N) int32 contact numbers at each snapshot (fields.py).
     """
 
     pos: np.ndarray
@@ -58,6 +62,9 @@ class Snapshots:
     step: np.ndarray
     box_strain: np.ndarray
     L: float
+    force: np.ndarray | None = None
+    torque: np.ndarray | None = None
+    z: np.ndarray | None = None
 
     def __len__(self):
         return len(self.step)
@@ -173,8 +180,25 @@ class RunFile:
             box_strain = metadata.box_strain_at(step, self._strain_per_step)
         else:
             time, box_strain = extra
+        with output.open_run(self.path) as f:
+            extra = fields.read(f, n)
         return Snapshots(np.asarray(pos), np.asarray(strain, dtype=np.float64), time,
-                         np.asarray(step), box_strain, self.L)
+                         np.asarray(step), box_strain, self.L, **extra)
+
+    @property
+    def fields(self):
+        """The snapshot_fields the file stores: a tuple of "forces", "contacts"."""
+        with output.open_run(self.path) as f:
+            return fields.stored(f)
+
+    def contacts(self, frame=-1):
+        """The contact list of snapshot `frame` (Python indexing) as a simulation.Contacts
+        (point relative to particle i's centre, force on i); None for a file without
+        snapshot_fields "contacts"."""
+        n = len(self.snapshots)
+        k = frame + n if frame < 0 else frame
+        with output.open_run(self.path) as f:
+            return fields.read_contacts(f, k, n)
 
     def frames(self, transient=None):
         """[(pos (N, 3) [D, D, rad], box_strain)] of the snapshots at strain >= transient
