@@ -7,8 +7,9 @@ import textwrap
 
 import numpy as np
 import pytest
-from conftest import MONO, SHAPES, make_sim
+from conftest import BIDISPERSE, MONO, SHAPES, make_sim
 
+from sheargear.kernels import layout
 from sheargear.model import shapes
 from sheargear.model.simulation import Simulation
 from sheargear.model.system import System
@@ -178,3 +179,27 @@ def test_compile_changes_nothing_a_run_computes(warm, kw):
     assert plain.step_count == compiled.step_count
     assert plain.force_evaluations == compiled.force_evaluations
     assert np.array_equal(plain.measure()["forces"], compiled.measure()["forces"])
+
+
+@pytest.mark.parametrize("shape_key,mixture", [("disk", BIDISPERSE), ("cross0.5", MONO)])
+def test_an_euler_step_is_r_plus_dt_v_bit_for_bit(warm, shape_key, mixture):
+    """One Euler step is r + dt v(r), with v from Eqs. (13)-(14) written out in NumPy on the
+    forces that measure() gathers at r (the same IEEE operations in the same order, so the
+    same bits), for every particle that the step leaves inside the box."""
+    sim = make_sim(shape_key, N=40, phi=0.75, mixture=mixture, gamma_dot=1e-2,
+                   integrator="euler")
+    sim.run(40)
+    p, L, gd, dt = sim.system.pdata, sim.system.L, sim.gamma_dot, sim.dt
+    pos, F = sim.pos.copy(), sim.forces()
+    assert np.count_nonzero(F[:, :2]) > 0   # contacts push the particles
+    c, s = sim._work.trig[:, 0].copy(), sim._work.trig[:, 1].copy()
+    f = 0.5 * (1.0 - p[:, layout.P_C2] * (c * c - s * s) + p[:, layout.P_S2] * (2.0 * s * c))
+    v = np.stack([gd * (pos[:, 1] - 0.5 * L) + F[:, 0] * p[:, layout.P_MOBT],
+                  F[:, 1] * p[:, layout.P_MOBT],
+                  -gd * f + F[:, 2] * p[:, layout.P_MOBR]], axis=1)
+    expected = pos + dt * v
+    sim.run(1)
+    inside = ((expected[:, :2] > 0.0) & (expected[:, :2] < L)).all(axis=1) & (
+        np.abs(expected[:, 2]) < np.pi)
+    assert inside.sum() >= 30
+    assert np.array_equal(sim.pos[inside].view(np.int64), expected[inside].view(np.int64))

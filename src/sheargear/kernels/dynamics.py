@@ -8,7 +8,8 @@ One call advances many steps with no Python in the loop. A step is, in this orde
      host-flow velocity jump by gamma_dot L);
   4. Heun only: pair forces at the predictor, box offset at step n + 1, and the corrector
      r' = r + dt/2 [v(r) + v(r~)];
-  5. wrap once into the box with the offset of step n + 1, advance the step counter.
+  5. wrap once into the box with the offset of step n + 1, advance the step counter (Euler
+     does 3 and 5 in one pass over the particles).
 Each particle writes only its own rows, and each gathers its forces in a fixed order, so the
 result is bit-identical for any number of threads.
 """
@@ -150,16 +151,29 @@ def track_motion(i, dx, dy, dth, dt, gamma_dot, L, pos, pdata, u, m_since, m_ste
     return m_since, m_step, m_disp, who
 
 
+# place's shortcut: 0 < x < L INNER gives x / L < 1 - 2^-51 after rounding, so floor(x / L) is
+# 0 and wrap leaves x as it is; |th| < QUIET_TURN makes the turn count 0 and th - 0 = th.
+INNER = 1.0 - 2.0 ** -50
+QUIET_TURN = 3.1
+
+
 @njit(inline="always", **JIT)
 def place(i, x, y, th, L, offset_new, pos, body, n_arms, trig, world, turns):
     """Particle i at the unwrapped (x, y, th): wrapped once into the box (offset_new), theta
     into [-pi, pi) with the turns removed counted in turns[i] (cos/sin stay accurate over any
     number of turns, the net rotation exact), its arms oriented. Returns (whether a coordinate
     was wrapped, whether all three are finite)."""
-    xw, yw = wrap(x, y, L, offset_new)
-    n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
-    thw = th - 2.0 * np.pi * n_turn
-    turns[i] += np.int64(n_turn)
+    inner = L * INNER
+    if 0.0 < x < inner and 0.0 < y < inner and abs(th) < QUIET_TURN:
+        # where nearly every particle is after a step: the wrap and the turn count would
+        # return x, y, th unchanged (floor(x / L) = 0 exactly), so their three divisions
+        # are skipped
+        xw, yw, thw, n_turn = x, y, th, 0.0
+    else:
+        xw, yw = wrap(x, y, L, offset_new)
+        n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
+        thw = th - 2.0 * np.pi * n_turn
+        turns[i] += np.int64(n_turn)
     pos[i, 0] = xw
     pos[i, 1] = yw
     pos[i, 2] = thw
@@ -176,7 +190,10 @@ def stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
     # at the predictor come from the forces in pslot; or ADAPTIVE, the same step with those
     # velocities already in v2[:, :3] (adaptive._stage_error needs them first; gathering
     # them again took 5 of the corrector's 25 us at N = 512, ~4 % of an adaptive step).
-    # v2 is read only for ADAPTIVE.
+    # v2 is read only for ADAPTIVE. EULER gathers the forces at the state here too, and
+    # writes its velocities into vel: one pass over the particles instead of two (the
+    # velocities of a particle need only its own row of pos and trig, read before place()
+    # moves it).
     n = pos.shape[0]
     heun = integrator == HEUN
     given = integrator == ADAPTIVE
@@ -198,9 +215,15 @@ def stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                 dy = 0.5 * dt * (vel[i, 1] + vy)
                 dth = 0.5 * dt * (vel[i, 2] + w)
             else:
-                dx = dt * vel[i, 0]
-                dy = dt * vel[i, 1]
-                dth = dt * vel[i, 2]
+                fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+                vx, vy, w = velocity(i, pos, pdata, fx, fy, tau, gamma_dot, L, trig[i, 0],
+                                     trig[i, 1])
+                vel[i, 0] = vx
+                vel[i, 1] = vy
+                vel[i, 2] = w
+                dx = dt * vx
+                dy = dt * vy
+                dth = dt * w
             m_since, m_step, m_disp, who = track_motion(i, dx, dy, dth, dt, gamma_dot, L, pos,
                                                         pdata, u, m_since, m_step, m_disp, who)
             _, finite = place(i, pos[i, 0] + dx, pos[i, 1] + dy, pos[i, 2] + dth, L,
@@ -335,8 +358,6 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
             stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                            gamma_dot, L, dt, vel, pred, world_pred, trig)
             pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
-        else:
-            stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, vel, trig)
         stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
                        gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, turns,
                        integrator, vel)

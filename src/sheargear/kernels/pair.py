@@ -154,14 +154,15 @@ def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslo
 
 
 @njit(inline="always", **JIT)
-def disk_interaction(i, j, pos, pdata, L, offset, pslot, k):
-    """pair_interaction for two point-like arms at the centres (KIND_DISK; no extras)."""
-    dx, dy = minimum_image_near(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], L, 0.5 * L, offset)
+def disk_interaction(xi, yi, Di, j, pos, pdata, L, offset, pslot, k):
+    """pair_interaction for two point-like arms at the centres (KIND_DISK; no extras), of
+    particle i at (xi, yi) of width Di (its row's values, read once per row) and j."""
+    dx, dy = minimum_image_near(pos[j, 0] - xi, pos[j, 1] - yi, L, 0.5 * L, offset)
     fx = 0.0
     fy = 0.0
     ti = 0.0
     tj = 0.0
-    Dij = 0.5 * (pdata[i, P_D] + pdata[j, P_D])
+    Dij = 0.5 * (Di + pdata[j, P_D])
     r2 = dx * dx + dy * dy
     if r2 < Dij * Dij:
         inv_D = 1.0 / Dij
