@@ -19,6 +19,7 @@ DOC = os.path.join(os.path.dirname(HERE), "docs", "performance.md")
 
 # (result name, script under benchmarks/, the function that renders its section)
 SPEED = [("throughput", "throughput.py", "markdown"),
+         ("disks_vs_lammps", "studies/disks_vs_lammps.py", "markdown"),
          ("two_threads", "two_threads.py", "markdown"),
          ("scaling", "scaling.py", "markdown"),
          ("stages", "stages.py", "markdown"),
@@ -40,7 +41,8 @@ hour to hour: the scripts keep the best of interleaved repetitions, take every r
 one run, and record the CPU time the hypervisor stole meanwhile.
 
 - Speed: `benchmarks/*.py`, micro-benchmarks of the engine (throughput, threads, scaling
-  with N, the step's stages, compilation, state preparation).
+  with N, the step's stages, compilation, state preparation), and
+  `benchmarks/studies/disks_vs_lammps.py`, the disk path against LAMMPS on the same scene.
 - Accuracy and cost: `benchmarks/studies/*.py`, what the integration schemes cost against
   what they change in the physics.
 """

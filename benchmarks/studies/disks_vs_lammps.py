@@ -1,0 +1,363 @@
+"""Disks against LAMMPS on one core: force evaluations x particles per second, same scene, same run.
+
+The scene: N = 1024 bidisperse disks (D 1:1.4, half each), phi = 0.80, sheared at gamma_dot =
+1e-4 after strain 1 at 1e-2 (common.prepared), Euler steps of dt = 0.02, list skin 0.4 D in
+both codes. sheargear runs its disk path (contacts.KIND_DISK); LAMMPS (lammps_disks.py, in a
+Python environment of its own, driven over a pipe) runs harmonic/cut with sheargear's Eq. (1),
+fix brownian with the noise off and gamma_t = A_i, and fix deform for the shear. Both codes
+start from the same state, and their forces on it are compared before anything is timed.
+
+One core each: NUMBA_NUM_THREADS = OMP_NUM_THREADS = 1, one MPI rank. The machine is shared,
+so the two codes are timed in alternated rounds (which goes first alternates too), each round
+timing `--steps` steps of each; a rate is steps x N over the process's CPU time (what a
+descheduled process waits for is not counted; wall time is stored too), and the ratio is
+taken round by round, its median reported. Then the disk step is taken apart: each stage
+of the step loop timed alone on copies of the state (its own compiled loop, CPU time, best of
+the rounds), beside LAMMPS's own timing breakdown of one run.
+
+Without LAMMPS (no --lammps-python, no SHEARGEAR_LAMMPS_PYTHON, nothing at
+/work/venv-lammps, or a Python there that cannot import lammps) the LAMMPS columns are
+skipped and say why. Writes benchmarks/results/disks_vs_lammps.json and .md.
+
+    python benchmarks/studies/disks_vs_lammps.py [--reps 9] [--steps 2000] [--lammps-python PY]
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+os.environ["NUMBA_NUM_THREADS"] = "1"   # one core: before numba is imported
+os.environ["OMP_NUM_THREADS"] = "1"
+
+import numpy as np
+from numba import njit, prange
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))  # common
+from common import (
+    BIDISPERSE,
+    machine,
+    machine_line,
+    parser,
+    prepared,
+    table,
+    write_result,
+)
+
+from sheargear.kernels import contacts, dynamics, layout, neighbours
+from sheargear.model import shapes
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import System
+
+N, PHI, GAMMA_DOT, DT, SKIN = 1024, 0.80, 1e-4, 0.02, 0.4
+DEFAULT_LAMMPS_PYTHON = "/work/venv-lammps/bin/python"
+
+
+# --- LAMMPS, in its own process -------------------------------------------------------------
+
+class Lammps:
+    """lammps_disks.py in a subprocess of python (one JSON line each way per command)."""
+
+    def __init__(self, python):
+        env = dict(os.environ, OMP_NUM_THREADS="1")
+        lib = os.path.join(os.path.dirname(os.path.dirname(python)), "lib")
+        # the mpich wheel puts libmpi.so.12 there, where the lammps wheel's library looks
+        env["LD_LIBRARY_PATH"] = os.pathsep.join(p for p in (lib, env.get("LD_LIBRARY_PATH"))
+                                                 if p)
+        self.proc = subprocess.Popen([python, os.path.join(HERE, "lammps_disks.py")],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True, env=env)
+
+    def ask(self, **msg):
+        self.proc.stdin.write(json.dumps(msg) + "\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError("LAMMPS stopped: " + self.proc.stderr.read().strip()[-500:])
+        return json.loads(line)
+
+    def close(self):
+        try:
+            self.proc.stdin.write(json.dumps({"cmd": "quit"}) + "\n")
+            self.proc.stdin.close()
+            self.proc.wait(timeout=30)
+        except (OSError, subprocess.TimeoutExpired):
+            self.proc.kill()
+
+
+def lammps_python(choice):
+    """(python, None) of an environment with lammps, or (None, why not)."""
+    python = choice or os.environ.get("SHEARGEAR_LAMMPS_PYTHON") or DEFAULT_LAMMPS_PYTHON
+    if not os.path.exists(python):
+        return None, f"no LAMMPS Python at {python}"
+    lib = os.path.join(os.path.dirname(os.path.dirname(python)), "lib")
+    env = dict(os.environ, LD_LIBRARY_PATH=lib)
+    code = "import lammps; lammps.lammps(cmdargs=['-screen', 'none', '-log', 'none']).close()"
+    probe = subprocess.run([python, "-c", code], capture_output=True, text=True, env=env,
+                           check=False)
+    if probe.returncode != 0:
+        return None, f"{python} cannot run lammps: " + probe.stderr.strip().splitlines()[-1]
+    return python, None
+
+
+# --- the stages of sheargear's disk step ------------------------------------------------------
+
+@njit(parallel=True, cache=False)
+def _empty_region(out):
+    for c in prange(out.shape[0]):
+        out[c] += 1.0
+
+
+@njit(cache=False)
+def _trig(theta, trig, reps):
+    # as arms.orient: np.cos and np.sin of one value, which LLVM makes one libm sincos call
+    for _ in range(reps):
+        for i in range(theta.shape[0]):
+            th = theta[i]
+            trig[i, 0] = np.cos(th)
+            trig[i, 1] = np.sin(th)
+
+
+@njit(cache=False)
+def _stage(which, reps, pos, world, body, pdata, n_arms, lists, pslot, L, offset, gamma_dot,
+           dt, work, ints, skin, R_max, out):
+    nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
+    vel, pred, _world_pred, u, motion, trig, turns = work
+    D, R = pdata[:, layout.P_D].copy(), pdata[:, layout.P_R].copy()
+    for _ in range(reps):
+        if which == 0:
+            contacts.pair_forces(pos, world, pdata, lists, L, offset, pslot,
+                                 np.int64(layout.KIND_DISK))
+        elif which == 1:
+            dynamics.stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L,
+                                 vel, trig)
+        elif which == 2:
+            dynamics.stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start,
+                                   rev_k, gamma_dot, L, dt, offset, vel, pred, world, u, motion,
+                                   trig, turns, np.int64(layout.EULER), vel)
+        elif which == 3:
+            motion[:, layout.M_SINCE] = 0.0
+            dynamics.ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L,
+                                 offset, skin, np.int64(0), gamma_dot * dt, R_max, np.int64(1),
+                                 1.0)
+        elif which == 4:
+            neighbours.build(pos, world, body, n_arms, D, R, skin, L, offset, lists)
+        else:
+            _empty_region(out)
+
+
+# (key, what it is, calls per timing, times per step: a number, "build" for the fraction of
+# steps rebuilding, or None for a part of the corrector)
+STAGES = [("forces", "pair forces (disk kernel), into the slots", 1000, 1),
+          ("corrector", ("corrector (Euler): gather of the slots, Eqs. (13)-(14), motion "
+                         "bookkeeping, wrap, cos and sin of theta"), 1000, 1),
+          ("check", "list check (no rebuild)", 1000, 1),
+          ("build", "list build, per build", 20, "build"),
+          ("region", "launch of a parallel region (empty), per region", 1000, 2),
+          ("velocities", ("of the corrector: the gather and Eqs. (13)-(14) alone "
+                          "(dynamics.stage_euler)"), 1000, None)]
+
+
+def stage_times(sim, rounds):
+    """{stage: best CPU microseconds per call}, each stage on copies of sim's arrays, and the
+    corrector's cos and sin of theta alone ("trig")."""
+    s = sim.system
+    work = type(sim._work)(*(w.copy() for w in sim._work))
+    lists = type(sim._lists)(*(a.copy() for a in sim._lists))
+    ints = sim._ints.copy()
+    ints[layout.I_BUILD_STEP] = 0
+    args = (sim.pos.copy(), sim.world.copy(), s.body, s.pdata, s.n_arms, lists,
+            sim._slots.pslot.copy(), s.L, sim.offset, sim.gamma_dot, sim.dt, work, ints,
+            sim.skin, float(s.pdata[:, layout.P_R].max()), np.zeros(1))
+    theta = sim.pos[:, 2].copy()
+    trig = np.zeros((N, 2))
+    which = {"forces": 0, "velocities": 1, "corrector": 2, "check": 3, "build": 4, "region": 5}
+    calls = {key: (lambda w=which[key], reps=reps: _stage(w, reps, *args), reps)
+             for key, _, reps, _ in STAGES}
+    calls["trig"] = (lambda: _trig(theta, trig, 1000), 1000)
+    for w in which.values():
+        _stage(w, 1, *args)
+    _trig(theta, trig, 1)
+    best = {k: float("inf") for k in calls}
+    for _ in range(rounds):
+        for k, (f, reps) in calls.items():
+            c0 = time.process_time()
+            f()
+            best[k] = min(best[k], (time.process_time() - c0) / reps * 1e6)
+    return best
+
+
+# --- the run -----------------------------------------------------------------------------------
+
+def scene():
+    """(system, sheared positions at box strain 0, species index 1 or 2 of each particle)."""
+    system = System(shapes.disk(), BIDISPERSE, N=N, phi=PHI)
+    pos = prepared(system)   # strain 1 at 1e-2: box strain 0, as a new LAMMPS box has
+    types = np.where(system.pdata[:, layout.P_D] > 1.0, 2, 1)
+    return system, pos, types
+
+
+def compare_forces(sim, lmp, system, pos, types):
+    """Largest difference of the two codes' forces on the starting state, over the largest
+    force (round-off: the same scene), and the forces' scale."""
+    got = lmp.ask(cmd="setup", L=system.L, pos=pos[:, :2].tolist(), types=types.tolist(),
+                  D=[1.0, 1.4], gamma_dot=GAMMA_DOT, dt=DT, skin=SKIN)
+    F = sim.forces()[:, :2]
+    G = np.asarray(got["forces"])[:, :2]
+    scale = float(np.abs(F).max())
+    return float(np.abs(F - G).max()) / scale, scale, got["version"]
+
+
+def rounds(sim, lmp, reps, steps):
+    """Alternated timings: {"sheargear": [...], "lammps": [...]}, each {"wall", "cpu"} [s]."""
+    out = {"sheargear": [], "lammps": []}
+
+    def ours():
+        t0, c0 = time.perf_counter(), time.process_time()
+        sim.run(steps)
+        return {"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0}
+
+    for r in range(reps):
+        order = ["sheargear", "lammps"] if r % 2 == 0 else ["lammps", "sheargear"]
+        for code in order:
+            if code == "sheargear":
+                out[code].append(ours())
+            elif lmp is not None:
+                t = lmp.ask(cmd="run", steps=steps)
+                out[code].append({"wall": t["wall"], "cpu": t["cpu"]})
+        print(f"round {r + 1}/{reps}: " + ", ".join(
+            f"{c} {steps * N / out[c][-1]['cpu']:.3g}" for c in order if out[c]), flush=True)
+    return out
+
+
+def main():
+    ap = parser(__doc__)
+    ap.add_argument("--reps", type=int, default=9, help="alternated rounds")
+    ap.add_argument("--steps", type=int, default=2000, help="steps per code and round")
+    ap.add_argument("--lammps-python", default=None, help="a Python that has lammps")
+    args = ap.parse_args()
+    python, why = lammps_python(args.lammps_python)
+    if why:
+        print("LAMMPS skipped: " + why, flush=True)
+    system, pos, types = scene()
+    sim = Simulation(system, gamma_dot=GAMMA_DOT, dt=DT, integrator="euler", pos=pos,
+                     skin=SKIN)
+    lmp = Lammps(python) if python else None
+    res = {"machine": machine(), "N": N, "phi": PHI, "gamma_dot": GAMMA_DOT, "dt": DT,
+           "skin": SKIN, "steps": args.steps, "reps": args.reps, "lammps": None,
+           "lammps_skipped": why}
+    try:
+        if lmp is not None:
+            diff, scale, version = compare_forces(sim, lmp, system, pos, types)
+            res["lammps"] = {"version": version, "force_difference": diff, "force_scale": scale}
+            print(f"LAMMPS {version}: forces agree to {diff:.2g} of the largest", flush=True)
+            lmp.ask(cmd="run", steps=args.steps)   # warm, untimed
+        sim.run(args.steps)
+        b0 = sim.rebuilds
+        timings = rounds(sim, lmp, args.reps, args.steps)
+        res["rebuild_fraction"] = (sim.rebuilds - b0) / (args.reps * args.steps)
+        res["pairs"] = int(sim._ints[layout.I_PAIRS])
+        res["timings"] = timings
+        if lmp is not None:
+            res["lammps"]["sections"] = lmp.ask(cmd="sections", steps=args.steps)
+    finally:
+        if lmp is not None:
+            lmp.close()
+    res["stages"] = stage_times(sim, 7)
+    write_result("disks_vs_lammps", res, markdown(res), args.out)
+
+
+# --- the section of docs/performance.md --------------------------------------------------------
+
+def _rates(res, code, key="cpu"):
+    return np.array([res["steps"] * res["N"] / t[key] for t in res["timings"][code]])
+
+
+def markdown(res):
+    ours = _rates(res, "sheargear")
+    lam = res.get("lammps")
+    lines = [(f"# Disks against LAMMPS, one core (N = {res['N']} bidisperse disks, "
+              f"phi = {res['phi']:.2f}, Euler)"), "",
+             machine_line(res["machine"]) + (
+                 f" Scene: D 1:1.4 (half each), sheared at gamma_dot = {res['gamma_dot']:g} "
+                 f"after strain 1 at 1e-2, dt = {res['dt']:g}, skin {res['skin']:g} D in both "
+                 f"codes; {res['pairs']} listed pairs, {100 * res['rebuild_fraction']:.2f} % of "
+                 f"steps rebuilding. {res['reps']} alternated rounds of {res['steps']} steps "
+                 "per code; rates over each process's CPU time (the machine is shared: time "
+                 "spent descheduled is not counted; wall-clock medians beside them), the ratio "
+                 "taken round by round. A force evaluation is one Euler step."), "",
+             (f"Regenerate: `python benchmarks/studies/disks_vs_lammps.py --reps {res['reps']} "
+              f"--steps {res['steps']}` (LAMMPS: `pip install lammps mpich` in an environment "
+              "of its own, `--lammps-python` its Python)."), ""]
+    header = ["code", "force evaluations x particles / s, median", "best",
+              "median, wall clock", "sheargear / LAMMPS"]
+    rows = [["sheargear (disk kernel)", f"{np.median(ours):.3g}", f"{ours.max():.3g}",
+             f"{np.median(_rates(res, 'sheargear', 'wall')):.3g}", "-"]]
+    if lam is None:
+        lines += [*table(header, rows), "", f"LAMMPS was not measured ({res['lammps_skipped']})."]
+    else:
+        theirs = _rates(res, "lammps")
+        ratio = ours / theirs
+        rows.append([f"LAMMPS {lam['version']} (harmonic/cut, fix brownian, fix deform)",
+                     f"{np.median(theirs):.3g}", f"{theirs.max():.3g}",
+                     f"{np.median(_rates(res, 'lammps', 'wall')):.3g}",
+                     f"{np.median(ratio):.2f} (rounds: {ratio.min():.2f} to {ratio.max():.2f})"])
+        lines += [*table(header, rows), "",
+                  (f"Forces on the common starting state agree to {lam['force_difference']:.1g} "
+                   f"of the largest ({lam['force_scale']:.2g}): the same scene.")]
+    lines += ["", "## Where a disk step's time goes (1 thread)", "",
+              ("Each stage of sheargear's Euler step timed alone on copies of the state, in its "
+               "own compiled loop (CPU time, best of 7); a step is one pair-force pass, one "
+               "corrector, one list check, two parallel regions and a build on the fraction "
+               "of steps above. LAMMPS: its own breakdown of one run (wall time)."), ""]
+    st = res["stages"]
+    step_us = 1e6 * res["N"] / np.median(ours)
+    rows = []
+    for key, label, _, times in STAGES:
+        if times is None:
+            rows.append([label, f"{st[key]:.2f}", "-", "-"])
+            continue
+        per_step = st[key] * (res["rebuild_fraction"] if times == "build" else times)
+        rows.append([label, f"{st[key]:.2f}", f"{per_step:.2f}",
+                     f"{100 * per_step / step_us:.0f} %"])
+    rows.append(["of the corrector: cos and sin of theta (one libm sincos per particle)",
+                 f"{st['trig']:.2f}", "-", "-"])
+    rows.append(["whole step (the median rate above)", "-", f"{step_us:.2f}", "100 %"])
+    lines += table(["sheargear stage", "us per call", "us per step", "of the step"], rows)
+    if lam is not None and lam.get("sections"):
+        sec = lam["sections"]
+        lam_us = 1e6 * sec["wall"] / res["steps"]
+        rows = [[name.capitalize(), f"{1e6 * s / res['steps']:.2f}",
+                 f"{100 * 1e6 * s / res['steps'] / lam_us:.0f} %"]
+                for name, s in sec["sections"].items()]
+        rows.append(["whole step (wall time of that run)", f"{lam_us:.2f}", "100 %"])
+        lines += ["", *table(["LAMMPS section", "us per step", "of the step"], rows)]
+        lines += ["", limits(res, step_us, np.median(_rates(res, "lammps")))]
+    return "\n".join(lines) + "\n"
+
+
+def limits(res, step_us, lammps_rate):
+    """What the stage times say about the gap, in one paragraph."""
+    st = res["stages"]
+    lam_cpu = 1e6 * res["N"] / lammps_rate
+    sec = res["lammps"]["sections"]
+    lam_pair = sec["sections"].get("pair", 0.0) / sec["wall"] * lam_cpu
+    return (f"Per step, sheargear's pair loop takes {st['forces']:.1f} us, LAMMPS's `Pair` "
+            f"about {lam_pair:.1f} us of its {lam_cpu:.1f} us (its share of that run's wall "
+            "time, applied to the CPU time): the loops over pairs are on a par. The gap is the "
+            f"rest of the step, {step_us - st['forces']:.1f} us in sheargear against "
+            f"{lam_cpu - lam_pair:.1f} us in LAMMPS (its two fix brownian, fix deform and the "
+            "bookkeeping), per-particle work that LAMMPS's disks do not have: every disk also "
+            f"turns (theta and its cos and sin, {st['trig']:.1f} us, which the step cannot "
+            "skip: a disk's drag term f(theta), and so its theta, depends on them to the last "
+            "bit), each particle gathers its forces from the pair slots in a fixed order "
+            f"({st['velocities']:.1f} us with Eqs. (13)-(14); LAMMPS adds into its force array "
+            "as it goes, in an order that changes with the partition of the work), and the "
+            "list criterion tracks each particle's motion since the build. The target, at "
+            "least LAMMPS's rate, is not reached.")
+
+
+if __name__ == "__main__":
+    main()
