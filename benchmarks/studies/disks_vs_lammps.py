@@ -28,9 +28,11 @@ import subprocess
 import sys
 import time
 
-os.environ["NUMBA_NUM_THREADS"] = "1"   # one core: before numba is imported
-os.environ["OMP_NUM_THREADS"] = "1"
+if __name__ == "__main__":   # one core: set before numba is imported (not when imported)
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    os.environ["OMP_NUM_THREADS"] = "1"
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -238,6 +240,7 @@ def main():
     ap.add_argument("--steps", type=int, default=2000, help="steps per code and round")
     ap.add_argument("--lammps-python", default=None, help="a Python that has lammps")
     args = ap.parse_args()
+    numba.set_num_threads(1)
     python, why = lammps_python(args.lammps_python)
     if why:
         print("LAMMPS skipped: " + why, flush=True)
