@@ -55,6 +55,7 @@ from sheargear.model.system import System
 
 N, PHI, GAMMA_DOT, DT, SKIN = 1024, 0.80, 1e-4, 0.02, 0.4
 DEFAULT_LAMMPS_PYTHON = "/work/venv-lammps/bin/python"
+MOTION_STEPS = 500   # steps of both codes from the common start before their positions are compared
 
 
 # --- LAMMPS, in its own process -------------------------------------------------------------
@@ -212,6 +213,23 @@ def compare_forces(sim, lmp, system, pos, types):
     return float(np.abs(F - G).max()) / scale, scale, got["version"]
 
 
+def compare_motion(sim, lmp, steps):
+    """Largest distance [D] between the two codes' particles after steps steps from the common
+    start. LAMMPS's deform moves the host flow gamma_dot y, sheargear's gamma_dot (y - L/2):
+    its x are ahead by gamma_dot t L/2, taken off before the Lees-Edwards minimum image."""
+    sim.run(steps)
+    lmp.ask(cmd="run", steps=steps)
+    got = lmp.ask(cmd="positions")
+    L = sim.system.L
+    d = np.asarray(got["pos"]) - sim.pos[:, :2]
+    d[:, 0] -= sim.gamma_dot * sim.step_count * sim.dt * 0.5 * L
+    n_y = np.round(d[:, 1] / L)
+    d[:, 1] -= n_y * L
+    d[:, 0] -= n_y * sim.offset
+    d[:, 0] -= np.round(d[:, 0] / L) * L
+    return float(np.sqrt((d ** 2).sum(axis=1)).max())
+
+
 def rounds(sim, lmp, reps, steps):
     """Alternated timings: {"sheargear": [...], "lammps": [...]}, each {"wall", "cpu"} [s]."""
     out = {"sheargear": [], "lammps": []}
@@ -256,6 +274,10 @@ def main():
             diff, scale, version = compare_forces(sim, lmp, system, pos, types)
             res["lammps"] = {"version": version, "force_difference": diff, "force_scale": scale}
             print(f"LAMMPS {version}: forces agree to {diff:.2g} of the largest", flush=True)
+            res["lammps"]["motion_steps"] = MOTION_STEPS
+            res["lammps"]["motion_difference"] = compare_motion(sim, lmp, MOTION_STEPS)
+            print(f"positions after {MOTION_STEPS} steps agree to "
+                  f"{res['lammps']['motion_difference']:.2g} D", flush=True)
             lmp.ask(cmd="run", steps=args.steps)   # warm, untimed
         sim.run(args.steps)
         b0 = sim.rebuilds
@@ -309,7 +331,9 @@ def markdown(res):
                      f"{np.median(ratio):.2f} (rounds: {ratio.min():.2f} to {ratio.max():.2f})"])
         lines += [*table(header, rows), "",
                   (f"Forces on the common starting state agree to {lam['force_difference']:.1g} "
-                   f"of the largest ({lam['force_scale']:.2g}): the same scene.")]
+                   f"of the largest ({lam['force_scale']:.2g}), and the positions after "
+                   f"{lam['motion_steps']} steps of both (host flows of the two frames "
+                   f"compared) to {lam['motion_difference']:.1g} D: the same scene.")]
     lines += ["", "## Where a disk step's time goes (1 thread)", "",
               ("Each stage of sheargear's Euler step timed alone on copies of the state, in its "
                "own compiled loop (CPU time, best of 7); a step is one pair-force pass, one "
@@ -347,13 +371,15 @@ def limits(res, step_us, lammps_rate):
     lam_cpu = 1e6 * res["N"] / lammps_rate
     sec = res["lammps"]["sections"]
     lam_pair = sec["sections"].get("pair", 0.0) / sec["wall"] * lam_cpu
+    rest = step_us - st["forces"]
     return (f"Per step, sheargear's pair loop takes {st['forces']:.1f} us, LAMMPS's `Pair` "
             f"about {lam_pair:.1f} us of its {lam_cpu:.1f} us (its share of that run's wall "
-            "time, applied to the CPU time): the loops over pairs are on a par. The gap is the "
-            f"rest of the step, {step_us - st['forces']:.1f} us in sheargear against "
-            f"{lam_cpu - lam_pair:.1f} us in LAMMPS (its two fix brownian, fix deform and the "
-            "bookkeeping), per-particle work that LAMMPS's disks do not have: every disk also "
-            f"turns (theta and its cos and sin, {st['trig']:.1f} us, which the step cannot "
+            f"time, applied to the CPU time): {st['forces'] / lam_pair:.2f}x. sheargear's pairs "
+            "also take the Lees-Edwards minimum image (LAMMPS has ghost atoms) and the "
+            f"torques. The rest of the step, {rest:.1f} us against {lam_cpu - lam_pair:.1f} us "
+            f"({rest / (lam_cpu - lam_pair):.1f}x; LAMMPS's two fix brownian, its fix deform "
+            "and bookkeeping), is per-particle work that LAMMPS's disks do not have: every disk "
+            f"also turns (theta and its cos and sin, {st['trig']:.1f} us, which the step cannot "
             "skip: a disk's drag term f(theta), and so its theta, depends on them to the last "
             "bit), each particle gathers its forces from the pair slots in a fixed order "
             f"({st['velocities']:.1f} us with Eqs. (13)-(14); LAMMPS adds into its force array "

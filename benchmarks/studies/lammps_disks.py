@@ -7,6 +7,7 @@ nor sheargear). Reads one JSON object a line on stdin and answers each with one 
      "skin"}                            builds the scene; answers the forces (N, 3) at pos
     {"cmd": "run", "steps"}             answers {"wall": s, "cpu": s} of `run steps`
     {"cmd": "sections", "steps"}        the same run, with LAMMPS's own timing breakdown
+    {"cmd": "positions"}                answers the positions (N, 2) and the box tilt xy
     {"cmd": "quit"}
 
 The scene is sheargear's Eq. (1) for disks: harmonic/cut with k = 1/(2 D_ij^2), cut D_ij, so
@@ -54,8 +55,11 @@ def setup(lmp, msg):
 
 
 def run(lmp, steps, post="no"):
+    """`run steps`, timed. With its setup (pre yes, a list build and a force evaluation): fix
+    deform takes the span of its tilt from the run's setup, and without one it keeps the box
+    as it was."""
     t0, c0 = time.perf_counter(), time.process_time()
-    lmp.command(f"run {int(steps)} pre no post {post}")
+    lmp.command(f"run {int(steps)} post {post}")
     return {"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0}
 
 
@@ -95,6 +99,10 @@ def main():
             answer = run(lmp, msg["steps"])
         elif cmd == "sections":
             answer = sections(lmp, log, msg["steps"])
+        elif cmd == "positions":
+            x = lmp.gather_atoms("x", 1, 3)
+            answer = {"pos": [[x[3 * i], x[3 * i + 1]] for i in range(len(x) // 3)],
+                      "xy": lmp.extract_box()[2]}
         else:
             answer = {"error": f"unknown command {cmd!r}"}
         answer["version"] = lmp.version()
