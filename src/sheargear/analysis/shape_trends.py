@@ -88,10 +88,11 @@ def jamming_estimates(rows, notes):
     return out
 
 
-def jamming_points(rows, notes=None):
+def jamming_points(rows, notes=None, bounds=False):
     """Fig. 5's points: per shape (first appearance order) a dict with shape, convexity
     A/A_env, phi_1, phi_2, phi_J, phi_J_err (jamming.estimate_jamming). Shapes that cannot be
-    rebuilt (custom) or without a finite phi_J are left out with a note."""
+    rebuilt (custom) or without a finite phi_J are left out with a note; with bounds=True a
+    shape is kept when phi_1 or phi_2 alone is finite (the bound it sets on phi_J)."""
     notes = [] if notes is None else notes
     first = {}
     for r in rows:
@@ -101,12 +102,13 @@ def jamming_points(rows, notes=None):
         shape = shape_of(first[label])
         if shape is None:
             notes.append(f"{label}: shape not rebuilt from the table (custom?): left out")
-            continue
-        if not finite(est.phi_J):
+        elif bounds and not any(finite(v) for v in (est.phi_1, est.phi_2)):
+            notes.append(f"{label}: neither phi_1 nor phi_2: left out")
+        elif not bounds and not finite(est.phi_J):
             notes.append(f"{label}: no finite phi_J: left out")
-            continue
-        out.append({"shape": label, "convexity": shape.convexity, "phi_1": est.phi_1,
-                    "phi_2": est.phi_2, "phi_J": est.phi_J, "phi_J_err": est.phi_J_err})
+        else:
+            out.append({"shape": label, "convexity": shape.convexity, "phi_1": est.phi_1,
+                        "phi_2": est.phi_2, "phi_J": est.phi_J, "phi_J_err": est.phi_J_err})
     return out
 
 

@@ -11,9 +11,9 @@ from sheargear.analysis.shape_trends import (
     finite,
     friction_at_jamming,
     jamming_estimates,
+    jamming_points,
     linear_fit,
     rows_by_shape,
-    shape_of,
 )
 
 from .canvas import new_figure
@@ -33,7 +33,7 @@ from .curves import (
 )
 from .data import format_rate, need_columns
 
-__all__ = ["fig_flow", "fig_friction", "fig_jamming", "fig_rheology", "jamming_bounds"]
+__all__ = ["fig_flow", "fig_friction", "fig_jamming", "fig_rheology"]
 
 UNDEFINED_PHI_J = ("$\\phi_J$ undefined: needs two rates that agree below jamming\n"
                    "($\\phi_1$) and Z crossing 6 ($\\phi_2$)")
@@ -90,26 +90,6 @@ def fig_rheology(rows, notes):
     return fig
 
 
-def jamming_bounds(rows, notes):
-    """Per shape that can be rebuilt (first appearance order): a dict with shape, convexity
-    A/A_env and the JammingEstimate's phi_1, phi_2, phi_J; shapes with none of the three finite
-    are left out with a note."""
-    first = {}
-    for r in rows:
-        first.setdefault(r["shape"], r)
-    out = []
-    for label, est in jamming_estimates(rows, notes).items():
-        shape = shape_of(first[label])
-        if shape is None:
-            notes.append(f"{label}: shape not rebuilt from the table (custom?): left out")
-        elif not any(finite(v) for v in (est.phi_1, est.phi_2)):
-            notes.append(f"{label}: neither phi_1 nor phi_2: left out")
-        else:
-            out.append({"shape": label, "convexity": shape.convexity, "phi_1": est.phi_1,
-                        "phi_2": est.phi_2, "phi_J": est.phi_J})
-    return out
-
-
 def _draw_bound(ax, p, s):
     """A shape without phi_J: its one bound, an open triangle pointing where phi_J lies."""
     for key, marker in (("phi_1", "^"), ("phi_2", "v")):
@@ -121,7 +101,7 @@ def _draw_bound(ax, p, s):
 def fig_jamming(rows, notes):
     """Fig. 5: phi_J vs A/A_env with the bracket [phi_1, phi_2] and a linear fit; a shape with
     only one bound shows it as an open triangle (up: phi_1, phi_J above; down: phi_2, below)."""
-    pts = jamming_bounds(rows, notes)
+    pts = jamming_points(rows, notes, bounds=True)
     if not pts:
         raise ValueError("--figure jamming: no shape has phi_1 or phi_2 (phi_1 needs two rates "
                          "whose p/gamma_dot agree, phi_2 Z crossing 6)")
