@@ -136,17 +136,56 @@ def test_validate_accepts_every_shipped_config(path):
     assert "L" in res.output and "integration_steps" in res.output and "tick" not in res.output
 
 
+def table(output, head):
+    """{name: cells} of the table under the line starting with `head` in validate's output
+    (cells split at runs of two or more spaces; a blank unit leaves one cell fewer)."""
+    import re
+    block = output.split("\n" + head, 1)[1].split("\n", 1)[1]
+    rows = {}
+    for line in block.splitlines():
+        if not line.startswith("  "):
+            break
+        cells = re.split(r"\s{2,}", line.strip())
+        rows[cells[0]] = cells
+    return rows
+
+
+def derived_table(output):
+    """{name: (value, unit, meaning)} of validate's derived table."""
+    rows = table(output, "derived")
+    return {k: tuple(c[1:]) if len(c) == 4 else (c[1], "", c[2]) for k, c in rows.items()}
+
+
 @pytest.mark.parametrize("integrator", ["euler", "heun"])
 def test_validate_reports_steps_and_force_evaluations(tmp_path, integrator):
     """TINY: strain 0.2 at gamma_dot 0.01, dt 0.02: 0.2 / (0.01 x 0.02) = 1000 steps, of one
     force evaluation each (Euler) or two (Heun's predictor and corrector)."""
     res = cli("validate", config_for(tmp_path, integrator))
     assert res.exit_code == 0, res.output
-    derived = dict(line.split(None, 1) for line in res.output.split("derived:")[1].splitlines()
-                   if line.strip())
-    assert derived["integration_steps"].strip() == "1000"
-    assert derived["force_evaluations"].strip() == {"euler": "1000", "heun": "2000"}[integrator]
-    assert "particle_steps" not in derived
+    derived = derived_table(res.output)
+    assert derived["integration_steps"][0] == "1000"
+    assert derived["force_evaluations"][0] == {"euler": "1000", "heun": "2000"}[integrator]
+    assert "particle_steps" not in derived and "n_steps" not in derived
+
+
+@pytest.mark.parametrize("integrator", ["heun", "adaptive", "rkc"])
+def test_validate_prints_a_unit_and_a_meaning_for_every_derived_value(tmp_path, integrator):
+    """Every quantity derived() returns is a row of the table, with the unit and the meaning
+    of derived.QUANTITIES (a controller's meaning for adaptive and rkc)."""
+    from sheargear.config import derived as table_of
+    path = config_for(tmp_path, integrator)
+    res = cli("validate", path)
+    assert res.exit_code == 0, res.output
+    printed = derived_table(res.output)
+    values = load_config(path).derived()
+    assert list(printed) == list(values) == [q.name for q in table_of.QUANTITIES]
+    units = {q.name: q.unit for q in table_of.QUANTITIES}
+    for name, (value, unit, meaning) in printed.items():
+        assert unit == units[name] and meaning == table_of.meaning(name, integrator)
+    controller = integrator != "heun"
+    # a controller chooses its steps: the fewest it can take, and an estimate for the rest
+    assert printed["integration_steps"][0].startswith(">= ") == controller
+    assert (printed["force_evaluations"][0] == "unknown") == controller
 
 
 def test_validate_prints_every_resolved_key(tmp_path):
@@ -155,7 +194,7 @@ def test_validate_prints_every_resolved_key(tmp_path):
     res = cli("validate", cfg_path, "--phi", "0.55", "--set", "checkpoint.minutes=5")
     assert res.exit_code == 0, res.output
     cfg = load_config(cfg_path, [("phi", 0.55), ("checkpoint.minutes", 5.0)])
-    block = res.output.split("config (resolved", 1)[1].split("derived:", 1)[0]
+    block = res.output.split("config (resolved", 1)[1].split("derived (", 1)[0]
     rows = {line.split()[0]: line.split() for line in block.splitlines()[1:] if line.strip()}
     # every key that applies to a sheared run, none of its sections
     assert set(rows) == {k.name for k in KEYS if k.kind != "section" and k.name != "time"}
@@ -163,7 +202,7 @@ def test_validate_prints_every_resolved_key(tmp_path):
     assert rows["dt"] == ["dt", "0.02", "t0", "default"] and cfg.dt == 0.02
     assert rows["checkpoint.minutes"][1] == "5.0" and rows["checkpoint.minutes"][-1] == "given"
     assert rows["seed"] == ["seed", "4", "given"] and rows["threads"][-1] == "default"
-    assert "L" in res.output.split("derived:", 1)[1]
+    assert "L" in derived_table(res.output)
 
 
 @pytest.mark.parametrize("option", [["-o", "x.h5"], ["--output", "x.h5"], ["--threads", "2"]])

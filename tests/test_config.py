@@ -451,14 +451,24 @@ def test_derived_monodisperse():
     assert d["L"] == cfg.system().L
     assert d["area"] == shape.area and d["C"] == shape.C
     assert d["convexity"] == shape.convexity
-    assert d["n_steps"] == math.ceil(1.0 / (1e-3 * 0.03)) == 33334
-    assert d["particle_steps"] == 512 * 33334
+    # heun: every step dt, two force evaluations (predictor and corrector)
+    assert d["integration_steps"] == math.ceil(1.0 / (1e-3 * 0.03)) == 33334
+    assert d["force_evaluations"] == 2 * 33334
     assert d["isolated_rotation"] == pytest.approx(float(shapes.isolated_rotation(shape.C)))
     assert d["isolated_rotation"] == pytest.approx(0.5 * math.sqrt(1 - shape.C**2))
     assert d["isolated_S2"] == pytest.approx(float(shapes.isolated_order(shape.C)))
     assert d["dt_max"] == stability_bound(shape, cfg.mixture, "heun")
     # one sample every round(0.01 / 3e-5) = 333 steps after the transient of 3333 steps
     assert d["n_samples"] == (33334 - 3333) // 333
+
+
+@pytest.mark.parametrize("integrator", ["adaptive", "rkc"])
+def test_derived_steps_of_a_step_controller_are_the_fewest(integrator):
+    """A controller chooses its steps: derived() gives the fewest, every step the largest dt,
+    ceil(1.0 / (1e-3 x 0.3)) = ceil(3333.3) = 3334, and no force evaluations (unknown)."""
+    cfg = load_config(with_(strain=1.0, gamma_dot=1e-3, dt=0.3, integrator=integrator))
+    d = cfg.derived()
+    assert d["integration_steps"] == 3334 and d["force_evaluations"] is None
 
 
 def test_derived_bidisperse():

@@ -149,47 +149,26 @@ def wall_seconds(option, text):
 @click.argument("config", type=click.Path(dir_okay=False))
 @override_options
 def validate(config, phi, gamma_dot, seed, sets):
-    """Check CONFIG without running it: print every key's resolved value and what follows.
+    """Check CONFIG without running it: print every key's resolved value and what follows,
+    each with its unit and meaning.
 
     \b
     Example:
       sheargear validate configs/rods_alpha4.yaml --set N=2048
     """
+    from sheargear.config.derived import derived_rows
     from sheargear.config.reference import resolved_rows
     cfg, raw = load(config, common_overrides(sets, phi=phi, gamma_dot=gamma_dot, seed=seed),
                     with_raw=True)
     click.echo(f"{config}: valid")
     click.echo("config (resolved; unit; given or default):")
-    rows = resolved_rows(cfg.to_dict(), raw)
-    widths = [max(len(row[i]) for row in rows) for i in range(3)]
+    _table(resolved_rows(cfg.to_dict(), raw))
+    click.echo("derived (value; unit; meaning):")
+    _table(derived_rows(cfg))
+
+
+def _table(rows):
+    """Rows of text cells, every column but the last padded to its widest cell."""
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]) - 1)]
     for row in rows:
-        click.echo("  " + "  ".join(f"{c:<{w}}" for c, w in zip(row, widths)) + "  " + row[3])
-    click.echo("derived:")
-    d = integration_steps(cfg, cfg.derived())
-    width = max(len(k) for k in d)
-    for k, v in d.items():
-        click.echo(f"  {k:<{width}}  {v:.6g}" if isinstance(v, float) else f"  {k:<{width}}  {v}")
-
-
-def integration_steps(cfg, d):
-    """derived() with the run's length in integration steps and force evaluations instead of
-    clock ticks: exact for euler and heun (one and two evaluations a step); for a scheme with
-    a step controller, which chooses its steps, the fewest it can take (every step the
-    largest, dt) and a note."""
-    from sheargear.kernels.layout import TICKED
-    from sheargear.sweep.estimate import EVALUATIONS_PER_STEP
-    out = {}
-    for k, v in d.items():
-        if k == "n_steps":
-            if cfg.integrator in TICKED:
-                fewest = -(-v // int(cfg.dt // cfg.tick))   # ceil over ticks per largest step
-                out["integration_steps"] = (f"chosen by the {cfg.integrator} controller; "
-                                            f"at least {fewest} (every step dt = {cfg.dt:g})")
-                out["force_evaluations"] = (f"chosen by the {cfg.integrator} controller; "
-                                            "sheargear sweep --dry-run estimates them")
-            else:
-                out["integration_steps"] = v
-                out["force_evaluations"] = v * EVALUATIONS_PER_STEP[cfg.integrator]
-        elif k != "particle_steps":
-            out[k] = v
-    return out
+        click.echo("  " + "  ".join(f"{c:<{w}}" for c, w in zip(row, widths)) + "  " + row[-1])

@@ -20,21 +20,14 @@ from pathlib import Path
 import yaml
 
 from sheargear.model import shapes
-from sheargear.model.limits import (
-    memory_estimate,
-    min_box,
-    min_particles,
-    physical_memory,
-    stability_bound,
-    strain_step_bound,
-    total_area,
-)
+from sheargear.model.limits import physical_memory
 from sheargear.model.shapes import Shape
-from sheargear.model.system import DEFAULT_MIXTURE, System, box_length, species_counts
+from sheargear.model.system import DEFAULT_MIXTURE, System
 
 from . import clock
 from .checks import TOP_LEVEL, check_top_level, resolve
 from .clock import STEP_LIMIT, STEP_TOL, clock_quantum
+from .derived import derived_values
 from .errors import ConfigError
 from .schema import (
     DEFAULT_CHECKPOINT_MINUTES,
@@ -272,39 +265,12 @@ class RunConfig:
 
     # -- what `sheargear validate` prints -------------------------------------------------
     def derived(self) -> dict:
-        """Quantities that follow from the config, without building or placing the system.
-
-        L [D] (Eq. 15), min_L = 4 R_max [D], area 𝒜 and mean_area ⟨𝒜_i⟩ [D²], C = ΔI/I,
-        convexity 𝒜/𝒜_env, counts per species, n_steps, particle_steps = N n_steps,
-        n_samples (one every sample_steps steps after transient_steps), n_snapshots (over
-        the whole run), isolated_rotation -⟨θ̇⟩/γ̇ (Eq. 21), isolated_S2 (Eq. 22),
-        dt_max (stability_bound), strain_step_max (strain_step_bound), min_N (min_particles
-        at this phi) and memory_MiB, the run's arrays in MiB (memory_estimate).
-        """
-        shape = self.shape_obj()
-        area = total_area(shape, self.mixture, self.N)
-        C = min(float(shape.C), 1.0)
-        n_steps = self.n_steps
-        snap = self.snapshot_steps
-        return {
-            "L": box_length(area, self.phi),
-            "min_L": min_box(shape, self.mixture),
-            "area": shape.area,
-            "mean_area": area / self.N,
-            "C": C,
-            "convexity": shape.convexity,
-            "counts": [int(c) for c in species_counts(self.N, self.mixture)],
-            "n_steps": n_steps,
-            "particle_steps": self.N * n_steps,
-            "n_samples": max(0, n_steps - self.transient_steps) // self.sample_steps,
-            "n_snapshots": n_steps // snap if snap else 0,
-            "isolated_rotation": float(shapes.isolated_rotation(C)),
-            "isolated_S2": float(shapes.isolated_order(C)),
-            "dt_max": stability_bound(shape, self.mixture, self.integrator),
-            "strain_step_max": strain_step_bound(shape, self.mixture, self.skin),
-            "min_N": min_particles(shape, self.mixture, self.phi),
-            "memory_MiB": memory_estimate(self.N, shape.n_arms, self.integrator) / 2**20,
-        }
+        """Quantities that follow from the config, without building or placing the system:
+        {name: value} of derived.QUANTITIES, which gives each one's unit and meaning (L,
+        min_L, area, mean_area, C, convexity, counts, integration_steps, force_evaluations,
+        n_samples, n_snapshots, isolated_rotation, isolated_S2, dt_max, strain_step_max,
+        min_N, memory_MiB)."""
+        return derived_values(self)
 
 
 def load_raw(source, overrides: Iterable = ()):

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import click
 
 from sheargear.config import ConfigError
+from sheargear.config.derived import EVALUATIONS_PER_STEP
 from sheargear.kernels.layout import TICKED
 from sheargear.sweep.executor import DaskExecutor, available_cores
 from sheargear.sweep.plan import (
@@ -32,12 +33,6 @@ def _duration(seconds):
         if seconds >= 2 * size:
             return f"{seconds / size:.3g} {unit}"
     return f"{seconds:.3g} s"
-
-
-# Force evaluations per integration step of the fixed-step schemes: Euler one, Heun two (the
-# predictor's and the corrector's). A controller's schemes take steps of their own choosing
-# at a varying cost (rejected tries, RKC's stages): a calibration measures both.
-EVALUATIONS_PER_STEP = {"euler": 1, "heun": 2}
 
 
 @dataclass(frozen=True)
