@@ -183,9 +183,50 @@ def test_validate_prints_a_unit_and_a_meaning_for_every_derived_value(tmp_path, 
     for name, (value, unit, meaning) in printed.items():
         assert unit == units[name] and meaning == table_of.meaning(name, integrator)
     controller = integrator != "heun"
-    # a controller chooses its steps: the fewest it can take, and an estimate for the rest
+    # a controller chooses its steps: the fewest it can take, and --estimate for the rest
     assert printed["integration_steps"][0].startswith(">= ") == controller
+    assert ("--estimate" in printed["force_evaluations"][2]) == controller
     assert (printed["force_evaluations"][0] == "unknown") == controller
+
+
+@pytest.mark.parametrize("integrator", ["heun", "adaptive"])
+def test_validate_estimate_times_a_calibration(warm, tmp_path, integrator):
+    """--estimate: heun's steps exact, 0.2 / (0.01 x 0.02) = 1000, two force evaluations
+    each; the adaptive scheme's estimated (~), no fewer than the bound validate prints (every
+    step dt_max = 0.3: 0.2 / (0.01 x 0.3) = 66.7, so 67) and at least two evaluations a step
+    (its Heun step's two; a rejected try adds one). Both take a positive wall time."""
+    res = cli("validate", config_for(tmp_path, integrator), "--estimate")
+    assert res.exit_code == 0, res.output
+    assert "calibration: 300 steps of" in res.output
+    bound = derived_table(res.output)["integration_steps"][0]
+    est = table(res.output, "estimate")
+    steps, evals, wall = (est[k][1] for k in ("integration_steps", "force_evaluations", "wall"))
+    if integrator == "heun":
+        assert (bound, steps, evals) == ("1000", "1000", "2000")
+        assert "exact" in est["integration_steps"][2]
+    else:
+        assert bound == ">= 67" and steps.startswith("~") and evals.startswith("~")
+        # both printed to 3 digits: their ratio is exact to within 1 %
+        assert float(steps[1:]) >= 67 and float(evals[1:]) >= 0.99 * 2 * float(steps[1:])
+        assert "estimated" in est["integration_steps"][2]
+    assert wall.startswith("~")
+    number, unit = wall[1:].split()
+    assert float(number) > 0 and unit in ("s", "min", "h", "days")
+
+
+def test_validate_estimate_refuses_more_threads_than_the_machine_has(tmp_path):
+    """As the run does (numba cannot start more threads than NUMBA_NUM_THREADS)."""
+    import numba
+    most = numba.config.NUMBA_NUM_THREADS
+    res = cli("validate", write_config(tmp_path, threads=most + 1), "--estimate")
+    assert res.exit_code == 2
+    assert res.output.strip() == f"error: threads = {most + 1}: at most {most} on this machine"
+
+
+def test_validate_without_estimate_says_how_to_get_one(tmp_path):
+    res = cli("validate", config_for(tmp_path, "adaptive"))
+    assert res.exit_code == 0 and "estimate (" not in res.output
+    assert "--estimate" in derived_table(res.output)["force_evaluations"][2]
 
 
 def test_validate_prints_every_resolved_key(tmp_path):

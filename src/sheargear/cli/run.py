@@ -148,23 +148,31 @@ def wall_seconds(option, text):
 @click.command(short_help="Check a config; print its resolved keys and costs.")
 @click.argument("config", type=click.Path(dir_okay=False))
 @override_options
-def validate(config, phi, gamma_dot, seed, sets):
+@click.option("--estimate", is_flag=True,
+              help="Also time a short calibration run of this config's system (compiling "
+                   "the kernels on first use) and estimate its steps, force evaluations and "
+                   "wall time on this machine.")
+def validate(config, phi, gamma_dot, seed, sets, estimate):
     """Check CONFIG without running it: print every key's resolved value and what follows,
     each with its unit and meaning.
 
     \b
     Example:
       sheargear validate configs/rods_alpha4.yaml --set N=2048
+      sheargear validate configs/demo.yaml --estimate
     """
     from sheargear.config.derived import derived_rows
     from sheargear.config.reference import resolved_rows
     cfg, raw = load(config, common_overrides(sets, phi=phi, gamma_dot=gamma_dot, seed=seed),
                     with_raw=True)
+    threads = _threads(cfg) if estimate else None   # refused before anything is printed
     click.echo(f"{config}: valid")
     click.echo("config (resolved; unit; given or default):")
     _table(resolved_rows(cfg.to_dict(), raw))
     click.echo("derived (value; unit; meaning):")
     _table(derived_rows(cfg))
+    if estimate:
+        _estimate(config, cfg, threads)
 
 
 def _table(rows):
@@ -172,3 +180,30 @@ def _table(rows):
     widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]) - 1)]
     for row in rows:
         click.echo("  " + "  ".join(f"{c:<{w}}" for c, w in zip(row, widths)) + "  " + row[-1])
+
+
+# integration steps timed by --estimate (as sweep --dry-run's default)
+CALIBRATION_STEPS = 300
+
+
+def _threads(cfg):
+    """The numba threads of cfg's run (0: all), or fail as the run would."""
+    import numba
+    most = numba.config.NUMBA_NUM_THREADS
+    if cfg.threads > most:
+        fail(f"threads = {cfg.threads}: at most {most} on this machine")
+    return cfg.threads or most
+
+
+def _estimate(config, cfg, threads):
+    """Print the estimate of --estimate: a calibration of cfg's system at `threads`, then its
+    steps, force evaluations and wall time (sweep.estimate, as the dry run's)."""
+    from sheargear.sweep.estimate import calibrate, calibration_line, cost_rows
+    try:
+        cal = calibrate(cfg, CALIBRATION_STEPS, threads)
+    except Exception as e:  # noqa: BLE001 - one line, as every error of the command
+        fail(f"--estimate = given: the calibration run failed ({type(e).__name__}: {e})",
+             code=1)
+    click.echo("estimate (value; meaning):")
+    click.echo("  " + calibration_line(config, cfg, cal, CALIBRATION_STEPS, threads))
+    _table(cost_rows(cfg, cal))

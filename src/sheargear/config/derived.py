@@ -60,11 +60,11 @@ QUANTITIES = (
     Quantity("integration_steps", "", "the steps of the run, exact: total / (gamma_dot dt) "
              "(time / dt for a relaxation)",
              controller="the fewest steps the controller can take (every step the largest, "
-             "dt); it chooses its steps: sheargear sweep --dry-run estimates them"),
+             "dt); it chooses its steps: --estimate estimates them"),
     Quantity("force_evaluations", "", "the pair-force evaluations of the run, exact: one a "
              "step for euler, two for heun (predictor and corrector)",
-             controller="chosen with the steps (rejected tries, rkc's stages): sheargear sweep "
-             "--dry-run estimates them"),
+             controller="chosen with the steps (rejected tries, rkc's stages): --estimate "
+             "estimates them"),
     Quantity("n_samples", "", "the samples of the steady state: one every sample_interval "
              "after the transient"),
     Quantity("n_snapshots", "", "the snapshots over the whole run, one every "

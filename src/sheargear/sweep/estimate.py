@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import click
 
 from sheargear.config import ConfigError
-from sheargear.config.derived import EVALUATIONS_PER_STEP
+from sheargear.config.derived import EVALUATIONS_PER_STEP, fewest_steps
 from sheargear.kernels.layout import TICKED
 from sheargear.sweep.executor import DaskExecutor, available_cores
 from sheargear.sweep.plan import (
@@ -23,7 +23,8 @@ from sheargear.sweep.plan import (
 )
 from sheargear.sweep.spec import Sweep, format_value
 
-__all__ = ["EVALUATIONS_PER_STEP", "Calibration", "Cost", "calibrate", "dry_run", "point_cost"]
+__all__ = ["EVALUATIONS_PER_STEP", "Calibration", "Cost", "calibrate", "calibration_line",
+           "cost_rows", "dry_run", "point_cost"]
 
 
 def _duration(seconds):
@@ -103,7 +104,9 @@ def calibrate(cfg, steps=300, threads=1) -> Calibration:
 def point_cost(cfg, cal: Calibration | None) -> Cost:
     """cfg's cost: a fixed-step scheme's steps exactly (its clock's ticks: total /
     (gamma_dot dt)) and EVALUATIONS_PER_STEP of them each; a controller's from the
-    calibration (ticks / ticks per step). Wall time from the calibration's step rate."""
+    calibration (ticks / ticks per step, at least fewest_steps: a step ends cut short at the
+    end of a call, so the calibration's mean step can fall below dt). Wall time from the
+    calibration's step rate."""
     nan = float("nan")
     if cfg.integrator in EVALUATIONS_PER_STEP:
         steps = cfg.n_steps
@@ -111,7 +114,7 @@ def point_cost(cfg, cal: Calibration | None) -> Cost:
         return Cost(steps, steps * EVALUATIONS_PER_STEP[cfg.integrator], wall, False)
     if cal is None:
         return Cost(nan, nan, nan, True)
-    steps = cfg.n_steps / cal.ticks_per_step
+    steps = max(cfg.n_steps / cal.ticks_per_step, fewest_steps(cfg))
     return Cost(steps, steps * cal.evaluations_per_step, steps / cal.step_rate, True)
 
 
@@ -149,12 +152,32 @@ def _calibrations(points, to_run, steps, threads, say):
                 "from it")
             cal = None
         else:
-            per_step = cal.ticks_per_step * cfg.per_step
-            say(f"calibration: {steps} steps of {p.name} (N = {cfg.N}, {cfg.integrator}) at "
-                f"{threads} thread(s): {cal.step_rate:.3g} steps/s, {per_step:.3g} "
-                f"{cfg.clock} and {cal.evaluations_per_step:.3g} force evaluations per step")
+            say(calibration_line(p.name, cfg, cal, steps, threads))
         cals[key] = cal
     return cals
+
+
+def calibration_line(name, cfg, cal, steps, threads):
+    """The line that says what a calibration of `name` (a point, a config file) measured."""
+    per_step = cal.ticks_per_step * cfg.per_step
+    return (f"calibration: {steps} steps of {name} (N = {cfg.N}, {cfg.integrator}) at "
+            f"{threads} thread(s): {cal.step_rate:.3g} steps/s, {per_step:.3g} "
+            f"{cfg.clock} and {cal.evaluations_per_step:.3g} force evaluations per step")
+
+
+def cost_rows(cfg, cal):
+    """(name, value text, meaning) of cfg's Cost from the Calibration cal, as `sheargear
+    validate --estimate` prints them: counts exact (fixed-step schemes) or marked ~
+    (estimated: a controller chooses its steps), the wall time always estimated."""
+    cost = point_cost(cfg, cal)
+    how = (f"estimated from the calibration (the {cfg.integrator} controller chooses its "
+           "steps; the calibration starts from the random initial state)" if cost.estimated
+           else "exact, from the config")
+    wall = ("the step loop on this machine at the calibration's rate (compilation, "
+            "sampling and writing not counted)")
+    return [("integration_steps", _count(cost.steps, cost.estimated), how),
+            ("force_evaluations", _count(cost.force_evaluations, cost.estimated), how),
+            ("wall", ("~" if math.isfinite(cost.wall) else "") + _duration(cost.wall), wall)]
 
 
 def _costs(points, cals):
