@@ -37,6 +37,18 @@ def test_docs_config_md_is_the_generated_reference():
         "docs/config.md")
 
 
+def test_the_reference_explains_every_derived_value():
+    """docs/config.md has a row for each quantity that `sheargear validate` derives, with its
+    unit and meanings (the controller's as well)."""
+    from sheargear.config.derived import QUANTITIES
+    text = reference.reference_markdown()
+    for q in QUANTITIES:
+        row = next(line for line in text.splitlines() if line.startswith(f"| `{q.name}` |"))
+        assert row.split(" | ")[1] == q.unit
+        for meaning in filter(None, (q.meaning, q.controller)):
+            assert meaning.replace("<", "\\<") in row
+
+
 def test_the_reference_module_writes_the_reference():
     res = subprocess.run([sys.executable, "-m", "sheargear.config.reference"], capture_output=True,
                          text=True, env=dict(os.environ, PYTHONPATH=str(ROOT / "src")),

@@ -49,10 +49,10 @@ QUANTITIES = (
              "touch two images of another"),
     Quantity("area", "D^2", "the area A of one particle of width D = 1, the union of its "
              "spherocylinder arms"),
-    Quantity("mean_area", "D^2", "the mean particle area <A_i> = sum of D_i^2 A / N over the "
-             "mixture's counts"),
+    Quantity("mean_area", "D^2", "the mean particle area <A_i>: D_i^2 A summed over the "
+             "mixture's counts, over N"),
     Quantity("C", "1", "C = dI/I, the shape's anisotropy of inertia, which sets the rotational "
-             "drag f(theta), Eq. (11): 0 for 4-fold symmetric shapes, towards 1 for long rods"),
+             "drag f(theta), Eq. (11): 0 for disks and equal-armed crosses, towards 1 for long rods"),
     Quantity("convexity", "1", "A/A_env, the particle's area over that of its convex envelope "
              "(Fig. 5): 1 for convex shapes, smaller the more non-convex"),
     Quantity("counts", "", "particles of each species of the mixture, in its order (fraction "
@@ -69,8 +69,8 @@ QUANTITIES = (
              "after the transient"),
     Quantity("n_snapshots", "", "the snapshots over the whole run, one every "
              "snapshot_interval (0: none)"),
-    Quantity("isolated_rotation", "1", "-<dtheta/dt>/gamma_dot of an isolated particle, "
-             "sqrt(1 - C^2)/2, Eq. (21): the rotation rate of the dilute limit"),
+    Quantity("isolated_rotation", "1", "-<theta_dot>/gamma_dot of an isolated particle, "
+             "sqrt(1 - C^2)/2, Eq. (21): the dilute limit of the rotation rate"),
     Quantity("isolated_S2", "1", "the nematic order S2 of an isolated particle, "
              "(1 - sqrt(1 - C^2))/C, Eq. (22)"),
     Quantity("dt_max", "t0", "the integrator's stability bound for the stiffest contact, with "

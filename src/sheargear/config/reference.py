@@ -13,6 +13,7 @@ from sheargear.kernels.layout import TICKED
 from sheargear.model import shapes
 
 from . import clock
+from .derived import QUANTITIES
 from .schema import (
     KEYS,
     MIXTURE_KEYS,
@@ -101,9 +102,31 @@ def _key_rows(keys, prefix=""):
     return rows
 
 
+DERIVED_HEAD = """\
+## What `sheargear validate` derives
+
+After the resolved keys, `sheargear validate CONFIG` prints what follows from them, without
+placing or building the system (`RunConfig.derived()`; a unit of 1 is a ratio, none a count).
+With `--estimate` it also times a short calibration run of the config's system, as `sheargear
+sweep --dry-run` does for each point, and prints the integration steps, force evaluations and
+wall time of the step loop on this machine (`~`: estimated, for adaptive and rkc).
+"""
+
+
+def _derived_rows():
+    rows = ["| quantity | unit | meaning |", "|---|---|---|"]
+    for q in QUANTITIES:
+        text = q.meaning + (f"; adaptive and rkc: {q.controller}" if q.controller else "")
+        # escaped so that <A_i> reads as text, not as an HTML tag
+        cell = _cell(text).replace("<", "\\<")
+        rows.append(f"| `{q.name}` | {q.unit} | {cell} |")
+    return rows
+
+
 def reference_markdown() -> str:
     """docs/config.md: every key of KEYS and MIXTURE_KEYS, the shapes of shapes.SIGNATURES,
-    the rules between keys (their docstrings) and the clock (clock's docstring)."""
+    the rules between keys (their docstrings), the clock (clock's docstring) and what
+    validate derives (derived.QUANTITIES)."""
     out = [REFERENCE_HEAD, "## Keys", ""]
     out += _key_rows(KEYS)
     out += ["", "Each entry of `mixture`:", ""]
@@ -124,7 +147,9 @@ def reference_markdown() -> str:
             out.append(f"- `{rule.__name__}` (after `{key.name}`): {doc}")
     out += ["", "## The clock", "", " ".join(clock.__doc__.split("\n\n", 1)[1].split())
             + " Here TICKS = " + ", ".join(f"{v} ({k})" for k, v in TICKED.items()) + ".", "",
-            REFERENCE_ERRORS]
+            DERIVED_HEAD]
+    out += _derived_rows()
+    out += ["", REFERENCE_ERRORS]
     return "\n".join(out)
 
 
