@@ -214,6 +214,17 @@ def test_validate_estimate_times_a_calibration(warm, tmp_path, integrator):
     assert float(number) > 0 and unit in ("s", "min", "h", "days")
 
 
+def test_validate_estimate_of_a_relaxation_counts_time(warm, tmp_path):
+    """gamma_dot = 0: heun's steps are time / dt = 1.0 / 0.02 = 50, each of 0.02 t0."""
+    path = write_config(tmp_path, gamma_dot=0.0, strain=None, time=1.0, transient=0.2,
+                        sample_interval=0.1, snapshot_interval=0.5)
+    res = cli("validate", path, "--estimate")
+    assert res.exit_code == 0, res.output
+    est = table(res.output, "estimate")
+    assert (est["integration_steps"][1], est["force_evaluations"][1]) == ("50", "100")
+    assert "steps/s, 0.02 t0 and 2 force evaluations per step" in res.output
+
+
 def test_validate_estimate_refuses_more_threads_than_the_machine_has(tmp_path):
     """As the run does (numba cannot start more threads than NUMBA_NUM_THREADS)."""
     import numba

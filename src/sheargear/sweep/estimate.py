@@ -160,9 +160,10 @@ def _calibrations(points, to_run, steps, threads, say):
 def calibration_line(name, cfg, cal, steps, threads):
     """The line that says what a calibration of `name` (a point, a config file) measured."""
     per_step = cal.ticks_per_step * cfg.per_step
+    unit = "strain" if cfg.clock == "strain" else "t0"   # of time, for a relaxation
     return (f"calibration: {steps} steps of {name} (N = {cfg.N}, {cfg.integrator}) at "
             f"{threads} thread(s): {cal.step_rate:.3g} steps/s, {per_step:.3g} "
-            f"{cfg.clock} and {cal.evaluations_per_step:.3g} force evaluations per step")
+            f"{unit} and {cal.evaluations_per_step:.3g} force evaluations per step")
 
 
 def cost_rows(cfg, cal):
@@ -173,8 +174,8 @@ def cost_rows(cfg, cal):
     how = (f"estimated from the calibration (the {cfg.integrator} controller chooses its "
            "steps; the calibration starts from the random initial state)" if cost.estimated
            else "exact, from the config")
-    wall = ("the step loop on this machine at the calibration's rate (compilation, "
-            "sampling and writing not counted)")
+    wall = ("the step loop on this machine at the calibration's rate, under the load of "
+            "the moment (compilation, sampling and writing not counted)")
     return [("integration_steps", _count(cost.steps, cost.estimated), how),
             ("force_evaluations", _count(cost.force_evaluations, cost.estimated), how),
             ("wall", ("~" if math.isfinite(cost.wall) else "") + _duration(cost.wall), wall)]
