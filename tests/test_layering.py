@@ -156,8 +156,8 @@ DEMO = Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"
     "import sheargear.config.reference as r; r.reference_markdown()",
     "from sheargear.cli import main",
     # validate reads and explains a config: numba only with --estimate
-    "from click.testing import CliRunner; from sheargear.cli import main; "
-    f"r = CliRunner().invoke(main, ['validate', {str(DEMO)!r}]); assert r.exit_code == 0, r.output",
+    ("from click.testing import CliRunner; from sheargear.cli import main; "
+     f"r = CliRunner().invoke(main, ['validate', {str(DEMO)!r}]); assert r.exit_code == 0, r.output"),
 ])
 def test_reading_a_config_loads_no_numba(code):
     code += "; import sys; assert 'numba' not in sys.modules, sorted(m for m in sys.modules if m.startswith('sheargear'))"
