@@ -136,17 +136,108 @@ def test_validate_accepts_every_shipped_config(path):
     assert "L" in res.output and "integration_steps" in res.output and "tick" not in res.output
 
 
+def table(output, head):
+    """{name: cells} of the table under the line starting with `head` in validate's output
+    (cells split at runs of two or more spaces; a blank unit leaves one cell fewer)."""
+    import re
+    block = output.split("\n" + head, 1)[1].split("\n", 1)[1]
+    rows = {}
+    for line in block.splitlines():
+        if not line.startswith("  "):
+            break
+        cells = re.split(r"\s{2,}", line.strip())
+        rows[cells[0]] = cells
+    return rows
+
+
+def derived_table(output):
+    """{name: (value, unit, meaning)} of validate's derived table."""
+    rows = table(output, "derived")
+    return {k: tuple(c[1:]) if len(c) == 4 else (c[1], "", c[2]) for k, c in rows.items()}
+
+
 @pytest.mark.parametrize("integrator", ["euler", "heun"])
 def test_validate_reports_steps_and_force_evaluations(tmp_path, integrator):
     """TINY: strain 0.2 at gamma_dot 0.01, dt 0.02: 0.2 / (0.01 x 0.02) = 1000 steps, of one
     force evaluation each (Euler) or two (Heun's predictor and corrector)."""
     res = cli("validate", config_for(tmp_path, integrator))
     assert res.exit_code == 0, res.output
-    derived = dict(line.split(None, 1) for line in res.output.split("derived:")[1].splitlines()
-                   if line.strip())
-    assert derived["integration_steps"].strip() == "1000"
-    assert derived["force_evaluations"].strip() == {"euler": "1000", "heun": "2000"}[integrator]
-    assert "particle_steps" not in derived
+    derived = derived_table(res.output)
+    assert derived["integration_steps"][0] == "1000"
+    assert derived["force_evaluations"][0] == {"euler": "1000", "heun": "2000"}[integrator]
+    assert "particle_steps" not in derived and "n_steps" not in derived
+
+
+@pytest.mark.parametrize("integrator", ["heun", "adaptive", "rkc"])
+def test_validate_prints_a_unit_and_a_meaning_for_every_derived_value(tmp_path, integrator):
+    """Every quantity derived() returns is a row of the table, with the unit and the meaning
+    of derived.QUANTITIES (a controller's meaning for adaptive and rkc)."""
+    from sheargear.config import derived as table_of
+    path = config_for(tmp_path, integrator)
+    res = cli("validate", path)
+    assert res.exit_code == 0, res.output
+    printed = derived_table(res.output)
+    values = load_config(path).derived()
+    assert list(printed) == list(values) == [q.name for q in table_of.QUANTITIES]
+    units = {q.name: q.unit for q in table_of.QUANTITIES}
+    for name, (value, unit, meaning) in printed.items():
+        assert unit == units[name] and meaning == table_of.meaning(name, integrator)
+    controller = integrator != "heun"
+    # a controller chooses its steps: the fewest it can take, and --estimate for the rest
+    assert printed["integration_steps"][0].startswith(">= ") == controller
+    assert ("--estimate" in printed["force_evaluations"][2]) == controller
+    assert (printed["force_evaluations"][0] == "unknown") == controller
+
+
+@pytest.mark.parametrize("integrator", ["heun", "adaptive"])
+def test_validate_estimate_times_a_calibration(warm, tmp_path, integrator):
+    """--estimate: heun's steps exact, 0.2 / (0.01 x 0.02) = 1000, two force evaluations
+    each; the adaptive scheme's estimated (~), no fewer than the bound validate prints (every
+    step dt_max = 0.3: 0.2 / (0.01 x 0.3) = 66.7, so 67) and at least two evaluations a step
+    (its Heun step's two; a rejected try adds one). Both take a positive wall time."""
+    res = cli("validate", config_for(tmp_path, integrator), "--estimate")
+    assert res.exit_code == 0, res.output
+    assert "calibration: 300 steps of" in res.output
+    bound = derived_table(res.output)["integration_steps"][0]
+    est = table(res.output, "estimate")
+    steps, evals, wall = (est[k][1] for k in ("integration_steps", "force_evaluations", "wall"))
+    if integrator == "heun":
+        assert (bound, steps, evals) == ("1000", "1000", "2000")
+        assert "exact" in est["integration_steps"][2]
+    else:
+        assert bound == ">= 67" and steps.startswith("~") and evals.startswith("~")
+        # both printed to 3 digits: their ratio is exact to within 1 %
+        assert float(steps[1:]) >= 67 and float(evals[1:]) >= 0.99 * 2 * float(steps[1:])
+        assert "estimated" in est["integration_steps"][2]
+    assert wall.startswith("~")
+    number, unit = wall[1:].split()
+    assert float(number) > 0 and unit in ("s", "min", "h", "days")
+
+
+def test_validate_estimate_of_a_relaxation_counts_time(warm, tmp_path):
+    """gamma_dot = 0: heun's steps are time / dt = 1.0 / 0.02 = 50, each of 0.02 t0."""
+    path = write_config(tmp_path, gamma_dot=0.0, strain=None, time=1.0, transient=0.2,
+                        sample_interval=0.1, snapshot_interval=0.5)
+    res = cli("validate", path, "--estimate")
+    assert res.exit_code == 0, res.output
+    est = table(res.output, "estimate")
+    assert (est["integration_steps"][1], est["force_evaluations"][1]) == ("50", "100")
+    assert "steps/s, 0.02 t0 and 2 force evaluations per step" in res.output
+
+
+def test_validate_estimate_refuses_more_threads_than_the_machine_has(tmp_path):
+    """As the run does (numba cannot start more threads than NUMBA_NUM_THREADS)."""
+    import numba
+    most = numba.config.NUMBA_NUM_THREADS
+    res = cli("validate", write_config(tmp_path, threads=most + 1), "--estimate")
+    assert res.exit_code == 2
+    assert res.output.strip() == f"error: threads = {most + 1}: at most {most} on this machine"
+
+
+def test_validate_without_estimate_says_how_to_get_one(tmp_path):
+    res = cli("validate", config_for(tmp_path, "adaptive"))
+    assert res.exit_code == 0 and "estimate (" not in res.output
+    assert "--estimate" in derived_table(res.output)["force_evaluations"][2]
 
 
 def test_validate_prints_every_resolved_key(tmp_path):
@@ -155,7 +246,7 @@ def test_validate_prints_every_resolved_key(tmp_path):
     res = cli("validate", cfg_path, "--phi", "0.55", "--set", "checkpoint.minutes=5")
     assert res.exit_code == 0, res.output
     cfg = load_config(cfg_path, [("phi", 0.55), ("checkpoint.minutes", 5.0)])
-    block = res.output.split("config (resolved", 1)[1].split("derived:", 1)[0]
+    block = res.output.split("config (resolved", 1)[1].split("derived (", 1)[0]
     rows = {line.split()[0]: line.split() for line in block.splitlines()[1:] if line.strip()}
     # every key that applies to a sheared run, none of its sections
     assert set(rows) == {k.name for k in KEYS if k.kind != "section" and k.name != "time"}
@@ -163,7 +254,7 @@ def test_validate_prints_every_resolved_key(tmp_path):
     assert rows["dt"] == ["dt", "0.02", "t0", "default"] and cfg.dt == 0.02
     assert rows["checkpoint.minutes"][1] == "5.0" and rows["checkpoint.minutes"][-1] == "given"
     assert rows["seed"] == ["seed", "4", "given"] and rows["threads"][-1] == "default"
-    assert "L" in res.output.split("derived:", 1)[1]
+    assert "L" in derived_table(res.output)
 
 
 @pytest.mark.parametrize("option", [["-o", "x.h5"], ["--output", "x.h5"], ["--threads", "2"]])
