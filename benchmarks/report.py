@@ -28,7 +28,9 @@ SPEED = [("throughput", "throughput.py", "markdown"),
          ("prepare_states", "prepare_states.py", "markdown")]
 STUDIES = [("speed_vs_error", "studies/speed_vs_error.py", "summary"),
            ("default_vs_paper", "studies/default_vs_paper.py", "summary"),
-           ("budget", "studies/budget.py", "markdown")]
+           ("budget", "studies/budget.py", "markdown"),
+           ("rkc_cost", "studies/rkc_cost.py", "markdown"),
+           ("rkc_vs_default", "studies/rkc_vs_default.py", "markdown")]
 
 INTRO = """\
 # Performance

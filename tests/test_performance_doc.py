@@ -26,3 +26,39 @@ def test_the_lammps_comparison_skips_lammps_where_it_is_absent(tmp_path):
     res.update(lammps=None, lammps_skipped=why)
     text = study.markdown(res)
     assert f"LAMMPS was not measured ({why})" in text and "LAMMPS section" not in text
+
+
+def test_the_scheme_comparison_measures_differences_in_combined_errors(tmp_path):
+    """rkc_vs_default on two hand-made tables: the difference in units of the combined error
+    sqrt(e_a^2 + e_b^2), only phis present in both, evaluations from the column, Heun's count
+    100 strain / gamma_dot."""
+    spec = importlib.util.spec_from_file_location("report", ROOT / "benchmarks" / "report.py")
+    report = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(report)
+    study = report.load("studies/rkc_vs_default.py")
+    keys = [k for k, _ in study.OBSERVABLES]
+    head = ["phi", "shape", "N", "gamma_dot", "strain", "transient", "seed", "integrator",
+            "output", "reliable", "force_evaluations", "tol", "error_norm"]
+    head += [c for k in keys for c in (k, k + "_err")]
+
+    def table(name, integrator, phis, value, err, evals):
+        path = tmp_path / name
+        lines = [",".join(head)]
+        for phi in phis:
+            row = [str(phi), "cross", "512", "1e-05", "30.0", "5.0", "1", integrator,
+                   f"phi={phi}.h5", "True", str(evals), "0.03", "max"]
+            row += [str(v) for _ in keys for v in (value, err)]
+            lines.append(",".join(row))
+        path.write_text("\n".join(lines) + "\n")
+        return str(path)
+
+    a = study.read_rows(table("a.csv", "adaptive", [0.55, 0.6], 10.0, 0.3, 1000))
+    b = study.read_tables([table("b.csv", "rkc", [0.6, 0.7], 11.0, 0.4, 100)])
+    pts = study.compare(a, b)
+    assert [p["phi"] for p in pts] == [0.6]
+    assert pts[0]["evaluations"] == [1000, 100]
+    assert abs(pts[0]["heun_evaluations"] - 3e8) < 1e-6 * 3e8
+    for k in keys:
+        assert abs(pts[0]["observables"][k]["z"] - 1.0 / 0.5) < 1e-12
+    text = study.markdown({"points": pts})
+    assert "| 0.6 | 0.03, max | 1e3 / 1e2 | 10× | 3e+06× |" in text and "beyond 2σ at 0 of 1" in text

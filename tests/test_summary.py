@@ -136,6 +136,10 @@ def test_run_columns_tell_mixtures_schemes_and_files_apart(tmp_path, monkeypatch
     given = summarize(_series(200, 0.5, 1), dict(CFG, integrator="adaptive", tol=1e-3,
                                                  error_norm="rms"), 0.0)
     assert given["tol"] == 1e-3 and given["error_norm"] == "rms"
+    rkc = summarize(_series(200, 0.5, 1), dict(CFG, integrator="rkc", tol=None,
+                                               error_norm=None), 0.0)
+    sim = Simulation(system, gamma_dot=1e-3, dt=1.0, integrator="rkc")
+    assert rkc["tol"] == sim.tol and rkc["error_norm"] == sim.error_norm
 
 
 def test_rows_with_different_columns_concatenate(tmp_path):

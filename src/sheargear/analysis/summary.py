@@ -16,7 +16,7 @@ import os
 import numpy as np
 
 from sheargear._version import __version__
-from sheargear.kernels.layout import DEFAULT_NORM, DEFAULT_TOL
+from sheargear.kernels.layout import DEFAULT_NORM, DEFAULT_TOL, TICKED
 
 from .order import macroscopic_friction_error, order_parameter_error
 from .statistics import BLOCK_OVER_TAU, MIN_BLOCKS, block_average, jackknife_blocks
@@ -59,11 +59,11 @@ def mixture_label(mixture):
 
 def run_columns(config):
     """The summary's columns that tell runs apart beyond the shape and the state point:
-    mixture (mixture_label), tol [D] and error_norm as the adaptive scheme used them (its
-    defaults resolved; NaN and "" for the fixed-step schemes, which have neither),
+    mixture (mixture_label), tol [D] and error_norm as the step controller (adaptive, rkc)
+    used them (its defaults resolved; NaN and "" for the fixed-step schemes, which have neither),
     sheargear_version, and output_path, the run file's absolute path when the row was
     written (rows copied along with their files keep it; output is the file's name)."""
-    adaptive = config["integrator"] == "adaptive"
+    adaptive = config["integrator"] in TICKED   # the schemes with a step controller
     tol, norm = config.get("tol"), config.get("error_norm")
     return {
         "mixture": mixture_label(config["mixture"]),
