@@ -21,6 +21,7 @@ import argparse
 import csv
 import math
 import os
+import re
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -54,6 +55,9 @@ def setting(row):
     where a controlled scheme's row does not say (rkc rows written before the summary
     recorded rkc's tolerance), '' for a fixed-step scheme."""
     tol, norm = row.get("tol") or "nan", row.get("error_norm") or ""
+    named = re.search(r"(?:^|_)tol=([^_]+)", row.get("point", ""))   # sweep.spec.point_name
+    if tol == "nan" and named:
+        tol = named.group(1)
     if row["integrator"] in ("adaptive", "rkc"):
         return (tol if tol != "nan" else "0.03"), (norm or "max")
     return "", ""

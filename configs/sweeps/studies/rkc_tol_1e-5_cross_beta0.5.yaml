@@ -9,7 +9,7 @@ base: {shape: {name: cross, alpha: 4.0, beta: 0.5},
        N: 512, phi: 0.55, gamma_dot: 1.0e-05, strain: 30.0, transient: 5.0,
        sample_interval: 0.01, snapshot_interval: 1.0, checkpoint: {strain: 1.0},
        integrator: rkc}
-axes: {tol: [0.01, 0.003]}
+axes: {tol: [0.01, 0.003, 0.001]}
 combine: grid
 threads_per_worker: 1
 retries: 1
