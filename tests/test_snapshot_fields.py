@@ -169,6 +169,9 @@ def test_every_field_dataset_has_units_and_xarray_reads_them(pair):
                                               "contact_count")]
         names += [f"contacts/{k}" for k in f["contacts"]]
         assert all(f[n].attrs.get("units") for n in names)
+        datasets = []
+        f.visititems(lambda n, o: datasets.append(n) if isinstance(o, h5py.Dataset) else None)
+        assert [n for n in datasets if not f[n].attrs.get("units")] == []
         force = f["snapshots/force"][...]
     xr = pytest.importorskip("xarray")
     pytest.importorskip("h5netcdf")

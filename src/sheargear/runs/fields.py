@@ -88,6 +88,7 @@ def create(f, fields, N, clock):
     if "forces" in fields:
         sn.create_dataset("component", data=np.array([b"x", b"y"], dtype="S1"))
         sn["component"].make_scale("component")
+        sn["component"].attrs["units"] = UNITS["component"]
         made += [sn.create_dataset("force", shape=(0, N, 2), maxshape=(None, N, 2),
                                    dtype="f8", chunks=(1, N, 2)),
                  sn.create_dataset("torque", shape=(0, N), maxshape=(None, N), dtype="f8",
