@@ -70,7 +70,10 @@ def check_output(config, resume, force, csv_path, extend=False):
     otherwise."""
     path = str(config.output)
     if not os.path.exists(path):
-        if resume or extend:
+        if extend:
+            raise ConfigError("output", path, "nothing to extend there (no such file); check "
+                              "the path (--extend-to continues the complete run at the output)")
+        if resume:
             raise ConfigError("output", path, "nothing to resume there (no such file); check "
                               "the path, or leave out --resume to start a new run")
         return "new"
