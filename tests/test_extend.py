@@ -87,7 +87,8 @@ def test_extend_to_must_be_longer_and_the_same_run(warm, tmp_path):
     assert "Traceback" not in res.output
     res = cli("run", write_config(tmp_path, output=str(tmp_path / "none.h5")), "-q",
               "--extend-to", 0.4)
-    assert res.exit_code == 2 and "nothing to resume" in res.output
+    assert res.exit_code == 2 and "nothing to extend there" in res.output
+    assert "--resume" not in res.output
 
 
 def test_a_total_shorter_than_the_transient_says_how_to_fix_it(tmp_path):
@@ -97,6 +98,13 @@ def test_a_total_shorter_than_the_transient_says_how_to_fix_it(tmp_path):
     assert "\n" not in out and "Traceback" not in out
     assert out.startswith("error: transient = 0.05") and "--set transient=0.004" in out
     assert not (tmp_path / "run.h5").exists()
+    res = cli("run", write_config(tmp_path), "-q", "--set", "strain=0.04")
+    out = res.output.strip()
+    assert res.exit_code == 2 and "\n" not in out
+    assert "with --set strain=0.04, give a shorter transient, e.g. --set transient=0.004" in out
+    assert not (tmp_path / "run.h5").exists()
+    res = cli("validate", write_config(tmp_path), "--set", "strain=0.04")
+    assert res.exit_code == 2 and "e.g. --set transient=0.004" in res.output
 
 
 def test_time_sets_the_length_of_a_relaxation(warm, tmp_path):

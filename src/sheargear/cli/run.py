@@ -64,7 +64,7 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, stra
     cfg = load(config, common_overrides(sets, phi=phi, gamma_dot=gamma_dot, seed=seed,
                                         output=output, threads=threads, strain=strain,
                                         time=time_),
-               hint=lambda e: _shorter_transient(e, strain, time_))
+               hint=lambda e: _shorter_transient(e, strain, time_, sets))
     if extend_to is not None:
         cfg = _extended(cfg, extend_to)
     start = None if from_ is None else _start(from_, frame, rescale, cfg)
@@ -109,13 +109,20 @@ def _start(from_, frame, rescale, cfg):
     return start.Start(source)
 
 
-def _shorter_transient(error, strain, time):
-    """What to do when a total given on the command line is not longer than the transient."""
-    total = strain if strain is not None else time
-    if error.key != "transient" or total is None:
+def _shorter_transient(error, strain, time, sets=()):
+    """What to do when a total given on the command line (--strain, --time, or --set of
+    either) is not longer than the transient."""
+    from sheargear.config import parse_set_option
+    total, option = (strain, "--strain ") if strain is not None else (time, "--time ")
+    if total is None:
+        for text in reversed(sets):
+            key, value = parse_set_option(text)
+            if key in ("strain", "time"):
+                total, option = value, f"--set {key}="
+                break
+    if error.key != "transient" or not isinstance(total, (int, float)) or total <= 0:
         return None
-    option = "--strain" if strain is not None else "--time"
-    return (f"with {option} {total:g}, give a shorter transient, e.g. --set "
+    return (f"with {option}{total:g}, give a shorter transient, e.g. --set "
             f"transient={0.1 * total:g} (a tenth of the total, the default)")
 
 
@@ -164,7 +171,7 @@ def validate(config, phi, gamma_dot, seed, sets, estimate):
     from sheargear.config.derived import derived_rows
     from sheargear.config.reference import resolved_rows
     cfg, raw = load(config, common_overrides(sets, phi=phi, gamma_dot=gamma_dot, seed=seed),
-                    with_raw=True)
+                    with_raw=True, hint=lambda e: _shorter_transient(e, None, None, sets))
     threads = _threads(cfg) if estimate else None   # refused before anything is printed
     click.echo(f"{config}: valid")
     click.echo("config (resolved; unit; given or default):")
