@@ -167,6 +167,8 @@ def test_bad_sources_and_frames_are_refused(old, tmp_path):
     _refused(cli("run", cfg, "-o", out, "--from", src, "--frame", -6),
              "--frame = -6: out of range: ", out)
     _refused(cli("run", cfg, "-o", out, "--frame", 1), "--frame = given without --from", out)
+    _refused(cli("run", cfg, "-o", out, "--rescale"),
+             "--rescale = given without --from: it rescales the state", out)
     _refused(cli("run", cfg, "-o", out, "--from", src, "--resume"), "not with --resume", out)
     _refused(cli("run", cfg, "-o", out, "--from", src, "--extend-to", 2), "not with --extend",
              out)

@@ -14,7 +14,7 @@ from .common import fail
 @click.argument("sources", metavar="[SUMMARY.csv... | SWEEP_DIR... | RUN.h5...]", nargs=-1,
                 type=click.Path(exists=True))
 @click.option("-f", "--figure", "figure", required=True, type=click.Choice(list(FIGURES)),
-              help="Which figure (paper figure in brackets): " + "; ".join(
+              help="Which figure (paper figure in parentheses): " + "; ".join(
                   f"{k} ({v.paper})" for k, v in FIGURES.items()))
 @click.option("-o", "--output", default=None,
               help="Image file; .png, .pdf or .svg. Default: FIGURE.png.")

@@ -48,7 +48,7 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, stra
       sheargear run run.yaml --resume
       sheargear run run.yaml --strain 2 --set transient=0.5
       sheargear run run.yaml --extend-to 40
-      sheargear run fast.yaml --from slow.h5 --frame -1
+      sheargear run slow.yaml --from fast.h5 --frame -1
     """
     if resume and force:   # before anything is read: --force would discard the checkpoint
         fail("--force = given with --resume: use one of them (--resume continues the run at "
@@ -85,9 +85,10 @@ def run(config, phi, gamma_dot, seed, output, threads, sets, resume, force, stra
 def _check_from(from_, frame, rescale, resume, extend_to):
     """Fail on options that go with --from but came without it, or that exclude it."""
     if from_ is None:
-        for option, given in (("--frame", frame is not None), ("--rescale", rescale)):
+        for option, given, does in (("--frame", frame is not None, "chooses"),
+                                    ("--rescale", rescale, "rescales")):
             if given:
-                fail(f"{option} = given without --from: it chooses the state of the run "
+                fail(f"{option} = given without --from: it {does} the state of the run "
                      "given by --from OLD.h5")
         return
     if resume:
