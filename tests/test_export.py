@@ -4,6 +4,7 @@ freud's RDF of the exported frames is sheargear's g(r); extended XYZ rows are th
 arms; OVITO loads both files."""
 
 import re
+import shutil
 
 import numpy as np
 import pytest
@@ -320,6 +321,21 @@ def test_export_command_bad_options(run_path, tmp_path, args, words):
     res = CliRunner().invoke(main, ["export", str(run_path), *args])
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert res.exit_code == 2 and len(lines) == 1 and words in lines[0], res.output
+
+
+@pytest.mark.parametrize("fmt", ["gsd", "xyz"])
+def test_export_never_overwrites_a_run_file(run_path, tmp_path, fmt):
+    """-o naming the run itself, or another run's file, with --format: refused, both intact."""
+    other = tmp_path / "other.h5"
+    shutil.copyfile(run_path, other)
+    before = {p: p.read_bytes() for p in (run_path, other)}
+    for out in (run_path, other):
+        res = CliRunner().invoke(main, ["export", str(run_path), "-o", str(out),
+                                        "--format", fmt])
+        lines = [ln for ln in res.output.splitlines() if ln.strip()]
+        assert res.exit_code == 2 and len(lines) == 1, res.output
+        assert "is an HDF5 file" in lines[0] and "Traceback" not in res.output
+    assert all(p.read_bytes() == b for p, b in before.items())
 
 
 # ----------------------------------------------------------------------------------------------

@@ -44,6 +44,7 @@ their arms' union.
 import os
 import re
 
+import h5py
 import numpy as np
 
 from . import reader
@@ -269,6 +270,9 @@ def export(run_path, out, fmt=None, frames=None):
     if by_suffix not in (None, fmt):
         raise ValueError(f"-o = {str(out)!r}: a .{by_suffix} name for --format {fmt}; name "
                          f"the file .{fmt} or leave out --format")
+    if os.path.isfile(out) and h5py.is_hdf5(out):   # the run itself, or another run's file
+        raise ValueError(f"-o = {str(out)!r}: is an HDF5 file (an export never overwrites "
+                         "one: it may be a run); choose another name")
     run = reader.open(run_path)
     M = len(run.snapshots)
     if M == 0:
