@@ -264,16 +264,18 @@ def test_commands_refuse_a_file_that_is_not_a_run(tmp_path, kind, command):
     assert sorted(p.name for p in tmp_path.iterdir()) == before
 
 
-def test_plot_refuses_a_binary_file_as_a_summary(tmp_path):
+@pytest.mark.parametrize("command", [["plot", "--figure", "rheology"], ["jamming"]])
+def test_plot_and_jamming_refuse_a_binary_file_as_a_summary(tmp_path, command):
     from click.testing import CliRunner
 
     from sheargear.cli import main
     bad = tmp_path / "bin.csv"
     bad.write_bytes(b"\x89HDF\r\n\x1a\n\xff\xfe" * 10)
-    res = CliRunner().invoke(main, ["plot", str(bad), "--figure", "rheology",
+    res = CliRunner().invoke(main, [command[0], str(bad), *command[1:],
                                     "-o", str(tmp_path / "x.png")])
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert res.exit_code == 2 and len(lines) == 1 and "not a summary CSV" in lines[0], res.output
+    assert not (tmp_path / "x.png").exists()
 
 
 def test_reads_a_file_that_xarray_holds_open(run_file):

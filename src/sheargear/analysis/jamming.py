@@ -95,8 +95,12 @@ def load_rows(source) -> list[dict]:
         One dict per row with ``shape`` a str and the numeric columns as floats (NaN if empty).
     """
     if isinstance(source, (str, os.PathLike)):
-        with open(source, newline="") as f:
-            raw = list(csv.DictReader(f))
+        try:
+            with open(source, newline="") as f:
+                raw = list(csv.DictReader(f))
+        except UnicodeDecodeError:
+            raise ValueError(f"SUMMARY = {str(source)!r}: not a summary CSV (not a text file; "
+                             "a summary is the .summary.csv beside a run file)") from None
     else:
         raw = list(source)
     rows = []
