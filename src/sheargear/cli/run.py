@@ -113,15 +113,20 @@ def _start(from_, frame, rescale, cfg):
 def _shorter_transient(error, strain, time, sets=()):
     """What to do when a total given on the command line (--strain, --time, or --set of
     either) is not longer than the transient."""
-    from sheargear.config import parse_set_option
+    from sheargear.config import ConfigError, parse_set_option
+    if error.key != "transient":   # (a malformed --set is the error itself: not parsed again)
+        return None
     total, option = (strain, "--strain ") if strain is not None else (time, "--time ")
     if total is None:
         for text in reversed(sets):
-            key, value = parse_set_option(text)
+            try:
+                key, value = parse_set_option(text)
+            except ConfigError:
+                continue
             if key in ("strain", "time"):
                 total, option = value, f"--set {key}="
                 break
-    if error.key != "transient" or not isinstance(total, (int, float)) or total <= 0:
+    if not isinstance(total, (int, float)) or total <= 0:
         return None
     return (f"with {option}{total:g}, give a shorter transient, e.g. --set "
             f"transient={0.1 * total:g} (a tenth of the total, the default)")
