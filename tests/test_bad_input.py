@@ -242,6 +242,13 @@ def test_missing_config_file(tmp_path):
     refuse(tmp_path, [path], "<file>", str(path), "no such file")
 
 
+def test_binary_config_file(tmp_path):
+    """A run's HDF5 file given as the config: said in words, not as a codec error."""
+    path = tmp_path / "run.h5"
+    path.write_bytes(b"\x89HDF\r\n\x1a\n" + bytes(range(256)))
+    refuse(tmp_path, [path], "<file>", str(path), "is not a YAML file (not text")
+
+
 def test_missing_required_key(tmp_path):
     refuse(tmp_path, [write_config(tmp_path, N=None)], "N", "<missing>", "is required")
 

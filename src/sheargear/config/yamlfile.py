@@ -77,7 +77,10 @@ def read_yaml(path: Path):
         raise ConfigError("<file>", str(path), "no such file") from None
     except IsADirectoryError:
         raise ConfigError("<file>", str(path), "is a directory, not a YAML file") from None
-    except (OSError, UnicodeDecodeError) as err:
+    except UnicodeDecodeError:
+        raise ConfigError("<file>", str(path), "is not a YAML file (not text; a config or "
+                          "sweep file is YAML, a run's .h5 file is what a run writes)") from None
+    except OSError as err:
         raise ConfigError("<file>", str(path), f"cannot be read ({err})") from None
     try:
         return yaml.load(text, Loader=Loader)
