@@ -33,7 +33,8 @@ def test_advice_names_the_span_that_reliable_errors_need():
     # here 96 x 0.3 = 28.8 of steady state, so after a transient of 2 a total of 30.8
     assert steady_span_needed(0.3) == pytest.approx(28.8)
     line = advice(0.3, 6.0, 2.0)
-    assert "correlation strain 0.3" in line and "28.8" in line and "strain 30.8" in line
+    assert "correlation strain 0.3" in line and "strain 30.8" in line
+    assert "at least about strain 28.8 of steady state" in line and "where strain 6 was" in line
     assert "time 30.8" in advice(0.3, 6.0, 2.0, shearing=False)
     assert line.endswith("(sheargear run CONFIG --extend-to 31)")   # 30.8 rounded up
     assert len(line) < 240 and "\n" not in line

@@ -199,14 +199,14 @@ def advice(correlation_strain, span, transient, shearing=True):
     if need <= span:   # enough length, yet a series failed a test: say which in diagnostics
         return "errors unreliable for some observables (see the diagnostics in the run file)"
     return (f"steady state too short for reliable errors: correlation {clock} "
-            f"{correlation_strain:.2g}, so at least about {need:.3g} of steady state is needed "
-            f"where {span:.3g} was run; extend the run to {clock} {transient + need:.3g} or more "
+            f"{correlation_strain:.2g}, so at least about {clock} {need:.3g} of steady state is "
+            f"needed where {clock} {span:.3g} was run; extend the run to {clock} {transient + need:.3g} or more "
             f"(sheargear run CONFIG --extend-to {math.ceil(transient + need)})")
 
 
 # The run's cost, the last columns of its row (the driver adds them, from the Simulation):
-# integration steps (accepted ones for the adaptive schemes; for rkc those since the run's
-# last start), force evaluations (rejected tries and the RKC scheme's spectral-radius
+# integration steps (accepted ones for the adaptive schemes, carried across resumes),
+# force evaluations (rejected tries and the RKC scheme's spectral-radius
 # estimates included), rejected steps, and the wall seconds of the run's last start. The
 # evaluations count the work whatever the machine's load.
 COSTS = ("integration_steps", "force_evaluations", "rejected_steps", "wall_seconds")
