@@ -61,4 +61,4 @@ def test_the_scheme_comparison_measures_differences_in_combined_errors(tmp_path)
     for k in keys:
         assert abs(pts[0]["observables"][k]["z"] - 1.0 / 0.5) < 1e-12
     text = study.markdown({"points": pts})
-    assert "| 0.6 | 0.03, max | 1e3 / 1e2 | 10× | 3e+06× |" in text and "beyond 2σ at 0 of 1" in text
+    assert "| 0.6 | 1 | 0.03, max | 1e3 / 1e2 | 10× | 3e+06× |" in text and "beyond 2σ at 0 of 1" in text

@@ -12,8 +12,8 @@ Inputs are the committed summary CSVs; with run directories given, the run files
 counts the CSVs lack. Writes benchmarks/results/rkc_vs_default.json and .md.
 
     python benchmarks/studies/rkc_vs_default.py \\
-        --default results/reproduction/cross_beta0.5_1e-5.csv \\
-        --rkc results/studies/rkc_1e-5_cross_beta0.5.csv results/studies/rkc_tol_1e-5_cross_beta0.5.csv \\
+        --default results/reproduction/cross_beta0.5_1e-5.csv results/studies/default_seed2_1e-5_cross_beta0.5.csv \\
+        --rkc results/studies/rkc_1e-5_cross_beta0.5.csv results/studies/rkc_tol_1e-5_cross_beta0.5.csv results/studies/rkc_seed2_1e-5_cross_beta0.5.csv \\
         [--default-runs RUNS/cross_beta0.5_1e-5] [--rkc-runs RUNS/rkc_1e-5_cross_beta0.5]
 """
 
@@ -35,10 +35,14 @@ OBSERVABLES = (("p_over_gamma_dot", "p/γ̇"), ("Z", "Z"), ("rotation_net", "−
 HEUN_PER_T0 = 100.0   # the paper's Heun: two force evaluations per step of 0.02 t0
 
 
-def read_rows(path):
-    """A summary CSV's rows by phi (the default's table: one row per phi)."""
-    with open(path, newline="") as f:
-        return {round(float(r["phi"]), 6): r for r in csv.DictReader(f)}
+def state_key(row):
+    """The prepared state a row starts from: (phi, seed)."""
+    return round(float(row["phi"]), 6), int(row["seed"])
+
+
+def read_rows(paths):
+    """The default's rows by (phi, seed), from one or more summary CSVs."""
+    return {state_key(r): r for r in read_tables([paths] if isinstance(paths, str) else paths)}
 
 
 def read_tables(paths):
@@ -79,18 +83,19 @@ def evaluations(row, runs):
 
 
 def compare(default, rkc, default_runs=None, rkc_runs=None):
-    """One dict per rkc row whose phi the default's table has, by phi and tolerance."""
+    """One dict per rkc row whose (phi, seed) the default's rows have, by phi, seed and
+    tolerance."""
     points = []
-    rkc = sorted((r for r in rkc if round(float(r["phi"]), 6) in default),
-                 key=lambda r: (float(r["phi"]), -float(setting(r)[0] or 0)))
+    rkc = sorted((r for r in rkc if state_key(r) in default),
+                 key=lambda r: (*state_key(r), -float(setting(r)[0] or 0)))
     for b in rkc:
-        phi = round(float(b["phi"]), 6)
-        a = default[phi]
+        phi = state_key(b)[0]
+        a = default[state_key(b)]
         for key in ("shape", "N", "gamma_dot", "strain", "transient", "seed"):
             if a[key] != b[key]:
                 raise SystemExit(f"phi = {phi}: {key} differs ({a[key]} against {b[key]})")
         span = float(a["strain"]) / float(a["gamma_dot"])
-        p = {"phi": phi, "shape": a["shape"], "N": int(a["N"]),
+        p = {"phi": phi, "seed": state_key(b)[1], "shape": a["shape"], "N": int(a["N"]),
              "gamma_dot": float(a["gamma_dot"]), "strain": float(a["strain"]),
              "integrators": [a["integrator"], b["integrator"]],
              "tol": [setting(a)[0], setting(b)[0]], "norm": [setting(a)[1], setting(b)[1]],
@@ -124,17 +129,18 @@ def markdown(res):
              "evaluations are the engine's counts.")
     regenerate = ("Regenerate: `python benchmarks/studies/rkc_vs_default.py` (its docstring has "
                   "the inputs); the rkc points come from "
-                  "`configs/sweeps/studies/rkc_1e-5_cross_beta0.5.yaml` (the default tolerance) "
-                  "and `rkc_tol_1e-5_cross_beta0.5.yaml` (tighter ones).")
+                  "`configs/sweeps/studies/rkc_1e-5_cross_beta0.5.yaml` (the default tolerance), "
+                  "`rkc_tol_1e-5_cross_beta0.5.yaml` (tighter ones) and the seed-2 pair "
+                  "`rkc_seed2_…`, `default_seed2_…`.")
     lines += [about, "", regenerate, ""]
-    head = ("| φ | rkc tol [D], norm | force evaluations default / rkc | rkc fewer than default "
+    head = ("| φ | seed | rkc tol [D], norm | force evaluations default / rkc | rkc fewer than default "
             "| than Heun dt 0.02 |")
     lines += [head + "".join(f" {label}: default, rkc (Δ/σ) |" for _, label in OBSERVABLES),
-              "|" + "---|" * (5 + len(OBSERVABLES))]
+              "|" + "---|" * (6 + len(OBSERVABLES))]
     for p in pts:
         ev_a, ev_b = p["evaluations"]
         tol, norm = p["tol"][1], p["norm"][1]
-        row = (f"| {p['phi']:g} | {tol or '–'}, {norm or '–'} "
+        row = (f"| {p['phi']:g} | {p['seed']} | {tol or '–'}, {norm or '–'} "
                f"| {sci(ev_a) if ev_a else '–'} / {sci(ev_b) if ev_b else '–'} "
                f"| {_ratio(ev_a, ev_b)} | {_ratio(p['heun_evaluations'], ev_b)} |")
         for key, _ in OBSERVABLES:
@@ -162,20 +168,22 @@ def _verdict(pts):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--default", default=os.path.join(
-        ROOT, "results", "reproduction", "cross_beta0.5_1e-5.csv"))
+    ap.add_argument("--default", nargs="+", default=[
+        os.path.join(ROOT, "results", "reproduction", "cross_beta0.5_1e-5.csv"),
+        os.path.join(ROOT, "results", "studies", "default_seed2_1e-5_cross_beta0.5.csv")],
+                    help="the default scheme's summary CSVs")
     ap.add_argument("--rkc", nargs="+", default=[os.path.join(
-        ROOT, "results", "studies", name) for name in ("rkc_1e-5_cross_beta0.5.csv",
-                                                       "rkc_tol_1e-5_cross_beta0.5.csv")],
-                    help="the rkc sweeps' summary CSVs")
+        ROOT, "results", "studies", f"rkc_{name}1e-5_cross_beta0.5.csv")
+        for name in ("", "tol_", "seed2_")], help="the rkc sweeps' summary CSVs")
     ap.add_argument("--default-runs", default=None,
                     help="the default sweep's directory (counts for rows without them)")
     ap.add_argument("--rkc-runs", default=None, help="an rkc sweep's directory")
     args = ap.parse_args()
+    defaults = [path for path in args.default if os.path.exists(path)]
     tables = [path for path in args.rkc if os.path.exists(path)]
-    points = compare(read_rows(args.default), read_tables(tables), args.default_runs,
+    points = compare(read_rows(defaults), read_tables(tables), args.default_runs,
                      args.rkc_runs)
-    res = {"default": os.path.relpath(args.default, ROOT),
+    res = {"default": [os.path.relpath(path, ROOT) for path in defaults],
            "rkc": [os.path.relpath(path, ROOT) for path in tables], "points": points}
     write_result("rkc_vs_default", res, markdown(res))
 
