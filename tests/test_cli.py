@@ -486,6 +486,17 @@ def test_jamming_command_on_a_synthetic_table(tmp_path):
     assert float(est["phi_1"]) == pytest.approx(0.72)
     assert float(est["phi_2"]) == pytest.approx(0.75)
     assert float(est["phi_J"]) == pytest.approx(0.735)
+    # a sweep directory stands for its summary.csv; one without it is one line, exit 2
+    sweep_dir = tmp_path / "sweep"
+    sweep_dir.mkdir()
+    (sweep_dir / "summary.csv").write_bytes(path.read_bytes())
+    assert cli("jamming", sweep_dir, "-o", tmp_path / "d.csv").exit_code == 0
+    assert (tmp_path / "d.csv").read_text() == (tmp_path / "j.csv").read_text()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    res = cli("jamming", empty, "-o", tmp_path / "e.csv")
+    assert res.exit_code == 2 and "without summary.csv" in res.output
+    assert not (tmp_path / "e.csv").exists()
 
 
 @pytest.mark.parametrize("integrator", ["heun", "adaptive"])

@@ -37,8 +37,8 @@ def analyze(run_file, transient, bins, dr):
 
 
 @click.command(short_help="phi_1, phi_2, phi_J per shape from summaries.")
-@click.argument("summaries", metavar="SUMMARY.csv...", nargs=-1, required=True,
-                type=click.Path(dir_okay=False, exists=True))
+@click.argument("summaries", metavar="SUMMARY.csv|SWEEP_DIR...", nargs=-1, required=True,
+                type=click.Path(exists=True))
 @click.option("-o", "--output", default="jamming.csv", show_default=True, help="CSV to write.")
 @click.option("--k", "k", type=float, default=2.0, show_default=True,
               help="p/gamma_dot of two rates agree if within k combined standard errors.")
@@ -51,6 +51,7 @@ def jamming(summaries, output, k):
     \b
     Example:
       sheargear jamming sweep/summary.csv -o jamming.csv
+      sheargear jamming sweep_a/ sweep_b/        # sweep directories: their summary.csv
     """
     from sheargear.analysis.jamming import (
         estimate_jamming,
@@ -58,8 +59,9 @@ def jamming(summaries, output, k):
         load_rows,
         write_jamming_csv,
     )
+    from sheargear.sweep.files import summary_sources
     try:
-        rows = [r for path in summaries for r in load_rows(path)]
+        rows = [r for path in summary_sources(summaries) for r in load_rows(path)]
         est = estimate_jamming(rows, k=k)
     except ValueError as e:
         fail(str(e))

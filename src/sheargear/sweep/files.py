@@ -19,9 +19,25 @@ __all__ = [
     "log_line",
     "now",
     "progress_path",
+    "summary_sources",
 ]
 
 MANIFEST, SUMMARY, LOG, LOCK = "manifest.yaml", "summary.csv", "sweep.log", ".sweep.lock"
+
+
+def summary_sources(sources):
+    """sources with every directory replaced by the sweep summary in it (DIR/summary.csv).
+    Raises ValueError for a directory without one."""
+    out = []
+    for s in sources:
+        if os.path.isdir(s):
+            path = os.path.join(s, SUMMARY)
+            if not os.path.isfile(path):
+                raise ValueError(f"SOURCE = {s!r}: a directory without {SUMMARY} (a sweep "
+                                 "directory holds one once a point has finished)")
+            s = path
+        out.append(s)
+    return out
 
 
 def progress_path(run_file):

@@ -14,7 +14,6 @@ matplotlib is imported lazily (`require_matplotlib`), and figures are drawn with
 canvas through matplotlib.figure.Figure: no pyplot, no global backend state, no display.
 """
 
-import os
 from dataclasses import dataclass
 
 from sheargear.analysis.shape_trends import (
@@ -24,6 +23,7 @@ from sheargear.analysis.shape_trends import (
     linear_fit,
     shape_of,
 )
+from sheargear.sweep.files import summary_sources
 
 from .canvas import MissingMatplotlib, require_matplotlib, save_figure
 from .data import display_label, is_run_file, read_summaries, run_analysis
@@ -51,7 +51,6 @@ __all__ = [
     "run_analysis",
     "save_figure",
     "shape_of",
-    "summary_sources",
 ]
 
 
@@ -76,22 +75,6 @@ FIGURES = {
     "contacts": _Figure(fig_contacts, "run", "Fig. 14"),
     "correlations": _Figure(fig_correlations, "run", "Figs. 15-16"),
 }
-
-
-def summary_sources(sources):
-    """sources with every directory replaced by the sweep summary in it (DIR/summary.csv).
-    Raises ValueError for a directory without one."""
-    from sheargear.sweep.files import SUMMARY
-    out = []
-    for s in sources:
-        if os.path.isdir(s):
-            path = os.path.join(s, SUMMARY)
-            if not os.path.isfile(path):
-                raise ValueError(f"SOURCE = {s!r}: a directory without {SUMMARY} (a sweep "
-                                 "directory holds one once a point has finished)")
-            s = path
-        out.append(s)
-    return out
 
 
 def make_figure(name, sources=(), notes=None):
