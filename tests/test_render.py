@@ -232,6 +232,12 @@ def test_render_command_errors(run_file, tmp_path, monkeypatch):
     assert res.exit_code == 2 and "--frame" in res.output
     res = r.invoke(plot_cli.render, [run_file, "--frame", "1", "--strain", "0.1"])
     assert res.exit_code == 2
+    # a strain beyond the snapshots (0 ... 0.2, every 0.05) by more than half their spacing
+    res = r.invoke(plot_cli.render, [run_file, "--strain", "9", "-o", str(tmp_path / "b.png")])
+    assert res.exit_code == 2 and "--strain = 9" in res.output and "0.2]" in res.output
+    assert not (tmp_path / "b.png").exists()
+    res = r.invoke(plot_cli.render, [run_file, "--strain", "0.22", "-o", str(tmp_path / "c.png")])
+    assert res.exit_code == 0, res.output
     monkeypatch.setattr(render.shutil, "which", lambda name: None)
     res = r.invoke(plot_cli.render, [run_file, "--movie", str(tmp_path / "m.mp4")])
     assert res.exit_code == 2 and "ffmpeg" in res.output

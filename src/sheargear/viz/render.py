@@ -125,13 +125,20 @@ class Run:
 
     def index(self, frame=None, strain=None):
         """Snapshot index: `frame` (Python indexing, default the last) or the nearest to
-        `strain`. Raises ValueError naming the option when out of range."""
+        `strain` (within half a snapshot spacing of their span). Raises ValueError naming the
+        option when out of range."""
         M = len(self)
         if M == 0:
             raise ValueError(f"RUN = {self.path!r}: holds no snapshots (set snapshot_interval)")
         if frame is not None and strain is not None:
             raise ValueError("--frame and --strain: give one of them, not both")
         if strain is not None:
+            # the nearest snapshot, within half the snapshots' spacing of their span
+            lo, hi = float(self.strain[0]), float(self.strain[-1])
+            half = 0.5 * (hi - lo) / (M - 1) if M > 1 else 0.0
+            if not lo - half <= strain <= hi + half:
+                raise ValueError(f"--strain = {strain!r}: must be within the snapshots' "
+                                 f"strains [{lo:.6g}, {hi:.6g}] ({M} snapshots)")
             return int(np.argmin(np.abs(self.strain - strain)))
         k = -1 if frame is None else int(frame)
         if not -M <= k < M:
