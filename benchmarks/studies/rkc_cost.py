@@ -25,7 +25,8 @@ import os
 import platform
 import time
 
-os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+if __name__ == "__main__":   # one thread as a script; imported (the report) it changes nothing
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np
 
