@@ -1,6 +1,6 @@
 # A second seed of the rkc comparison at gamma_dot = 1e-5, below jamming: the reproduction's
 # beta = 0.5 cross point at phi = 0.55 (configs/sweeps/reproduction/cross_beta0.5_1e-5.yaml)
-# with seed 2, rkc at two tolerances [D]; default_seed2_1e-5_cross_beta0.5.yaml is the same
+# with seed 2, rkc at three tolerances [D]; default_seed2_1e-5_cross_beta0.5.yaml is the same
 # point with the default scheme. Compared by
 #   python benchmarks/studies/rkc_vs_default.py
 # Run from the repository root:
@@ -9,7 +9,7 @@ base: {shape: {name: cross, alpha: 4.0, beta: 0.5},
        N: 512, phi: 0.55, gamma_dot: 1.0e-05, strain: 30.0, transient: 5.0,
        sample_interval: 0.01, snapshot_interval: 1.0, checkpoint: {strain: 1.0}, seed: 2,
        integrator: rkc}
-axes: {tol: [0.01, 0.003]}
+axes: {tol: [0.03, 0.01, 0.003]}
 combine: grid
 threads_per_worker: 1
 retries: 1
