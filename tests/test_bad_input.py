@@ -237,6 +237,14 @@ def test_yaml_that_is_not_a_mapping(tmp_path):
            "must be a mapping")
 
 
+def test_a_sweep_file_given_as_a_run_config_points_to_sweep(tmp_path):
+    text = "base: {shape: {name: disk}, N: 16, phi: 0.5, gamma_dot: 0.01, strain: 1}\n" \
+           "axes: {phi: [0.5, 0.6]}\n"
+    line = refuse(tmp_path, [_yaml_text(tmp_path, text)], "<top level>", "['axes', 'base']",
+                  "keys of a sweep file")
+    assert "sheargear sweep FILE" in line
+
+
 def test_missing_config_file(tmp_path):
     path = tmp_path / "nope.yaml"
     refuse(tmp_path, [path], "<file>", str(path), "no such file")

@@ -62,6 +62,10 @@ def check_top_level(raw) -> None:
     there."""
     if not isinstance(raw, Mapping):
         raise ConfigError("<top level>", raw, TOP_LEVEL)
+    if "base" in raw and "axes" in raw:   # a sweep file given where a run config belongs
+        raise ConfigError("<top level>", sorted(raw), "keys of a sweep file (base, axes), not "
+                          "of a run config: run it with `sheargear sweep FILE` (its points and "
+                          "costs: `sheargear sweep FILE --dry-run`)")
     check_keys(raw, TOP_KEYS, "", "the config")
     for key in KEYS:
         if key.default is REQUIRED and key.when is None and key.name not in raw:
