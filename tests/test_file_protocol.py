@@ -299,13 +299,18 @@ def small_disk(tmp_path):
 def _fill(d, leave):
     """Fill the file system of d up to leave bytes free (a file d/filler)."""
     st = os.statvfs(d)
-    free = st.f_bavail * st.f_frsize
-    with open(d / "filler", "wb") as fh:
-        try:
-            fh.write(b"\0" * max(0, free - leave))
-            fh.flush()
-        except OSError:
-            pass
+    todo = max(0, st.f_bavail * st.f_frsize - leave)
+    # unbuffered, so that closing has nothing left to flush: the run writes meanwhile, and the
+    # disk may fill before the last byte, which is full all the same
+    with open(d / "filler", "wb", buffering=0) as fh:
+        while todo > 0:
+            try:
+                n = fh.write(b"\0" * min(todo, 1 << 20))
+            except OSError:
+                break
+            if not n:
+                break
+            todo -= n
 
 
 @pytest.mark.parametrize("how", ["checked", "met inside HDF5"])
