@@ -62,3 +62,9 @@ def test_the_scheme_comparison_measures_differences_in_combined_errors(tmp_path)
         assert abs(pts[0]["observables"][k]["z"] - 1.0 / 0.5) < 1e-12
     text = study.markdown({"points": pts})
     assert "| 0.6 | 1 | 0.03, max | 1e3 / 1e2 | 10× | 3e+06× |" in text and "beyond 2σ at 0 of 1" in text
+    # two seeds of one setting: their mean difference and the error of the mean
+    twin = [dict(pts[0], seed=1), dict(pts[0], seed=2)]
+    twin[1]["observables"] = {k: {"default": [10.0, 0.3], "rkc": [10.0, 0.4], "z": 0.0}
+                              for k in keys}
+    means = "\n".join(study._seed_means(twin))
+    assert "| 0.6 | 0.03 | 2 | +0.5 ± 0.35 (+1.4) |" in means   # (1 + 0) / 2, 0.5 sqrt(2) / 2

@@ -149,7 +149,33 @@ def markdown(res):
             row += f" {va:.4g} ± {ea:.2g}, {vb:.4g} ± {eb:.2g} ({o['z']:+.1f}) |"
         lines.append(row)
     lines += ["", _verdict(pts), ""]
+    lines += _seed_means(pts)
     return "\n".join(lines)
+
+
+def _seed_means(pts):
+    """Where a (phi, tolerance) has several seeds: the mean difference rkc - default of each
+    observable over the seeds, with the error of that mean (the seeds are independent)."""
+    groups = {}
+    for p in pts:
+        groups.setdefault((p["phi"], p["tol"][1]), []).append(p)
+    many = {k: v for k, v in groups.items() if len(v) > 1}
+    if not many:
+        return []
+    out = ["Over the seeds (mean difference rkc − default ± its error, and in units of it):", "",
+           "| φ | rkc tol [D] | seeds |" + "".join(f" {label} |" for _, label in OBSERVABLES),
+           "|" + "---|" * (3 + len(OBSERVABLES))]
+    for (phi, tol), group in sorted(many.items(), key=lambda kv: (kv[0][0], -float(kv[0][1]))):
+        row = f"| {phi:g} | {tol} | {len(group)} |"
+        for key, _ in OBSERVABLES:
+            d = [p["observables"][key]["rkc"][0] - p["observables"][key]["default"][0]
+                 for p in group]
+            e = [math.hypot(p["observables"][key]["rkc"][1], p["observables"][key]["default"][1])
+                 for p in group]
+            mean, err = sum(d) / len(d), math.sqrt(sum(x * x for x in e)) / len(e)
+            row += f" {mean:+.3g} ± {err:.2g} ({mean / err:+.1f}) |"
+        out.append(row)
+    return out + [""]
 
 
 def _verdict(pts):
