@@ -13,7 +13,7 @@ counts the CSVs lack. Writes benchmarks/results/rkc_vs_default.json and .md.
 
     python benchmarks/studies/rkc_vs_default.py \\
         --default results/reproduction/cross_beta0.5_1e-5.csv results/studies/default_seed2_1e-5_cross_beta0.5.csv \\
-        --rkc results/studies/rkc_1e-5_cross_beta0.5.csv results/studies/rkc_tol_1e-5_cross_beta0.5.csv results/studies/rkc_seed2_1e-5_cross_beta0.5.csv \\
+        --rkc results/studies/rkc_1e-5_cross_beta0.5.csv results/studies/rkc_tol_1e-5_cross_beta0.5.csv results/studies/rkc_seed2_1e-5_cross_beta0.5.csv results/studies/rkc_seed3_1e-5_cross_beta0.5.csv \\
         [--default-runs RUNS/cross_beta0.5_1e-5] [--rkc-runs RUNS/rkc_1e-5_cross_beta0.5]
 """
 
@@ -130,8 +130,8 @@ def markdown(res):
     regenerate = ("Regenerate: `python benchmarks/studies/rkc_vs_default.py` (its docstring has "
                   "the inputs); the rkc points come from "
                   "`configs/sweeps/studies/rkc_1e-5_cross_beta0.5.yaml` (the default tolerance), "
-                  "`rkc_tol_1e-5_cross_beta0.5.yaml` (tighter ones) and the seed-2 pair "
-                  "`rkc_seed2_…`, `default_seed2_…`.")
+                  "`rkc_tol_1e-5_cross_beta0.5.yaml` (tighter ones) and other seeds "
+                  "`rkc_seed2_…`, `rkc_seed3_…` against `default_seed2_…`.")
     lines += [about, "", regenerate, ""]
     head = ("| φ | seed | rkc tol [D], norm | force evaluations default / rkc | rkc fewer than default "
             "| than Heun dt 0.02 |")
@@ -200,7 +200,7 @@ def main():
                     help="the default scheme's summary CSVs")
     ap.add_argument("--rkc", nargs="+", default=[os.path.join(
         ROOT, "results", "studies", f"rkc_{name}1e-5_cross_beta0.5.csv")
-        for name in ("", "tol_", "seed2_")], help="the rkc sweeps' summary CSVs")
+        for name in ("", "tol_", "seed2_", "seed3_")], help="the rkc sweeps' summary CSVs")
     ap.add_argument("--default-runs", default=None,
                     help="the default sweep's directory (counts for rows without them)")
     ap.add_argument("--rkc-runs", default=None, help="an rkc sweep's directory")
