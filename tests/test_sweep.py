@@ -574,6 +574,47 @@ def test_dry_run_estimates_a_controllers_steps(tmp_path, warm):
     assert cfg.n_steps / int(cfg.dt // cfg.tick) <= steps[0] < cfg.n_steps
 
 
+def test_dry_run_without_calibration_prints_a_controllers_floor(tmp_path):
+    """--calibration-steps 0: an adaptive or rkc point takes at least strain / (gamma_dot
+    dt) steps, dt its largest step (the stability bound, or the strain-per-step bound over
+    gamma_dot where that is lower), and two force evaluations each (Heun-Euler's two; RKC2's
+    two stages at the least), printed as floors and summed with the exact Heun count."""
+    import re
+
+    from sheargear.model import shapes
+    from sheargear.model.limits import stability_bound, strain_step_bound
+    from sheargear.model.system import DEFAULT_MIXTURE
+    strain, gamma_dot = 20.0, 1e-4
+    base = {"gamma_dot": gamma_dot, "strain": strain, "dt": None, "transient": 2.0,
+            "sample_interval": 0.1, "snapshot_interval": 1.0}
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out",
+                       axes={"integrator": ["heun", "adaptive", "rkc"]}, base=base)
+    res = invoke(path, "--dry-run", "--calibration-steps", "0")
+    assert res.exit_code == 0, res.output
+    assert "?" not in "".join(f"{s}{e}" for s, e in _dry_table(res.output).values())
+    table = _dry_table(res.output)
+    shape = shapes.cross(alpha=4.0, beta=0.5)
+    heun = strain / (gamma_dot * 0.02)
+    assert table["integrator=heun.h5"] == (str(round(heun)), str(round(2 * heun)))
+    floors = {}
+    for scheme in ("adaptive", "rkc"):
+        dt = min(stability_bound(shape, DEFAULT_MIXTURE, scheme),
+                 strain_step_bound(shape, DEFAULT_MIXTURE) / gamma_dot)
+        floors[scheme] = strain / (gamma_dot * dt)
+        steps, evals = table[f"integrator={scheme}.h5"]
+        assert steps.startswith(">=") and evals.startswith(">=")
+        # 3 digits, rounded down; the clock's tick may lower dt by a part in 1e3
+        assert floors[scheme] * 0.99 <= float(steps[2:]) <= floors[scheme] * 1.002
+        assert 2 * floors[scheme] * 0.99 <= float(evals[2:]) <= 2 * floors[scheme] * 1.002
+    assert floors["adaptive"] == pytest.approx(strain / (gamma_dot * 0.332), rel=2e-3)
+    total = re.search(r"to run: 3 points, >=(\S+) steps, >=(\S+) force evaluations",
+                      res.output)
+    least = heun + sum(floors.values())
+    assert least * 0.99 <= float(total.group(1)) <= least * 1.002
+    assert 2 * least * 0.99 <= float(total.group(2)) <= 2 * least * 1.002
+    assert ">=: the fewest" in res.output and "~" not in res.output
+
+
 # ----------------------------------------------------------------------------------------------
 # Stopping
 # ----------------------------------------------------------------------------------------------

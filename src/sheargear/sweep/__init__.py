@@ -121,9 +121,10 @@ points to run. A fixed-step scheme's steps are exact (total / (gamma_dot dt)) an
 evaluations (Euler one a step, Heun two); a step controller's (adaptive, rkc) are estimates,
 marked ~, from a short calibration run of each point's system (``--calibration-steps``
 integration steps, 0 to skip) in this process at threads_per_worker threads, which also gives
-the wall times (for fixed-step points the first point to run stands for all). The total wall
-time shares the points among the workers, or is the longest ladder if that takes longer. The
-calibration runs from the random initial state, whose contact count (and so a controller's
+the wall times (for fixed-step points the first point to run stands for all); without a
+calibration (0 steps, or a failed one) their floors, marked >= (every step dt, two force
+evaluations each), and no wall time. The total wall time shares the points among the
+workers, or is the longest ladder if that takes longer. The calibration runs from the random initial state, whose contact count (and so a controller's
 step) differs from the steady state's: treat the estimate as a factor-of-two guide.
 
 Exit codes: 0 every point is done, 1 some point failed, 2 a bad sweep file or a refused

@@ -48,16 +48,26 @@ class Calibration:
     evaluations_per_step: float
 
 
+# Force evaluations of an accepted step of a controller's scheme, at the least: adaptive
+# Heun-Euler evaluates at the state and at the predictor (a rejected try adds more); an RKC2
+# step takes s >= 2 stages of one evaluation each (kernels.rkc.stages_for), power iterations
+# and the evaluations at a step's start that a wrap or a rebuild makes due adding more.
+FEWEST_EVALUATIONS_PER_STEP = {"adaptive": 2, "rkc": 2}
+
+
 @dataclass(frozen=True)
 class Cost:
     """What one point costs: integration steps, force evaluations, wall [s] on this machine
     (nan when unknown); estimated: the steps come from a calibration (a controller chooses
-    them), not from the config alone."""
+    them), not from the config alone; floor: a controller's point without a calibration,
+    whose counts are the fewest it can take (config.derived.fewest_steps, and
+    FEWEST_EVALUATIONS_PER_STEP of them each)."""
 
     steps: float
     force_evaluations: float
     wall: float
     estimated: bool
+    floor: bool = False
 
 
 def calibrate(cfg, steps=300, threads=1) -> Calibration:
@@ -105,7 +115,8 @@ def point_cost(cfg, cal: Calibration | None) -> Cost:
     """cfg's cost: a fixed-step scheme's steps exactly (its clock's ticks: total /
     (gamma_dot dt)) and EVALUATIONS_PER_STEP of them each; a controller's from the
     calibration (ticks / ticks per step, at least fewest_steps: a step ends cut short at the
-    end of a call, so the calibration's mean step can fall below dt). Wall time from the
+    end of a call, so the calibration's mean step can fall below dt), or without one its
+    floor (fewest_steps, FEWEST_EVALUATIONS_PER_STEP each; wall unknown). Wall time from the
     calibration's step rate."""
     nan = float("nan")
     if cfg.integrator in EVALUATIONS_PER_STEP:
@@ -113,7 +124,9 @@ def point_cost(cfg, cal: Calibration | None) -> Cost:
         wall = steps / cal.step_rate if cal is not None else nan
         return Cost(steps, steps * EVALUATIONS_PER_STEP[cfg.integrator], wall, False)
     if cal is None:
-        return Cost(nan, nan, nan, True)
+        steps = fewest_steps(cfg)
+        return Cost(steps, steps * FEWEST_EVALUATIONS_PER_STEP.get(cfg.integrator, 1), nan,
+                    True, floor=True)
     steps = max(cfg.n_steps / cal.ticks_per_step, fewest_steps(cfg))
     return Cost(steps, steps * cal.evaluations_per_step, steps / cal.step_rate, True)
 
@@ -126,11 +139,21 @@ def _system_key(cfg):
     return repr(d)
 
 
-def _count(value, estimated):
-    """A step or evaluation count: exact as an integer, an estimate as ~3 digits."""
+def _count(value, estimated, floor=False):
+    """A step or evaluation count: exact as an integer, an estimate as ~3 digits, a floor as
+    >= and 3 digits (rounded down, so that it stays one)."""
     if not math.isfinite(value):
         return "?"
+    if floor:
+        return ">=" + _down(value)
     return f"~{value:.3g}" if estimated else str(int(value))
+
+
+def _down(value):
+    """An integer count to 3 significant digits, rounded down (a floor stays a floor)."""
+    n = int(value)
+    drop = max(len(str(n)) - 3, 0)
+    return f"{n // 10**drop * 10**drop:.3g}"
 
 
 def _calibrations(points, to_run, steps, threads, say):
@@ -176,8 +199,9 @@ def cost_rows(cfg, cal):
            else "exact, from the config")
     wall = ("the step loop on this machine at the calibration's rate, under the load of "
             "the moment (compilation, sampling and writing not counted)")
-    return [("integration_steps", _count(cost.steps, cost.estimated), how),
-            ("force_evaluations", _count(cost.force_evaluations, cost.estimated), how),
+    return [("integration_steps", _count(cost.steps, cost.estimated, cost.floor), how),
+            ("force_evaluations", _count(cost.force_evaluations, cost.estimated, cost.floor),
+             how),
             ("wall", ("~" if math.isfinite(cost.wall) else "") + _duration(cost.wall), wall)]
 
 
@@ -203,8 +227,8 @@ def _table(sw, points, on_disk, costs, echo):
             cells = ["invalid", "", "", ""]
         else:
             c = costs[p.index]
-            cells = [ACTION[on_disk[p.index][0]], _count(c.steps, c.estimated),
-                     _count(c.force_evaluations, c.estimated),
+            cells = [ACTION[on_disk[p.index][0]], _count(c.steps, c.estimated, c.floor),
+                     _count(c.force_evaluations, c.estimated, c.floor),
                      ("~" if math.isfinite(c.wall) else "") + _duration(c.wall)]
         rows.append([str(p.index)] + [format_value(p.params[k]) for k in keys]
                     + [os.path.basename(p.file)] + cells)
@@ -236,17 +260,24 @@ def _totals(points, to_run, costs, workers, where, echo):
     """The points to run in all: steps, force evaluations (sums over the table's rows) and
     the wall time (the points shared among the workers, or the longest ladder if longer)."""
     run = [costs[i] for i in sorted(to_run)]
-    estimated = any(c.estimated for c in run)
+    floor = any(c.floor for c in run)
+    estimated = any(c.estimated and not c.floor for c in run)
     steps = sum(c.steps for c in run)
     evals = sum(c.force_evaluations for c in run)
-    total = (f"~{steps:.3g} steps, ~{evals:.3g} force evaluations" if estimated else
-             f"{steps} steps, {evals} force evaluations")
-    if not math.isfinite(steps):
-        total = "steps and force evaluations unknown (no calibration)"
+    if estimated:   # a sum with an estimate in it: about; and at least, with a floor in it
+        mark = ">=~" if floor else "~"
+        total = f"{mark}{steps:.3g} steps, {mark}{evals:.3g} force evaluations"
+    elif floor:
+        total = f">={_down(steps)} steps, >={_down(evals)} force evaluations"
+    else:
+        total = f"{steps} steps, {evals} force evaluations"
     echo(f"to run: {len(run)} points, {total}")
-    if estimated and math.isfinite(steps):
+    if estimated:
         echo("~: estimated from a calibration of the point's system (a step controller "
              "chooses its steps; the calibration starts from the random initial state)")
+    if floor:
+        echo(">=: the fewest a step controller can take without a calibration of the "
+             "point's system: every step its largest, dt, and two force evaluations each")
     chains = {}
     for i in to_run:
         root = ladder_root(points, i)
