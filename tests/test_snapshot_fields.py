@@ -181,6 +181,50 @@ def test_every_field_dataset_has_units_and_xarray_reads_them(pair):
         assert np.array_equal(ds["force"].values, force)
 
 
+def test_contacts_have_dimension_scales_and_xarray_opens_them(pair):
+    """/contacts/contact (the row index) along every contact dataset's rows and
+    /contacts/component along the last axis of the (n_contacts, 2) ones, as h5py sees them;
+    xarray's h5netcdf engine opens the group (no phony dimensions: no warning) with the
+    rows read as stored."""
+    import warnings
+    _, path, _ = pair
+    with h5py.File(path, "r") as f:
+        g = f["contacts"]
+        n = g["i"].shape[0]
+        assert n > 0
+        assert h5py.h5ds.is_scale(g["contact"].id) and h5py.h5ds.is_scale(g["component"].id)
+        assert np.array_equal(g["contact"][...], np.arange(n))
+        assert list(g["component"][...]) == [b"x", b"y"]
+        columns = [k for k in g if k not in ("contact", "component")]
+        for k in columns:
+            assert g[k].dims[0][0].name == "/contacts/contact", k
+            if g[k].ndim == 2:
+                assert g[k].dims[1][0].name == "/contacts/component", k
+        stored = {k: g[k][...] for k in columns}
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with xr.open_dataset(path, group="contacts", engine="h5netcdf") as ds:
+            assert dict(ds.sizes) == {"contact": n, "component": 2}
+            assert ds["point"].dims == ("contact", "component") and ds["r"].dims == ("contact",)
+            for k, values in stored.items():
+                assert np.array_equal(ds[k].values, values), k
+
+
+def _drop_contact_scales(path):
+    """path as written before /contacts had its dimension scales: both removed."""
+    with h5py.File(path, "a") as f:
+        g = f["contacts"]
+        for name, ds in g.items():
+            if name in ("contact", "component"):
+                continue
+            ds.dims[0].detach_scale(g["contact"])
+            if ds.ndim == 2:
+                ds.dims[1].detach_scale(g["component"])
+        del g["contact"], g["component"]
+
+
 def test_a_run_without_fields_reads_none(pair):
     _, _, plain = pair
     r = reader.open(plain)
@@ -266,6 +310,25 @@ def test_extended_fields_are_the_long_runs(uninterrupted, tmp_path):
     res = CliRunner().invoke(main, ["run", str(cfg), "-q", "--extend-to", "0.3"])
     assert res.exit_code == 0, res.output
     _same_fields(path, uninterrupted)
+
+
+def test_a_file_without_contact_scales_reads_and_extends(uninterrupted, tmp_path):
+    """A file whose /contacts has no dimension scales (as written before them) reads its
+    contacts as before and extends to the long run's fields (appends leave the scales out)."""
+    cfg = tmp_path / "short.yaml"
+    path = tmp_path / "run.h5"
+    cfg.write_text(load_config(dict(LONG, output=str(path), strain=0.15)).to_yaml())
+    assert CliRunner().invoke(main, ["run", str(cfg), "-q"]).exit_code == 0
+    before = _fields(path)
+    _drop_contact_scales(path)
+    after = _fields(path)
+    assert set(after) == set(before)
+    assert all(np.array_equal(after[k], before[k]) for k in before)
+    res = CliRunner().invoke(main, ["run", str(cfg), "-q", "--extend-to", "0.3"])
+    assert res.exit_code == 0, res.output
+    _same_fields(path, uninterrupted)
+    with h5py.File(path, "r") as f:
+        assert "contact" not in f["contacts"]
 
 
 def test_resume_with_other_fields_is_refused(warm, tmp_path):

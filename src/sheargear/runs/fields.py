@@ -21,6 +21,11 @@ and with "contacts" the contact list, every contacting arm pair, as flat dataset
     /contacts/force      (n_contacts, 2) [k_e/D] force on i (j gets minus it)
     /contacts/separation (n_contacts, 2) [D] r_j - r_i, the Lees-Edwards minimum image
     /contacts/side       (n_contacts,) int8 1 for a side-to-side contact (Sec. 5.1)
+    /contacts/contact    (n_contacts,) int64 the row's index, and /contacts/component (2,)
+                         "x", "y": the dimension scales of the datasets above (rows, and
+                         the last axis of the (n_contacts, 2) ones), so that netCDF readers
+                         (xarray's h5netcdf engine) open the group; files written before
+                         them lack both, and their contacts read the same
 
 indexed per snapshot by /snapshots/contact_start and /snapshots/contact_count
 (n_snapshots,) int64: snapshot k's contacts are rows start[k] : start[k] + count[k], in the
@@ -45,7 +50,7 @@ CONTACT_COLUMNS = (("i", "i4", 0, "1"), ("j", "i4", 0, "1"), ("a", "i4", 0, "1")
                    ("normal", "f8", 2, "1"), ("force", "f8", 2, "k_e/D"),
                    ("separation", "f8", 2, "D"), ("side", "i1", 0, "1"))
 UNITS = {"force": "k_e/D", "torque": "k_e", "z": "1", "component": "1",
-         "contact_start": "1", "contact_count": "1"}
+         "contact_start": "1", "contact_count": "1", "contact": "1"}
 LONG_NAMES = {
     "force": "elastic force on the particle, Eq. (2)",
     "torque": "elastic torque on the particle, Eq. (3)",
@@ -58,8 +63,11 @@ LONG_NAMES = {
     "separation": "r_j - r_i, Lees-Edwards minimum image",
     "r": "distance between the spines",
     "side": "1: side-to-side contact (Sec. 5.1)",
+    "contact": "row of the contact list",
 }
 CHUNK = 1024
+# bytes of one contact's row: the columns of CONTACT_COLUMNS (89) and its index (8)
+ROW_BYTES = 97
 
 
 def measure(sim, fields):
@@ -99,14 +107,7 @@ def create(f, fields, N, clock):
     if "contacts" in fields:
         made += [sn.create_dataset(name, shape=(0,), maxshape=(None,), dtype="i8",
                                    chunks=(256,)) for name in ("contact_start", "contact_count")]
-        g = f.create_group("contacts")
-        for name, dtype, cols, units in CONTACT_COLUMNS:
-            shape = (0, cols) if cols else (0,)
-            ds = g.create_dataset(name, shape=shape, maxshape=(None, *shape[1:]), dtype=dtype,
-                                  chunks=(CHUNK, *shape[1:]))
-            ds.attrs["units"] = units
-            ds.attrs["long_name"] = LONG_NAMES.get(
-                "force/contacts" if name == "force" else name, "particle or arm index")
+        _create_contacts(f)
     aux = " ".join(k for k in ("strain", "time", "step", "box_strain", "box_offset")
                    if k != clock)
     for ds in made:
@@ -117,6 +118,30 @@ def create(f, fields, N, clock):
         ds.dims[0].attach_scale(scale)
         if ds.ndim > 1:
             ds.dims[1].attach_scale(sn["particle"])
+
+
+def _create_contacts(f):
+    """The empty /contacts group: its columns, and their dimension scales (the row index
+    along their rows, the component along the last axis of the (n_contacts, 2) ones)."""
+    g = f.create_group("contacts")
+    row = g.create_dataset("contact", shape=(0,), maxshape=(None,), dtype="i8",
+                           chunks=(CHUNK,))
+    row.make_scale("contact")
+    component = g.create_dataset("component", data=np.array([b"x", b"y"], dtype="S1"))
+    component.make_scale("component")
+    for ds in (row, component):
+        ds.attrs["units"] = UNITS[ds.name.rsplit("/", 1)[1]]
+    row.attrs["long_name"] = LONG_NAMES["contact"]
+    for name, dtype, cols, units in CONTACT_COLUMNS:
+        shape = (0, cols) if cols else (0,)
+        ds = g.create_dataset(name, shape=shape, maxshape=(None, *shape[1:]), dtype=dtype,
+                              chunks=(CHUNK, *shape[1:]))
+        ds.attrs["units"] = units
+        ds.attrs["long_name"] = LONG_NAMES.get(
+            "force/contacts" if name == "force" else name, "particle or arm index")
+        ds.dims[0].attach_scale(row)
+        if cols:
+            ds.dims[1].attach_scale(component)
 
 
 def stored(f):
@@ -136,8 +161,9 @@ def nbytes(records, N):
         if "force" in rec:
             total += N * (16 + 8 + 4)
         if "contacts" in rec:
-            total += 16 + len(rec["contacts"]) * 89
-    return total + (2 * CHUNK * 89 if any(r and "contacts" in r for r in records) else 0)
+            total += 16 + len(rec["contacts"]) * ROW_BYTES
+    return total + (2 * CHUNK * ROW_BYTES if any(r and "contacts" in r for r in records)
+                    else 0)
 
 
 def append(f, n_p, records):
@@ -165,6 +191,8 @@ def append(f, n_p, records):
             values = (np.concatenate(parts) if parts
                       else np.zeros((0, cols) if cols else (0,), dtype=dtype))
             _append(g[name], n_c, values)
+        if "contact" in g:   # files written before the scale lack it
+            _append(g["contact"], n_c, np.arange(n_c, n_c + int(counts.sum()), dtype=np.int64))
 
 
 def _append(ds, n0, values):
