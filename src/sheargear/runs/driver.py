@@ -27,7 +27,6 @@ value of its tick (RunConfig.clock_at). A checkpoint holds the integrator's whol
 (simulation.IntegratorState), so a resumed run goes on bit for bit as if never stopped.
 """
 
-import contextlib
 import os
 import signal
 import sys
@@ -44,7 +43,7 @@ from sheargear.model.initial import PlacementError
 from sheargear.model.preparation import prepare_state
 from sheargear.model.simulation import BoxTooSmall, Simulation, Unstable
 
-from . import fields, output, preflight, progress, transaction, triggers
+from . import fields, output, preflight, progress, signals, transaction, triggers
 from .output import COMPLETE, FAILED, INTERRUPTED
 
 # Seconds of start-up (placement, compilation or cache load) after which a run says that it is
@@ -79,55 +78,6 @@ def _not_started(path):
             + ("unchanged" if os.path.exists(path) else "not created"))
 
 
-@contextlib.contextmanager
-def _exit_on_sigint(enabled, say):
-    """If enabled, SIGINT ends the process at once (after say(); exit 130) while this is open.
-    It wraps placement and compilation, when the driver has written nothing, so nothing is
-    lost. A KeyboardInterrupt instead is swallowed when it lands in one of llvmlite's ctypes
-    callbacks during compilation, which then goes on and fails later with a traceback (about one
-    Ctrl-C in two during a cold start). Numba writes its cache files whole (a temporary file,
-    then a rename), so the cache stays sound."""
-    def handle(signum, frame):
-        say()
-        sys.stderr.flush()
-        os._exit(128 + signum)
-    installed = False
-    if enabled:
-        try:
-            old = signal.signal(signal.SIGINT, handle)
-            installed = True
-        except ValueError:  # not the main thread: no signals arrive here
-            pass
-    try:
-        yield
-    finally:
-        if installed:
-            signal.signal(signal.SIGINT, old)
-
-
-class _Signals:
-    """Turn SIGINT/SIGTERM into a flag the loop checks between chunks."""
-
-    def __init__(self):
-        self.caught = None
-        self._old = {}
-
-    def __enter__(self):
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            try:
-                self._old[sig] = signal.signal(sig, self._handle)
-            except ValueError:  # not the main thread
-                pass
-        return self
-
-    def _handle(self, signum, frame):
-        self.caught = signum
-
-    def __exit__(self, *exc):
-        for sig, old in self._old.items():
-            signal.signal(sig, old)
-
-
 def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=None,
         exit_at_start=False, log_every=None, extend=False, start=None, watch=None):
     """Run the config's strain ramp to its output file; see the module docstring for the order.
@@ -140,7 +90,7 @@ def run(config, resume=False, force=False, quiet=False, log=None, initial_pos=No
     instead of a random placement (sweep ladders); a resumed run continues its checkpoint.
     start: a start.Start, another run's state for a new run (positions made at start-up).
     exit_at_start: SIGINT before the first step ends the process (exit 130) instead of raising
-    KeyboardInterrupt (the command line; see _exit_on_sigint).
+    KeyboardInterrupt (the command line; see signals.exit_on_sigint).
     log_every: seconds of wall time between progress lines when stderr is not a terminal
     (None: LOG_EVERY_S; inf: none; a line at each checkpoint all the same).
     extend: continue the complete run at the output (this config to a smaller total:
@@ -247,7 +197,7 @@ def _start_up(config, system, ck, initial, quiet, log, exit_at_start, held):
         held.release()   # exits at once next: no lock file is left behind
 
     try:
-        with _exit_on_sigint(exit_at_start, stopped_at_start):
+        with signals.exit_on_sigint(exit_at_start, stopped_at_start):
             initial_pos, start = initial
             if start is not None and ck is None:
                 initial_pos = start.positions(system, log)
@@ -495,7 +445,7 @@ def _run(config, resume, force, quiet, log, initial, exit_at_start, held, log_ev
     tick0, taken0 = sim.step_count, sim.steps_taken
     # from here on SIGINT and SIGTERM are flags that the loop checks (the kernels are compiled:
     # no step is long), so the file is never left half-made, up to the summary and its CSV
-    with _Signals() as sigs:
+    with signals.Signals() as sigs:
         if mode == "new":
             ident = _create(config, system, None if start is None else start.attrs())
         else:

@@ -1,7 +1,8 @@
-"""what a run file says about itself beyond its data: the value of every setting the run
-used (defaults resolved as the engine resolves them), the clock (time and box strain of each
-row from its step), where the file came from, and the clock as HDF5 dimension scales that
-netCDF readers (xarray's h5netcdf engine) read as coordinates.
+"""what a run file says about itself beyond its data: its config (as given, and flattened
+into root attributes config.<key>), the value of every setting the run used (defaults
+resolved as the engine resolves them), the clock (time and box strain of each row from its
+step), where the file came from, and the clock as HDF5 dimension scales that netCDF readers
+(xarray's h5netcdf engine) read as coordinates.
 
 Conventions followed: CF's "units", "long_name" and "coordinates" attributes; netCDF-4's
 dimension scales (one per axis: the run's clock along the rows, the particle index and the
@@ -13,6 +14,7 @@ import sys
 
 import h5py
 import numpy as np
+import yaml
 
 from sheargear._version import __version__
 
@@ -60,6 +62,44 @@ def clock_attrs(config):
         return {}
     return {"tick": float(config.tick), "strain_per_tick": config.gamma_dot * config.tick,
             "clock": config.clock, "step_meaning": STEP_MEANING}
+
+
+def run_config(config_dict):
+    """The RunConfig of a config dict (RunConfig.to_dict), or None for a partial one."""
+    from sheargear.config import ConfigError, load_config
+    try:
+        return load_config(config_dict)
+    except (ConfigError, TypeError, ValueError):
+        return None
+
+
+def config_attrs(f, config_dict, system, n_steps):
+    """The root attributes that describe the run's config: config (YAML), config.<key>
+    (flattened and resolved), n_steps (planned) and the clock's (clock_attrs)."""
+    config = run_config(config_dict)
+    f.attrs["config"] = yaml.safe_dump(config_dict, sort_keys=False)
+    flat = {}
+    _flat("config", config_dict, flat)
+    settings = resolved_settings(config, system) if config is not None else {}
+    for k, v in settings.items():
+        flat[f"config.{k}"] = v
+    for k, v in flat.items():
+        f.attrs[k] = "none" if v == "null" else v
+    f.attrs["n_steps"] = int(n_steps)
+    for k, v in clock_attrs(config).items():
+        f.attrs[k] = v
+
+
+def _flat(prefix, value, out):
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flat(f"{prefix}.{k}", v, out)
+    elif isinstance(value, (list, tuple)):
+        out[prefix] = yaml.safe_dump(value, default_flow_style=True).strip()
+    elif value is None:
+        out[prefix] = "null"
+    else:
+        out[prefix] = value
 
 
 def provenance():

@@ -88,18 +88,6 @@ class CorruptCheckpoint(ValueError):
     """The output's checkpoint cannot be read."""
 
 
-def _flat(prefix, value, out):
-    if isinstance(value, dict):
-        for k, v in value.items():
-            _flat(f"{prefix}.{k}", v, out)
-    elif isinstance(value, (list, tuple)):
-        out[prefix] = yaml.safe_dump(value, default_flow_style=True).strip()
-    elif value is None:
-        out[prefix] = "null"
-    else:
-        out[prefix] = value
-
-
 def create_bytes(N):
     """About what a new run file of N particles takes [bytes]: its fixed metadata, the
     particle table and the two checkpoint slots."""
@@ -136,9 +124,9 @@ def _layout(f, config_dict, system, n_steps):
     and the provenance (metadata.py)."""
     shape = system.shape
     N = system.N
-    config = _run_config(config_dict)
+    config = metadata.run_config(config_dict)
     f.attrs["sheargear_version"] = __version__
-    _config_attrs(f, config_dict, system, n_steps)
+    metadata.config_attrs(f, config_dict, system, n_steps)
     f.attrs["units"] = UNIT_SYSTEM
     f.attrs["status"] = "running"
     f.attrs["L"] = system.L
@@ -198,23 +186,6 @@ def _layout(f, config_dict, system, n_steps):
     f.create_group("summary")
 
 
-def _config_attrs(f, config_dict, system, n_steps):
-    """The root attributes that describe the run's config: config (YAML), config.<key>
-    (flattened and resolved), n_steps (planned) and the clock's (metadata.clock_attrs)."""
-    config = _run_config(config_dict)
-    f.attrs["config"] = yaml.safe_dump(config_dict, sort_keys=False)
-    flat = {}
-    _flat("config", config_dict, flat)
-    settings = metadata.resolved_settings(config, system) if config is not None else {}
-    for k, v in settings.items():
-        flat[f"config.{k}"] = v
-    for k, v in flat.items():
-        f.attrs[k] = "none" if v == "null" else v
-    f.attrs["n_steps"] = int(n_steps)
-    for k, v in metadata.clock_attrs(config).items():
-        f.attrs[k] = v
-
-
 def begin_extend(path, config_dict, system, n_steps, ident=None, say=note):
     """Make the complete run file at path the start of a longer run: its config attributes
     rewritten for config_dict (the same run to a larger total; n_steps its ticks), the
@@ -223,20 +194,10 @@ def begin_extend(path, config_dict, system, n_steps, ident=None, say=note):
     with transaction(path, 0, "the run's config", ident=ident, say=say) as f:
         for k in [k for k in f.attrs if k.startswith("config.")]:
             del f.attrs[k]
-        _config_attrs(f, config_dict, system, n_steps)
+        metadata.config_attrs(f, config_dict, system, n_steps)
         g = f["summary"]
         for k in list(g.attrs):
             del g.attrs[k]
-
-
-def _run_config(config_dict):
-    """The RunConfig of a config dict (RunConfig.to_dict), or None for a partial one."""
-    from sheargear.config import ConfigError, load_config
-    try:
-        return load_config(config_dict)
-    except (ConfigError, TypeError, ValueError):
-        return None
-
 
 
 def _append(ds, n0, values):
