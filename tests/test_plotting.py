@@ -2,6 +2,7 @@
 curves are Eqs. (21)-(23); without matplotlib the command exits 2 with the install hint."""
 
 import csv
+import itertools
 import math
 import sys
 
@@ -451,6 +452,53 @@ def test_short_log_axes_have_plain_tick_labels():
     assert all("10^" in t for t in _log_labels(1e-3, 1e3))
     labels = _log_labels(8e-5, 1.2e-3, axis="x")
     assert labels and all("10^{-" in t and "times" not in t for t in labels)
+
+
+def _phi_labels(fig):
+    """[[tick label text] of each phi axis of fig, as drawn, in view], [their extents]."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from sheargear.viz.curves import PHI
+    FigureCanvasAgg(fig)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    texts, boxes = [], []
+    for ax in fig.axes:
+        if ax.get_xlabel() != PHI:
+            continue
+        lo, hi = sorted(ax.get_xlim())
+        pad = 1e-9 * (hi - lo)
+        shown = sorted((t for t in ax.get_xticklabels()
+                        if t.get_text() and lo - pad <= t.get_position()[0] <= hi + pad),
+                       key=lambda t: t.get_position()[0])
+        texts.append([t.get_text() for t in shown])
+        boxes.append([t.get_window_extent(renderer) for t in shown])
+    return texts, boxes
+
+
+@pytest.mark.parametrize("lo, hi", [(0.70, 0.73), (0.700, 0.703), (0.7, 0.7001),
+                                    (0.50, 0.80)])
+def test_phi_axes_have_few_distinct_tick_labels(lo, hi):
+    """On a narrow phi span as on a wide one, every phi axis of the summary figures shows,
+    as matplotlib draws it, 2 to 7 tick labels, all different, none overlapping the next,
+    with no offset: each label is the phi at its tick."""
+    rows = synthetic_rows(SYNTHETIC_SHAPES[:1], n_phi=7)
+    p0, p1 = min(r["phi"] for r in rows), max(r["phi"] for r in rows)
+    for r in rows:
+        r["phi"] = lo + (r["phi"] - p0) / (p1 - p0) * (hi - lo)
+    axes = 0
+    for name in SUMMARY_FIGURES:
+        fig = plotting.FIGURES[name].build(rows, [])
+        texts, boxes = _phi_labels(fig)
+        axes += len(texts)
+        for labels, extents in zip(texts, boxes):
+            assert 2 <= len(labels) <= 7 and len(set(labels)) == len(labels), (name, labels)
+            assert all(a.x1 < b.x0 for a, b in itertools.pairwise(extents)), (name, labels)
+            values = [float(t.replace("\u2212", "-")) for t in labels]
+            assert all(lo - (hi - lo) <= v <= hi + (hi - lo) for v in values), (name, labels)
+        for ax in fig.axes:
+            assert not ax.xaxis.get_offset_text().get_text(), name
+    assert axes == 6   # rheology's two panels, friction's first, rotation, order, director
 
 
 def test_sweep_directories_are_read_through_their_summary(tmp_path):

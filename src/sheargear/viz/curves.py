@@ -1,6 +1,6 @@
 """the summary figures' common drawing: a style per shape and per strain rate, a shape's curves
 at every rate, the legend, notes inside a panel, arrows at phi_J, the isolated particle's value
-at the axis edge, and plain tick labels on short log axes.
+at the axis edge, plain tick labels on short log axes, and few ticks on a phi axis.
 
 Each shape has its own marker and colour; each strain rate of the figure its own marker fill,
 line style and opacity, graded from the smallest rate (closed symbols, solid lines, opaque; as
@@ -21,8 +21,8 @@ from .data import display_label, format_rate
 __all__ = [
     "COLORS", "CONVEXITY", "MARKERS", "PHI", "ROTATION", "Drawn", "RateStyle", "Style",
     "by_rate", "column_by_rate", "draw_isolated_marker", "draw_jamming_arrows", "draw_legend",
-    "draw_rates", "figure_legend", "panel_note", "plain_log_ticks", "rate_styles", "rates_left_out",
-    "shape_styles",
+    "draw_rates", "figure_legend", "panel_note", "phi_ticks", "plain_log_ticks", "rate_styles",
+    "rates_left_out", "shape_styles",
 ]
 
 MARKERS = ("o", "s", "^", "D", "v", "p", "h", "<", ">", "*")
@@ -32,6 +32,7 @@ COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e3
 FILLS = ("full", "none", "bottom", "left", "top", "right")
 LINES = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
 FAINTEST = 0.55   # the opacity of the largest rate; the smallest is opaque
+PHI_TICKS = 6     # major ticks on a phi axis, at most
 
 # axis labels
 PHI = "packing fraction $\\phi$"
@@ -200,6 +201,18 @@ def draw_isolated_marker(ax, style, value):
                       zorder=5, clip_on=False)
     line.set_gid(f"isolated:{style.label}")
     return line
+
+
+def phi_ticks(*axes, most=PHI_TICKS):
+    """At most `most` major ticks on the x (phi) axis of each of axes, at 1, 2, 2.5 or 5
+    times a power of ten, labelled with as many decimals as tell them apart and no offset:
+    matplotlib's default locator fits its tick count to the axis length, and on a span of a
+    few hundredths (phi 0.70 to 0.73) its labels (0.700, 0.705, ...) run into each other."""
+    from matplotlib.ticker import MaxNLocator, ScalarFormatter
+    for ax in axes:
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=most - 1, steps=[1, 2, 2.5, 5, 10],
+                                               min_n_ticks=3))
+        ax.xaxis.set_major_formatter(ScalarFormatter(useOffset=False))
 
 
 def _plain(v, _pos=None):

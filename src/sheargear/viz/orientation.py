@@ -23,6 +23,7 @@ from .curves import (
     draw_jamming_arrows,
     draw_legend,
     draw_rates,
+    phi_ticks,
     rate_styles,
     shape_styles,
 )
@@ -63,6 +64,7 @@ def fig_rotation(rows, notes):
     ax.axhline(0.5, color="0.4", ls="--", lw=0.8)
     draw_jamming_arrows(ax, est, styles)
     ax.set(xlabel=PHI, ylabel=ROTATION)
+    phi_ticks(ax)
     ax.set_title("left edge: isolated particle, Eq. (21); dashed: 1/2", fontsize=8, loc="left")
     draw_legend(ax, drawn, rates)
     return fig
@@ -96,6 +98,7 @@ def fig_order(rows, notes):
             draw_isolated_marker(ax, styles[label], iso)
     draw_jamming_arrows(ax, est, styles)
     ax.set(xlabel=PHI, ylabel="$S_2$" + (" ($S_4$ for 4-fold shapes)" if any4 else ""))
+    phi_ticks(ax)
     ax.set_title("left edge: isolated particle, Eq. (22)", fontsize=8, loc="left")
     draw_legend(ax, drawn, rates)
     return fig
@@ -140,6 +143,7 @@ def fig_director(rows, notes):
     draw_jamming_arrows(ax, est, styles)
     ax.set(xlabel=PHI, ylabel="director $\\theta_2$" + (" ($\\theta_4$ for 4-fold)" if any4 else "")
            + " [rad]")
+    phi_ticks(ax)
     draw_legend(ax, drawn, rates)
     return fig
 

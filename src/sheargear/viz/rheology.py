@@ -26,6 +26,7 @@ from .curves import (
     draw_rates,
     figure_legend,
     panel_note,
+    phi_ticks,
     plain_log_ticks,
     rate_styles,
     rates_left_out,
@@ -81,6 +82,7 @@ def fig_rheology(rows, notes):
     a.set_yscale("log")
     a.set(xlabel=PHI, ylabel="$p/\\dot\\gamma$ [$k_e t_0/D^2$]")
     b.set(xlabel=PHI, ylabel="contacts per particle $Z$")
+    phi_ticks(a, b)
     a.set_title("(a) dashed: $\\phi_1$" if with_phi_1 else "(a)", fontsize=8, loc="left")
     b.set_title("(b) dashed: $\\phi_2$ ($Z = Z_{\\mathrm{iso}}$ at $\\dot\\gamma_1$)"
                 if with_phi_2 else "(b)", fontsize=8, loc="left")
@@ -155,6 +157,7 @@ def fig_friction(rows, notes):
             a.axvline(e.phi_J, color=styles[label].color, ls="--", lw=0.8)
             with_phi_J = True
     a.set(xlabel=PHI, ylabel="macroscopic friction $\\mu = \\sigma_d/p$")
+    phi_ticks(a)
     a.set_title("(a) dashed: $\\phi_J$" if with_phi_J else "(a)", fontsize=8, loc="left")
     draw_legend(a, drawn, rates)
     shown = 0
