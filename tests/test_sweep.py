@@ -615,6 +615,42 @@ def test_dry_run_without_calibration_prints_a_controllers_floor(tmp_path):
     assert ">=: the fewest" in res.output and "~" not in res.output
 
 
+def test_dry_run_with_a_failed_calibration_totals_at_least_about(tmp_path, monkeypatch):
+    """One system calibrated (its counts ~), the other's calibration failing (its counts
+    floors, >=): the totals are their sums, marked at least about (>=~), and both marks
+    explained."""
+    import re
+
+    from sheargear.sweep import estimate
+
+    def calibrate(cfg, steps=300, threads=1):
+        if cfg.integrator == "rkc":
+            raise RuntimeError("no room")
+        return estimate.Calibration(step_rate=1e4, ticks_per_step=0.5 * int(cfg.dt // cfg.tick),
+                                    evaluations_per_step=2.5)
+    monkeypatch.setattr(estimate, "calibrate", calibrate)
+    base = {"gamma_dot": 1e-4, "strain": 20.0, "dt": None, "transient": 2.0,
+            "sample_interval": 0.1, "snapshot_interval": 1.0}
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out",
+                       axes={"integrator": ["adaptive", "rkc"]}, base=base)
+    res = invoke(path, "--dry-run", "--calibration-steps", "10")
+    assert res.exit_code == 0, res.output
+    table = _dry_table(res.output)
+    adaptive, rkc = table["integrator=adaptive.h5"], table["integrator=rkc.h5"]
+    assert all(c.startswith("~") for c in adaptive) and all(c.startswith(">=") for c in rkc)
+    # half the largest step on average: twice the fewest steps
+    cfg = config.load_config(dict(TINY, **base, integrator="adaptive"))
+    assert float(adaptive[0][1:]) == pytest.approx(2 * cfg.n_steps / int(cfg.dt // cfg.tick),
+                                                   rel=5e-3)
+    total = re.search(r"to run: 2 points, >=~(\S+) steps, >=~(\S+) force evaluations",
+                      res.output)
+    assert total, res.output
+    assert float(total.group(1)) == pytest.approx(float(adaptive[0][1:]) + float(rkc[0][2:]),
+                                                  rel=5e-3)
+    assert "calibration of integrator=rkc failed (RuntimeError: no room)" in res.output
+    assert "~: estimated" in res.output and ">=: the fewest" in res.output
+
+
 # ----------------------------------------------------------------------------------------------
 # Stopping
 # ----------------------------------------------------------------------------------------------

@@ -172,7 +172,7 @@ def _calibrations(points, to_run, steps, threads, say):
             cal = calibrate(cfg, steps, threads)
         except Exception as e:  # noqa: BLE001 - no estimate, but the table stands
             say(f"calibration of {p.name} failed ({type(e).__name__}: {e}); no estimate "
-                "from it")
+                "from it (a step controller's counts shown as their floors)")
             cal = None
         else:
             say(calibration_line(p.name, cfg, cal, steps, threads))
