@@ -213,7 +213,7 @@ def test_contacts_have_dimension_scales_and_xarray_opens_them(pair):
 
 
 def _drop_contact_scales(path):
-    """path as written before /contacts had its dimension scales: both removed."""
+    """path as an older sheargear wrote it: /contacts without its dimension scales."""
     with h5py.File(path, "a") as f:
         g = f["contacts"]
         for name, ds in g.items():
@@ -313,7 +313,7 @@ def test_extended_fields_are_the_long_runs(uninterrupted, tmp_path):
 
 
 def test_a_file_without_contact_scales_reads_and_extends(uninterrupted, tmp_path):
-    """A file whose /contacts has no dimension scales (as written before them) reads its
+    """A file whose /contacts has no dimension scales (an older sheargear's) reads its
     contacts as before and extends to the long run's fields (appends leave the scales out)."""
     cfg = tmp_path / "short.yaml"
     path = tmp_path / "run.h5"

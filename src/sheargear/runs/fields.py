@@ -24,8 +24,8 @@ and with "contacts" the contact list, every contacting arm pair, as flat dataset
     /contacts/contact    (n_contacts,) int64 the row's index, and /contacts/component (2,)
                          "x", "y": the dimension scales of the datasets above (rows, and
                          the last axis of the (n_contacts, 2) ones), so that netCDF readers
-                         (xarray's h5netcdf engine) open the group; files written before
-                         them lack both, and their contacts read the same
+                         (xarray's h5netcdf engine) open the group; a file of an older
+                         sheargear lacks both, and its contacts read the same
 
 indexed per snapshot by /snapshots/contact_start and /snapshots/contact_count
 (n_snapshots,) int64: snapshot k's contacts are rows start[k] : start[k] + count[k], in the
@@ -191,7 +191,7 @@ def append(f, n_p, records):
             values = (np.concatenate(parts) if parts
                       else np.zeros((0, cols) if cols else (0,), dtype=dtype))
             _append(g[name], n_c, values)
-        if "contact" in g:   # files written before the scale lack it
+        if "contact" in g:   # a file of an older sheargear lacks it
             _append(g["contact"], n_c, np.arange(n_c, n_c + int(counts.sum()), dtype=np.int64))
 
 
