@@ -163,6 +163,9 @@ CONFIG_CASES = [
     ("snapshot-interval-beyond-total", {"snapshot_interval": 1.0}, "snapshot_interval", "1.0",
      "the total strain (0.2)"),
     ("unknown-integrator", {"integrator": "rk4"}, "integrator", "'rk4'", "one of 'euler', 'heun'"),
+    # a percentile that is not offered: the line lists the ones that are
+    ("error-norm-unlisted-percentile", {"integrator": "rkc", "dt": None, "error_norm": "p98"},
+     "error_norm", "'p98'", "one of 'rms', 'max', 'p90', 'p95', 'p99'"),
     ("seed-negative", {"seed": -1}, "seed", "-1", "an integer in [0, 2^63)"),
     ("threads-negative", {"threads": -2}, "threads", "-2", "an integer >= 0"),
     ("checkpoint-minutes-zero", {"checkpoint": {"minutes": 0}}, "checkpoint.minutes", "0",

@@ -264,6 +264,12 @@ def test_new_integrators_are_allowed_automatically(monkeypatch):
         pytest.approx(stability_bound(cfg.shape_obj(), cfg.mixture, "euler"))
 
 
+@pytest.mark.parametrize("integrator", ["adaptive", "rkc"])
+@pytest.mark.parametrize("norm", list(layout.NORMS))
+def test_every_error_norm_is_accepted_by_both_controlled_schemes(integrator, norm):
+    assert load_config(with_(integrator=integrator, dt=None, error_norm=norm)).error_norm == norm
+
+
 # ----------------------------------------------------------------------------------------------
 # One test per rejected input
 # ----------------------------------------------------------------------------------------------
@@ -336,6 +342,10 @@ BAD = [
     ("error-norm-unknown", with_(integrator="adaptive", dt=0.1, error_norm="l2"), "error_norm",
      "'l2'"),
     ("error-norm-on-heun", with_(error_norm="max"), "error_norm", "'max'"),
+    ("error-norm-percentile-unlisted", with_(integrator="rkc", dt=None, error_norm="p98"),
+     "error_norm", "'p98'"),
+    ("error-norm-percentile-not-a-string", with_(integrator="rkc", dt=None, error_norm=99),
+     "error_norm", "99"),
     ("pair-kernel-unknown", with_(pair_kernel="fast"), "pair_kernel", "'fast'"),
     ("pair-kernel-not-a-string", with_(pair_kernel=1), "pair_kernel", "1"),
     ("box-too-small", with_(N=5), "N", "5"),

@@ -306,7 +306,9 @@ KEYS = (
     Key("tol", "number", "the local error per step held by the step controller", unit="D",
         range=POSITIVE, default=None, null=f"the default {layout.DEFAULT_TOL:g}",
         only_for=tuple(layout.TICKED)),
-    Key("error_norm", "choice", "the norm over particles of the errors held at tol",
+    Key("error_norm", "choice", "the norm over particles of the per-particle errors held at "
+        "tol: max (every particle's), rms, or pQ, their Q-th percentile (the smallest error "
+        "that at least Q % of the particles do not exceed)",
         choices=layout.NORMS, default=None, null=f"the default {layout.DEFAULT_NORM!r}",
         only_for=tuple(layout.TICKED)),
     Key("pair_kernel", "choice", "the force kernel (auto: unbranched from "

@@ -3,8 +3,8 @@
 Each step is a Heun step (the paper's scheme, the same kernels as dynamics.advance); the
 difference between its Euler and Heun results, dt |v(r~) - v(r)| / 2, estimates the local error
 of the Euler solution, in D for displacements and, times the particle's bounding radius R_i,
-for rotations. A step whose error norm (NORMS: the largest over particles by default, or the
-root mean square) exceeds tol [D] is rejected and retried shorter; an
+for rotations. A step whose error norm (kernels.norms: the largest over particles by default,
+the root mean square, or a percentile) exceeds tol [D] is rejected and retried shorter; an
 accepted one sets the next step from (tol / err)^(1/2) (first-order estimate), growing at most
 2x per step and never beyond dt_max, the stability-bounded largest step.
 
@@ -22,21 +22,27 @@ a requested time by an exact branch from it, which the next call discards (simul
 import numpy as np
 from numba import njit, prange
 
-from .jit import JIT, PJIT
-from .box import box_strain
-from .layout import KIND_LARGE, P_R
 from .arms import orient_turned
+from .box import box_strain
 from .contacts import gather, pair_forces
-from .layout import ADAPTIVE, I_BAD, OK, OVERFLOW, UNSTABLE
-from .dynamics import (first_non_finite, stage_correct,
-                       stage_predict, ensure_list, velocity)
+from .dynamics import (
+    ensure_list,
+    first_non_finite,
+    stage_correct,
+    stage_predict,
+    velocity,
+)
+from .jit import JIT, PJIT
+from .layout import ADAPTIVE, I_BAD, KIND_LARGE, OK, OVERFLOW, P_R, UNSTABLE
+from .norms import error_norm
 
-# The norm of the per-particle errors that the controller holds at tol: the largest (every
-# particle's local error below tol; the default, the one benchmarks/studies/speed_vs_error.py
-# validates on every scene) or the root mean square (the usual norm of ODE solvers). In dense
-# nematic rods the max norm keeps steps short (a torque that jumps as two rods pass through
-# parallel makes one particle's Euler-Heun difference O(dt), not O(dt^2), somewhere in the
-# system at nearly every step); rms there runs at the stability bound (docs/performance.md).
+# The norm of the per-particle errors that the controller holds at tol (kernels.norms): the
+# largest (every particle's local error below tol; the default, the one
+# benchmarks/studies/speed_vs_error.py validates on every scene), the root mean square (the
+# usual norm of ODE solvers) or a percentile. In dense nematic rods the max norm keeps steps
+# short (a torque that jumps as two rods pass through parallel makes one particle's
+# Euler-Heun difference O(dt), not O(dt^2), somewhere in the system at nearly every step); rms
+# there runs at the stability bound (docs/performance.md).
 SAFETY = 0.9
 GROW_MAX = 2.0
 SHRINK_MIN = 0.2
@@ -71,7 +77,8 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
     fit in n_ticks (exact == 0).
 
     Arrays as in dynamics.advance; err (N, 4) scratch (_stage_error); actl (3,) the controller
-    state; norm: a value of NORMS.
+    state; norm: layout.norm_code of the error norm (err's column ERR is reordered by a
+    percentile).
     Returns (status, ticks done).
     """
     nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
@@ -89,8 +96,7 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             if exact == 0:
                 break
             k = n_ticks - done
-        if k < 1:
-            k = 1
+        k = max(k, 1)
         offset = box_strain(now, spt) * L
         if not have_v1:
             if not ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L,
@@ -111,10 +117,7 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
         actl[1] += 1
         _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
                      trig, err)
-        if norm == 0:
-            e = np.sqrt(np.mean(err[:, ERR] * err[:, ERR])) / tol
-        else:
-            e = err[:, ERR].max() / tol
+        e = error_norm(err[:, ERR], tol, norm)
         if not np.isfinite(e):
             ints[I_BAD] = first_non_finite(pred)
             return UNSTABLE, done

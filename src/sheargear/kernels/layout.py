@@ -48,8 +48,24 @@ TICKED = {"adaptive": TICKS, "rkc": 1 << 20}
 # the RKC scheme (kernels.rkc): damping and the most stages of a step
 RKC_DAMPING = 2.0 / 13.0
 RKC_STAGES_MAX = 64
-NORMS = {"rms": 0, "max": 1}   # norms of the per-particle errors held at tol
+# norms over particles of the per-particle errors held at tol (kernels.norms): the root mean
+# square, the largest, or a percentile pQ: the smallest particle error that at least Q % of the
+# particles do not exceed (np.percentile's method "inverted_cdf": an order statistic, exact)
+NORM_RMS, NORM_MAX, NORM_PERCENTILE = 0, 1, 2
+PERCENTILES = {"p90": 900, "p95": 950, "p99": 990}   # [per mille]
+NORMS = {"rms": NORM_RMS, "max": NORM_MAX, **{p: NORM_PERCENTILE for p in PERCENTILES}}
 DEFAULT_NORM = "max"
+
+
+def norm_code(name, N):
+    """The step loops' norm argument for the norm `name` (a key of NORMS) over N particles:
+    NORM_RMS, NORM_MAX, or for a percentile NORM_PERCENTILE + r, r the 0-based rank of its
+    order statistic among the N errors, ceil(N Q / 100) - 1 (in integers: exact)."""
+    if name not in PERCENTILES:
+        return NORMS[name]
+    return NORM_PERCENTILE + max(0, -(-N * PERCENTILES[name] // 1000) - 1)
+
+
 # [D] local error per step: with the max norm and dt_max at the stability bound, the loosest
 # tolerance that kept every steady-state observable of every scene of the accuracy study
 # within error bars of the paper's Heun (docs/performance.md)

@@ -20,7 +20,7 @@ Stage j sees the Lees-Edwards offset of its own time t_n + c_j h; the stages are
 (positions unwrapped from y_n, so the host-flow velocity never jumps), and y_{n+1} is wrapped
 once. The error estimate is 0.8 (y_n - y_{n+1}) + 0.4 h (F(y_n) + F(y_{n+1})), per particle
 as the adaptive scheme's (displacement, and rotation times the bounding radius R_i [D]), under
-the max or rms norm at tol [D]; F(y_{n+1}) is the next step's F(y_n) when no coordinate
+a norm of kernels.norms at tol [D]; F(y_{n+1}) is the next step's F(y_n) when no coordinate
 wrapped and the neighbour list was not rebuilt (then the bits are the same: the forces depend
 only on the state), so a step costs s force evaluations.
 
@@ -77,6 +77,7 @@ from .layout import (
     RKC_STAGES_MAX,
     UNSTABLE,
 )
+from .norms import error_norm
 from .spectral import shifted, spectral_radius
 
 SAFETY = 0.8
@@ -328,14 +329,6 @@ def _velocities_at_state(pos, world, pdata, lists, pslot, L, gamma_dot, offset, 
 
 
 @njit(inline="always", **JIT)
-def _error_norm(err, tol, norm):
-    """The per-particle errors err (N,) [D] in units of tol: rms (norm 0) or max."""
-    if norm == 0:
-        return np.sqrt(np.mean(err * err)) / tol
-    return err.max() / tol
-
-
-@njit(inline="always", **JIT)
 def _pi_step(k, e, m, max_ticks):
     """The PI controller after an accepted step of k ticks with error e [tol], the last
     error's grid point m: (next step [ticks], m of this error)."""
@@ -408,7 +401,7 @@ def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, 
         ys = _stages(pos, body, pdata, n_arms, lists, pslot, rw, world_s, trig, L, gamma_dot,
                      h, s, box_strain(now, spt), k * spt, box_strain(now + k, spt) * L, kind)
         actl[1] += s
-        e = _error_norm(rw.err, tol, norm)
+        e = error_norm(rw.err, tol, norm)
         if not np.isfinite(e):
             ints[I_BAD] = first_non_finite(ys)
             return UNSTABLE, done

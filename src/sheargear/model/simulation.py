@@ -120,8 +120,9 @@ class Simulation:
         """dt [t0] is the step, or for integrator="adaptive" or "rkc" the largest step, with
         time then counted in ticks (step counts and .dt are in ticks) of `tick` [t0] (default
         dt / layout.TICKED[integrator]); tol [D] is their local error tolerance (default
-        layout.DEFAULT_TOL) and error_norm the norm it applies to (a key of layout.NORMS,
-        default "max"); pair_kernel one of layout.PAIR_KERNELS (default "auto": by N).
+        layout.DEFAULT_TOL) and error_norm the norm over particles it applies to (a key of
+        layout.NORMS: "rms", "max" (the default) or a percentile such as "p99"); pair_kernel
+        one of layout.PAIR_KERNELS (default "auto": by N).
         The state is a random placement from seed, or pos at clock `step`, or an
         IntegratorState (from .state(), e.g. a checkpoint) to continue exactly where it was."""
         if system.L <= min_box_length(system):
@@ -147,7 +148,7 @@ class Simulation:
                           else int(self.dt_max // self.dt)) if self.adaptive else 1
         self.tol = float(layout.DEFAULT_TOL if tol is None else tol)
         self.error_norm = layout.DEFAULT_NORM if error_norm is None else error_norm
-        self._norm = layout.NORMS[self.error_norm]
+        self._norm = layout.norm_code(self.error_norm, system.N)
         # controller state: the adaptive scheme's ticks per step (start at dt_max / 16) or the
         # RKC controller's word (first step dt_max / 1024), force evaluations, rejected steps,
         # accepted RKC steps; fixed-step schemes count their force evaluations in [1]
