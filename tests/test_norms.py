@@ -1,10 +1,13 @@
-"""the norms over particles of the per-particle errors: against numpy, ordered, exact."""
+"""the norms over particles of the per-particle errors: against numpy, ordered, exact, and
+what they do to the step controllers."""
 
 import numpy as np
 import pytest
+from conftest import make_sim
 
 from sheargear.kernels import layout
 from sheargear.kernels.norms import error_norm, select
+from sheargear.model.simulation import Simulation
 
 PERCENTILES = list(layout.PERCENTILES)
 
@@ -86,3 +89,29 @@ def test_a_non_finite_error_gives_a_non_finite_norm(name, bad):
     err = np.random.default_rng(5).random(200)
     err[17] = bad
     assert not np.isfinite(error_norm(err, 1.0, layout.norm_code(name, 200)))
+
+
+@pytest.fixture(scope="module")
+def dense_state(warm):
+    base = make_sim("cross0.5", N=60, phi=0.72, gamma_dot=1e-2)
+    base.run(1500)
+    return base.system, base.pos.copy()
+
+
+@pytest.mark.parametrize("integrator, dt", [("adaptive", 0.25), ("rkc", 2.0)])
+def test_a_lower_percentile_takes_fewer_force_evaluations_than_max(dense_state, integrator,
+                                                                   dt):
+    # p90 <= p95 <= max for any error vector (test_norms_are_ordered): from the same state at
+    # the same tol, the controller accepts every step the max controller would and proposes
+    # longer ones; over a stretch with 60 particles of unequal errors it needs fewer
+    # evaluations (p99 of 60 particles is their max: the same run bit for bit)
+    system, pos = dense_state
+    runs = {}
+    for norm in ("max", "p99", "p95", "p90"):
+        sim = Simulation(system, gamma_dot=1e-2, dt=dt, integrator=integrator, pos=pos,
+                         tol=1e-4, error_norm=norm)
+        sim.run(round(2.0 / sim.dt))
+        runs[norm] = sim
+    assert np.array_equal(runs["p99"].pos, runs["max"].pos)
+    evals = {n: s.force_evaluations for n, s in runs.items()}
+    assert evals["p90"] < evals["max"] and evals["p95"] < evals["max"], evals

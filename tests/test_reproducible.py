@@ -27,6 +27,11 @@ from sheargear.runs import driver, output
 
 INTEGRATORS = ["adaptive", "heun", "euler", "rkc"]   # the default first
 CONTROLLED = ("adaptive", "rkc")   # steps chosen by a controller, the clock in ticks
+# the controlled schemes under a percentile error norm as well ("scheme/norm"): p90, whose
+# order statistic over these 48 rods is not the largest (p99 of 48 would be the max), so that
+# the selection itself decides the steps
+NORMED = [f"{i}/p90" for i in CONTROLLED]
+CASES = INTEGRATORS + NORMED
 
 # Dense rods: the adaptive controller rejects steps here (one in five), the hardest case for a
 # trajectory that must not depend on where calls end.
@@ -35,8 +40,15 @@ ROD_DT = {"adaptive": stability_bound(rod(4.0), (Species(),), "adaptive"), "heun
           "euler": 0.02, "rkc": 1.0}
 
 
-def _sim(integrator, **kw):
-    return make_sim(integrator=integrator, dt=ROD_DT[integrator], **dict(RODS, **kw))
+def _scheme(case):
+    """(integrator, settings) of a case "integrator" or "integrator/error_norm"."""
+    integrator, _, norm = case.partition("/")
+    return integrator, ({"error_norm": norm} if norm else {})
+
+
+def _sim(case, **kw):
+    integrator, norm = _scheme(case)
+    return make_sim(integrator=integrator, dt=ROD_DT[integrator], **dict(RODS, **norm, **kw))
 
 
 def _clock_span(sim, dt_max_units):
@@ -44,12 +56,13 @@ def _clock_span(sim, dt_max_units):
     return int(dt_max_units * sim.max_ticks) if sim.adaptive else int(dt_max_units)
 
 
-@pytest.mark.parametrize("integrator", INTEGRATORS)
-def test_one_long_call_equals_many_short_ones(warm, integrator):
-    one = _sim(integrator)
+@pytest.mark.parametrize("case", CASES)
+def test_one_long_call_equals_many_short_ones(warm, case):
+    integrator, _ = _scheme(case)
+    one = _sim(case)
     n = _clock_span(one, 120)
     one.run(n)
-    many = _sim(integrator)
+    many = _sim(case)
     cuts = np.sort(np.random.default_rng(5).choice(np.arange(1, n), 40, replace=False))
     for k in np.diff(np.concatenate([[0], cuts, [n]])):
         many.run(int(k))
@@ -64,11 +77,12 @@ def test_one_long_call_equals_many_short_ones(warm, integrator):
     assert np.array_equal(many.forces(), one.forces())
 
 
-@pytest.mark.parametrize("integrator", INTEGRATORS)
-def test_a_state_continues_exactly(warm, integrator):
+@pytest.mark.parametrize("case", CASES)
+def test_a_state_continues_exactly(warm, case):
     """Simulation(state=sim.state()) goes on bit for bit as sim does, also from a state that
     the adaptive scheme reached by a branch off its trajectory (what a checkpoint holds)."""
-    sim = _sim(integrator)
+    integrator, norm = _scheme(case)
+    sim = _sim(case)
     n = _clock_span(sim, 50) + 17   # ends between two adaptive steps
     sim.run(n)
     state = sim.state()
@@ -78,7 +92,7 @@ def test_a_state_continues_exactly(warm, integrator):
     else:
         assert state.step == n and state.controller == 0
     again = Simulation(sim.system, gamma_dot=sim.gamma_dot, dt=sim.dt_max,
-                       integrator=integrator, state=state)
+                       integrator=integrator, state=state, **norm)
     assert np.array_equal(again.pos, sim.pos) and again.step_count == sim.step_count
     # the cost counters go on from the state's (a resumed run's summary counts the whole run)
     assert again.force_evaluations == sim.force_evaluations
@@ -106,11 +120,12 @@ def test_a_branch_finds_every_contact(warm, integrator):
 # Runs through the driver
 # ----------------------------------------------------------------------------------------------
 
-def _config(tmp_path, integrator, name, **changes):
+def _config(tmp_path, case, name, **changes):
+    integrator, norm = _scheme(case)
     raw = dict(shape={"name": "rod", "alpha": 4.0}, N=48, phi=0.8, gamma_dot=0.01,
                integrator=integrator, dt=None if integrator in CONTROLLED else ROD_DT[integrator],
                strain=0.6, transient=0.1, sample_interval=0.01, snapshot_interval=0.1,
-               checkpoint={"strain": 0.2}, seed=3, output=str(tmp_path / f"{name}.h5"))
+               checkpoint={"strain": 0.2}, seed=3, output=str(tmp_path / f"{name}.h5"), **norm)
     raw.update(changes)
     return load_config(raw)
 
@@ -128,17 +143,17 @@ class _JitteryClock:
         return self.t
 
 
-@pytest.mark.parametrize("integrator", INTEGRATORS)
-def test_wall_time_and_threads_do_not_change_a_run(warm, tmp_path, monkeypatch, integrator):
+@pytest.mark.parametrize("case", CASES)
+def test_wall_time_and_threads_do_not_change_a_run(warm, tmp_path, monkeypatch, case):
     """The same config at 1 thread and at 2 threads with a jittery wall clock (other chunk
     boundaries, wall-time checkpoints every few chunks): identical files."""
     threads = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
-        driver.run(_config(tmp_path, integrator, "a"), quiet=True)
+        driver.run(_config(tmp_path, case, "a"), quiet=True)
         numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
         monkeypatch.setattr(driver.time, "monotonic", _JitteryClock(1))
-        cfg = _config(tmp_path, integrator, "b", checkpoint={"strain": 0.2, "minutes": 0.05})
+        cfg = _config(tmp_path, case, "b", checkpoint={"strain": 0.2, "minutes": 0.05})
         driver.run(cfg, quiet=True)
     finally:
         numba.set_num_threads(threads)
@@ -183,30 +198,30 @@ STOPPED = dict(strain=3.0, transient=1.0, sample_interval=0.01, snapshot_interva
 
 @pytest.fixture(scope="module")
 def uninterrupted(warm, tmp_path_factory):
-    """integrator -> the file of an uninterrupted 1-thread run of STOPPED (made once)."""
+    """case -> the file of an uninterrupted 1-thread run of STOPPED (made once)."""
     d = tmp_path_factory.mktemp("uninterrupted")
     made = {}
 
-    def get(integrator):
-        if integrator not in made:
+    def get(case):
+        if case not in made:
             threads = numba.get_num_threads()
             numba.set_num_threads(1)
             try:
-                driver.run(_config(d, integrator, integrator, **STOPPED), quiet=True)
+                driver.run(_config(d, case, case.replace("/", "-"), **STOPPED), quiet=True)
             finally:
                 numba.set_num_threads(threads)
-            made[integrator] = d / f"{integrator}.h5"
-        return made[integrator]
+            made[case] = d / f"{case.replace('/', '-')}.h5"
+        return made[case]
     return get
 
 
-@pytest.mark.parametrize("integrator", INTEGRATORS)
-def test_killed_at_random_moments_resumes_bit_identically(uninterrupted, tmp_path, integrator):
+@pytest.mark.parametrize("case", CASES)
+def test_killed_at_random_moments_resumes_bit_identically(uninterrupted, tmp_path, case):
     """SIGKILL three times at random moments (some land inside a checkpoint transaction),
     resuming after each, then run to the end: the file equals an uninterrupted run's."""
-    cfg = _config(tmp_path, integrator, "run", **STOPPED)
+    cfg = _config(tmp_path, case, "run", **STOPPED)
     path = _write(tmp_path, cfg, "run")
-    rng = np.random.default_rng({"adaptive": 1, "heun": 2, "euler": 3, "rkc": 4}[integrator])
+    rng = np.random.default_rng(CASES.index(case) + 1)
     last = -1
 
     def complete():
@@ -231,7 +246,7 @@ def test_killed_at_random_moments_resumes_bit_identically(uninterrupted, tmp_pat
         res = _spawn(path, "--resume")
         out, err = res.communicate(timeout=300)
         assert res.returncode == 0, err
-    assert_same_run(tmp_path / "run.h5", uninterrupted(integrator))
+    assert_same_run(tmp_path / "run.h5", uninterrupted(case))
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
