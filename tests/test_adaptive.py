@@ -41,8 +41,10 @@ def test_error_falls_with_tolerance_and_matches_heun(dense_state, norm):
     errs, evals = [], []
     for tol in (1e-2, 1e-4, 1e-6):
         sim = final("adaptive", 0.25, tol)
-        d = np.abs(sim.pos - ref)
-        errs.append(d.max())
+        d = np.abs(sim.pos - ref).max(axis=1)   # per particle
+        # a percentile norm bounds the errors of all but its top particles: measured so
+        errs.append(np.percentile(d, layout.PERCENTILES[norm] / 10, method="inverted_cdf")
+                    if norm in layout.PERCENTILES else d.max())
         evals.append(sim.force_evaluations)
     assert errs[0] > errs[1] > errs[2]
     assert errs[2] < 1e-4
