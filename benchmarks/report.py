@@ -30,7 +30,8 @@ STUDIES = [("speed_vs_error", "studies/speed_vs_error.py", "summary"),
            ("default_vs_paper", "studies/default_vs_paper.py", "summary"),
            ("budget", "studies/budget.py", "markdown"),
            ("rkc_cost", "studies/rkc_cost.py", "markdown"),
-           ("rkc_vs_default", "studies/rkc_vs_default.py", "markdown")]
+           ("rkc_vs_default", "studies/rkc_vs_default.py", "markdown"),
+           ("error_norms", "studies/error_norms.py", "markdown")]
 
 INTRO = """\
 # Performance
