@@ -66,5 +66,8 @@ def test_the_scheme_comparison_measures_differences_in_combined_errors(tmp_path)
     twin = [dict(pts[0], seed=1), dict(pts[0], seed=2)]
     twin[1]["observables"] = {k: {"default": [10.0, 0.3], "rkc": [10.0, 0.4], "z": 0.0}
                               for k in keys}
-    means = "\n".join(study._seed_means(twin))
-    assert "| 0.6 | 0.03 | 2 | +0.5 ± 0.35 (+1.4) |" in means   # (1 + 0) / 2, 0.5 sqrt(2) / 2
+    # a third row of the same tolerance under another norm is a setting of its own, not a seed
+    other = dict(twin[1], seed=3, norm=["max", "p99"])
+    means = "\n".join(study._seed_means(twin + [other]))
+    assert "| 0.6 | 0.03, max | 2 | +0.5 ± 0.35 (+1.4) |" in means   # (1 + 0) / 2, 0.5 sqrt(2) / 2
+    assert "p99" not in means

@@ -13,7 +13,7 @@ counts the CSVs lack. Writes benchmarks/results/rkc_vs_default.json and .md.
 
     python benchmarks/studies/rkc_vs_default.py \\
         --default results/reproduction/cross_beta0.5_1e-5.csv results/studies/default_seed2_1e-5_cross_beta0.5.csv \\
-        --rkc results/studies/rkc_1e-5_cross_beta0.5.csv results/studies/rkc_tol_1e-5_cross_beta0.5.csv results/studies/rkc_seed2_1e-5_cross_beta0.5.csv results/studies/rkc_seed3_1e-5_cross_beta0.5.csv \\
+        --rkc results/studies/rkc_1e-5_cross_beta0.5.csv results/studies/rkc_tol_1e-5_cross_beta0.5.csv results/studies/rkc_seed2_1e-5_cross_beta0.5.csv results/studies/rkc_seed3_1e-5_cross_beta0.5.csv results/studies/norm_*1e-5_cross_beta0.5.csv \\
         [--default-runs RUNS/cross_beta0.5_1e-5] [--rkc-runs RUNS/rkc_1e-5_cross_beta0.5]
 """
 
@@ -131,7 +131,9 @@ def markdown(res):
                   "the inputs); the rkc points come from "
                   "`configs/sweeps/studies/rkc_1e-5_cross_beta0.5.yaml` (the default tolerance), "
                   "`rkc_tol_1e-5_cross_beta0.5.yaml` (tighter ones) and other seeds "
-                  "`rkc_seed2_…`, `rkc_seed3_…` against `default_seed2_…`.")
+                  "`rkc_seed2_…`, `rkc_seed3_…` against `default_seed2_…`; other error "
+                  "norms from `norm_1e-5_cross_beta0.5.yaml`, `norm_max_…`, `norm_jammed_…` "
+                  "and `norm_seeds_…`.")
     lines += [about, "", regenerate, ""]
     head = ("| φ | seed | rkc tol [D], norm | force evaluations default / rkc | rkc fewer than default "
             "| than Heun dt 0.02 |")
@@ -154,19 +156,20 @@ def markdown(res):
 
 
 def _seed_means(pts):
-    """Where a (phi, tolerance) has several seeds: the mean difference rkc - default of each
-    observable over the seeds, with the error of that mean (the seeds are independent)."""
+    """Where a (phi, tolerance, norm) has several seeds: the mean difference rkc - default of
+    each observable over the seeds, with the error of that mean (the seeds are independent)."""
     groups = {}
     for p in pts:
-        groups.setdefault((p["phi"], p["tol"][1]), []).append(p)
+        groups.setdefault((p["phi"], p["tol"][1], p["norm"][1]), []).append(p)
     many = {k: v for k, v in groups.items() if len(v) > 1}
     if not many:
         return []
     out = ["Over the seeds (mean difference rkc − default ± its error, and in units of it):", "",
-           "| φ | rkc tol [D] | seeds |" + "".join(f" {label} |" for _, label in OBSERVABLES),
+           "| φ | rkc tol [D], norm | seeds |" + "".join(f" {label} |" for _, label in OBSERVABLES),
            "|" + "---|" * (3 + len(OBSERVABLES))]
-    for (phi, tol), group in sorted(many.items(), key=lambda kv: (kv[0][0], -float(kv[0][1]))):
-        row = f"| {phi:g} | {tol} | {len(group)} |"
+    for (phi, tol, norm), group in sorted(many.items(),
+                                          key=lambda kv: (kv[0][0], kv[0][2], -float(kv[0][1]))):
+        row = f"| {phi:g} | {tol}, {norm} | {len(group)} |"
         for key, _ in OBSERVABLES:
             d = [p["observables"][key]["rkc"][0] - p["observables"][key]["default"][0]
                  for p in group]
@@ -200,7 +203,10 @@ def main():
                     help="the default scheme's summary CSVs")
     ap.add_argument("--rkc", nargs="+", default=[os.path.join(
         ROOT, "results", "studies", f"rkc_{name}1e-5_cross_beta0.5.csv")
-        for name in ("", "tol_", "seed2_", "seed3_")], help="the rkc sweeps' summary CSVs")
+        for name in ("", "tol_", "seed2_", "seed3_")] + [os.path.join(
+        ROOT, "results", "studies", f"norm_{name}1e-5_cross_beta0.5.csv")
+        for name in ("", "max_", "jammed_", "seeds_")],
+        help="the rkc sweeps' summary CSVs (those that exist)")
     ap.add_argument("--default-runs", default=None,
                     help="the default sweep's directory (counts for rows without them)")
     ap.add_argument("--rkc-runs", default=None, help="an rkc sweep's directory")
