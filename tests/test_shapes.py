@@ -171,9 +171,10 @@ def test_disk():
     s = disk()
     assert s.area == pytest.approx(PI / 4, rel=1e-13)
     assert s.inertia == pytest.approx(1 / 8, rel=1e-13)
-    assert s.C == pytest.approx(0.0, abs=1e-12)
     assert s.convexity == pytest.approx(1.0, rel=1e-13)
-    assert s.radius == 0.0 and s.s2 == 0.0
+    # isotropic exactly (a rotation maps the disk onto itself), not to round-off: the drag
+    # term f(theta) of Eq. (11) is then exactly 1/2 for every theta
+    assert s.radius == 0.0 and s.c2 == 0.0 and s.s2 == 0.0 and s.C == 0.0
     np.testing.assert_array_equal(s.arms, [[0, 0, 0, 0]])
 
 

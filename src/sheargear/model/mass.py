@@ -188,6 +188,14 @@ def mass_properties(arms) -> dict:
     if sym_y:
         com[1], Mxy = 0.0, 0.0
     body = arms - np.tile(com, 2)
+    if np.all(body == 0.0):
+        # every arm a point at the centre of mass: the union is one disk, and a disk's
+        # moments are the same about every axis. Mxx - Myy is then round-off of the
+        # polygon integration (1.7e-16), which would give the disk a drag term f(theta) and a
+        # theta that depend on its orientation; the mean leaves Mxx + Myy as it was
+        # (halving and doubling are exact) and makes c2 = s2 = 0 exactly.
+        Mxx = Myy = 0.5 * (Mxx + Myy)
+        Mxy = 0.0
     inertia = Mxx + Myy
     return {
         "arms": body,

@@ -1,0 +1,75 @@
+"""disks: an exactly isotropic drag term, and a step that ignores their orientation."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from conftest import BIDISPERSE
+
+from sheargear.model import shapes
+from sheargear.model.simulation import Simulation
+from sheargear.model.system import System
+
+
+def test_point_arms_at_the_centre_have_no_anisotropy():
+    # one point-like arm, or several on the same point: one disk, the same about every axis
+    for shape in (shapes.disk(), shapes.rod(0.0)):
+        assert (shape.c2, shape.s2, shape.delta_inertia) == (0.0, 0.0, 0.0)
+        assert shape.inertia == 0.125  # R^2 / 2, R = 1/2
+    assert shapes.f_theta(shapes.disk(), np.linspace(-7.0, 7.0, 101)).tolist() == [0.5] * 101
+
+
+def _run(shape, integrator, steps, threads=None, **kw):
+    system = System(shape, BIDISPERSE, N=80, phi=0.84)
+    sim = Simulation(system, gamma_dot=1e-2, dt=0.02, integrator=integrator, seed=5, **kw)
+    sim.run(steps)
+    return sim
+
+
+@pytest.mark.parametrize("integrator,steps", [("euler", 300), ("heun", 300),
+                                              ("adaptive", 60 * 4096)])
+def test_disk_motion_does_not_depend_on_the_drag_anisotropy(warm, integrator, steps):
+    # Invariance: a disk's arm sits at its centre whatever theta is, so x, y and the forces
+    # cannot depend on how theta turns. A disk with the anisotropy c2 = 1.7e-16 (the round-off
+    # the polygon integration leaves) must move exactly as the exactly isotropic one; only
+    # theta may differ, and only by round-off.
+    exact = shapes.disk()
+    noisy = dataclasses.replace(exact, c2=1.6653345369377348e-16)
+    a = _run(exact, integrator, steps)
+    b = _run(noisy, integrator, steps)
+    assert a.measure()["n_contacts"] > 40
+    np.testing.assert_array_equal(a.pos[:, :2], b.pos[:, :2])
+    np.testing.assert_array_equal(a.forces()[:, :2], b.forces()[:, :2])
+    np.testing.assert_array_equal(a.stress(), b.stress())
+    assert a.step_count == b.step_count and a.force_evaluations == b.force_evaluations
+    np.testing.assert_allclose(a.theta_unwrapped, b.theta_unwrapped, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("integrator", ["euler", "heun"])
+def test_free_disks_turn_at_half_the_shear_rate(warm, integrator):
+    # Eq. (14) with no torque and f = 1/2: theta' = -gamma_dot / 2 exactly, so each step
+    # adds dt (-gamma_dot / 2) to theta (for Heun the mean of two equal rates, the same
+    # number), wrapped into [-pi, pi) once |theta| reaches 3.1 (dynamics.place). Disks in a
+    # row at y = L/2, where the host flow is zero, 2.4 D apart: no contact ever.
+    system = System(shapes.disk(), BIDISPERSE, N=16, phi=0.01)
+    L = system.L
+    rng = np.random.default_rng(1)
+    pos = np.column_stack([np.arange(16) * L / 16, np.full(16, 0.5 * L),
+                           rng.uniform(-np.pi, np.pi, 16)])
+    sim = Simulation(system, gamma_dot=0.3, dt=0.05, integrator=integrator, pos=pos)
+    assert sim.measure()["n_contacts"] == 0
+    theta = sim.pos[:, 2].copy()
+    turns = np.zeros(16, np.int64)
+    dth = 0.05 * (-0.3 * 0.5)
+    for _ in range(1000):   # 1000 steps turn by 7.5 rad: every disk passes -pi
+        theta = theta + dth
+        wrap = np.abs(theta) >= 3.1
+        n = np.floor(theta / (2.0 * np.pi) + 0.5)
+        theta = np.where(wrap, theta - 2.0 * np.pi * n, theta)
+        turns += np.where(wrap, n, 0.0).astype(np.int64)
+    sim.run(1000)
+    assert sim.measure()["n_contacts"] == 0
+    np.testing.assert_array_equal(sim.pos[:, 2], theta)
+    np.testing.assert_array_equal(sim.turns, turns)
+    assert np.all(sim.turns != 0)
+    np.testing.assert_array_equal(sim.measure()["theta_dot"], np.full(16, -0.15))
