@@ -24,7 +24,8 @@ from numba import njit, prange
 
 from .jit import JIT, PJIT
 from .box import box_strain
-from .layout import KIND_LARGE, P_R
+from .disks import correct_disks, predict_disks, repredict_disks
+from .layout import KIND_DISK, KIND_LARGE, P_R
 from .arms import orient_turned
 from .contacts import gather, pair_forces
 from .layout import ADAPTIVE, I_BAD, OK, OVERFLOW, UNSTABLE
@@ -78,6 +79,9 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
     pslot = slots.pslot
     vel, pred, world_pred, u, motion, trig, turns = work
     R_max = pdata[:, P_R].max()
+    # disks: no angles' cos and sin, no arms (kernels.disks; _stage_error's f(theta) is 1/2
+    # whatever trig holds)
+    disk = kind == KIND_DISK
     spt = gamma_dot * tick
     done = 0
     k_last = actl[0]
@@ -102,9 +106,15 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
         offset_new = box_strain(now + k, spt) * L
         # stage 1 velocities come from the state's forces: recomputed only after an accepted step
         if not have_v1:
-            stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                           gamma_dot, L, dt, vel, pred, world_pred, trig)
+            if disk:
+                predict_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L,
+                              dt, vel, pred)
+            else:
+                stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                              gamma_dot, L, dt, vel, pred, world_pred, trig)
             have_v1 = True
+        elif disk:
+            repredict_disks(pos, dt, vel, pred)
         else:
             _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
         pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
@@ -123,9 +133,13 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             fac = max(SHRINK_MIN, SAFETY / np.sqrt(e))
             actl[0] = max(1, int(k * fac))
             continue
-        stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, turns,
-                       np.int64(ADAPTIVE), err)
+        if disk:
+            correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
+                          offset_new, vel, pred, u, motion, turns, np.int64(ADAPTIVE), err)
+        else:
+            stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                          gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
+                          turns, np.int64(ADAPTIVE), err)
         done += k
         have_v1 = False
         k_last = k

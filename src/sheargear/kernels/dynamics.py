@@ -22,6 +22,7 @@ from numba import njit, prange
 from .arms import orient, orient_turned
 from .box import box_strain, wrap
 from .contacts import gather, pair_extras, pair_forces, sum_extras
+from .disks import correct_disks, predict_disks
 from .jit import JIT, PJIT
 from .layout import (
     ADAPTIVE,
@@ -32,6 +33,7 @@ from .layout import (
     I_NEED_PAIRS,
     I_PAIRS,
     I_REBUILDS,
+    KIND_DISK,
     KIND_LARGE,
     M_BAD,
     M_DISP,
@@ -344,6 +346,8 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     vel, pred, world_pred, u, motion, trig, turns = work
     strain_per_step = gamma_dot * dt
     heun = integrator == HEUN
+    # disks skip their angles' cos and sin and their arms (kernels.disks)
+    disk = kind == KIND_DISK
     R_max = pdata[:, P_R].max()
     lim2 = (RUNAWAY * pdata[:, P_D].min()) ** 2
     for s in range(n_steps):
@@ -355,12 +359,20 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
         offset_new = box_strain(n_now + 1, strain_per_step) * L
         pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
         if heun:
-            stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                           gamma_dot, L, dt, vel, pred, world_pred, trig)
+            if disk:
+                predict_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
+                              vel, pred)
+            else:
+                stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                              gamma_dot, L, dt, vel, pred, world_pred, trig)
             pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
-        stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, turns,
-                       integrator, vel)
+        if disk:
+            correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
+                          offset_new, vel, pred, u, motion, turns, integrator, vel)
+        else:
+            stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                          gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
+                          turns, integrator, vel)
         if check_every > 0 and (s + 1) % check_every == 0:
             bad = check(pos, motion, lim2)
             if bad >= 0:
