@@ -2,10 +2,12 @@
 
 import dataclasses
 
+import numba
 import numpy as np
 import pytest
 from conftest import BIDISPERSE
 
+from sheargear.kernels import layout
 from sheargear.model import shapes
 from sheargear.model.simulation import Simulation
 from sheargear.model.system import System
@@ -73,3 +75,77 @@ def test_free_disks_turn_at_half_the_shear_rate(warm, integrator):
     np.testing.assert_array_equal(sim.turns, turns)
     assert np.all(sim.turns != 0)
     np.testing.assert_array_equal(sim.measure()["theta_dot"], np.full(16, -0.15))
+
+
+# A dense sheared bidisperse packing, long enough for contacts to form and break, lists to be
+# rebuilt and disks to cross the Lees-Edwards boundary.
+DENSE = {"euler": 400, "heun": 400, "adaptive": 80 * 4096}
+
+
+def _dense(integrator, threads, kind=None, cuts=1):
+    """(pos, forces, rebuilds, force evaluations) after DENSE[integrator] of clock at a thread
+    count, the run cut into `cuts` calls; kind replaces the pair kernel."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        system = System(shapes.disk(), BIDISPERSE, N=150, phi=0.86)
+        kw = {} if integrator == "adaptive" else {"dt": 0.02}
+        sim = Simulation(system, gamma_dot=1e-2, integrator=integrator, seed=3, **kw)
+        if kind is not None:
+            sim._kind = kind
+        n = DENSE[integrator]
+        for k in range(cuts):
+            sim.run(n * (k + 1) // cuts - n * k // cuts)
+        return sim.pos.copy(), sim.forces(), sim.rebuilds, sim.force_evaluations
+    finally:
+        numba.set_num_threads(before)
+
+
+@pytest.mark.parametrize("integrator", ["euler", "heun", "adaptive"])
+def test_disk_path_matches_the_general_kernel(warm, integrator):
+    # Reference: the general kernel and stages (arms, cos and sin of theta) on the same scene.
+    # The disk path does the same arithmetic on the terms that are not identically zero, in
+    # the same order: the same bits, on one thread (forces and stages fused) and on more.
+    general = _dense(integrator, 1, kind=layout.KIND_GENERAL)
+    assert general[2] > 1   # the lists were rebuilt on the way
+    for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+        disk = _dense(integrator, threads)
+        np.testing.assert_array_equal(disk[0], general[0])
+        np.testing.assert_array_equal(disk[1], general[1])
+        assert disk[2:] == general[2:]
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs NUMBA_NUM_THREADS >= 2")
+@pytest.mark.parametrize("integrator", ["euler", "heun", "adaptive"])
+def test_disk_path_is_thread_independent_and_cut_independent(warm, integrator):
+    # one thread (one fused pass) against two (parallel passes), in one call and in many
+    ref = _dense(integrator, 1)
+    for threads, cuts in ((2, 1), (1, 7), (2, 7)):
+        got = _dense(integrator, threads, cuts=cuts)
+        np.testing.assert_array_equal(got[0], ref[0])
+        np.testing.assert_array_equal(got[1], ref[1])
+        if cuts == 1:   # (an adaptive call that ends between steps branches off: more work)
+            assert got[3] == ref[3]
+
+
+@pytest.mark.parametrize("integrator", ["euler", "heun", "adaptive"])
+def test_disk_state_continues_exactly(warm, integrator):
+    # Simulation(state=...) goes on bit for bit, on one thread, as the run it came from
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        system = System(shapes.disk(), BIDISPERSE, N=150, phi=0.86)
+        kw = {} if integrator == "adaptive" else {"dt": 0.02}
+        sim = Simulation(system, gamma_dot=1e-2, integrator=integrator, seed=3, **kw)
+        n = DENSE[integrator] // 2 + 17
+        sim.run(n)
+        again = Simulation(system, gamma_dot=1e-2, integrator=integrator,
+                           state=sim.state(), **kw)
+        np.testing.assert_array_equal(again.pos, sim.pos)
+        sim.run(n)
+        again.run(n)
+        np.testing.assert_array_equal(again.pos, sim.pos)
+        np.testing.assert_array_equal(again.turns, sim.turns)
+        np.testing.assert_array_equal(again.forces(), sim.forces())
+    finally:
+        numba.set_num_threads(before)

@@ -24,7 +24,14 @@ from numba import njit, prange
 
 from .jit import JIT, PJIT
 from .box import box_strain
-from .disks import correct_disks, predict_disks, repredict_disks
+from .disks import (
+    SWEEP_ERROR,
+    SWEEP_PREDICT,
+    correct_disks,
+    predict_disks,
+    repredict_disks,
+    sweep_disks,
+)
 from .layout import KIND_DISK, KIND_LARGE, P_R
 from .arms import orient_turned
 from .contacts import gather, pair_forces
@@ -66,13 +73,13 @@ def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
 @njit(inline="always", **JIT)
 def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
                       L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind,
-                      norm):
+                      norm, threads):
     """Advance by adaptive Heun-Euler steps of at most max_ticks ticks (module docstring):
     by exactly n_ticks ticks (exact != 0), or by the controller's whole steps as far as they
     fit in n_ticks (exact == 0).
 
     Arrays as in dynamics.advance; err (N, 4) scratch (_stage_error); actl (3,) the controller
-    state; norm: a value of NORMS.
+    state; norm: a value of NORMS; threads: as in dynamics.advance.
     Returns (status, ticks done).
     """
     nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
@@ -80,8 +87,9 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
     vel, pred, world_pred, u, motion, trig, turns = work
     R_max = pdata[:, P_R].max()
     # disks: no angles' cos and sin, no arms (kernels.disks; _stage_error's f(theta) is 1/2
-    # whatever trig holds)
+    # whatever trig holds); on one thread, each stage in one pass with its forces
     disk = kind == KIND_DISK
+    serial = disk and threads == 1
     spt = gamma_dot * tick
     done = 0
     k_last = actl[0]
@@ -100,13 +108,17 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             if not ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L,
                                offset, skin, now, spt, R_max, k, k / max(k_last, 1)):
                 return OVERFLOW, done
-            pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
+            if not serial:
+                pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
             actl[1] += 1
         dt = k * tick
         offset_new = box_strain(now + k, spt) * L
         # stage 1 velocities come from the state's forces: recomputed only after an accepted step
         if not have_v1:
-            if disk:
+            if serial:
+                sweep_disks(np.int64(SWEEP_PREDICT), pos, pdata, lists, L, offset, pslot,
+                            gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, err)
+            elif disk:
                 predict_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L,
                               dt, vel, pred)
             else:
@@ -117,10 +129,14 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             repredict_disks(pos, dt, vel, pred)
         else:
             _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
-        pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
         actl[1] += 1
-        _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
-                     trig, err)
+        if serial:
+            sweep_disks(np.int64(SWEEP_ERROR), pred, pdata, lists, L, offset_new, pslot,
+                        gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, err)
+        else:
+            pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
+            _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
+                         vel, trig, err)
         if norm == 0:
             e = np.sqrt(np.mean(err[:, ERR] * err[:, ERR])) / tol
         else:
@@ -157,11 +173,11 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
 @njit(**JIT)
 def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
                      L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind,
-                     norm=0):
+                     norm=0, threads=0):
     """_advance_adaptive with a branched pair kernel (kind: KIND_GENERAL or KIND_DISK)."""
     return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
                              actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks,
-                             exact, kind, norm)
+                             exact, kind, norm, threads)
 
 
 @njit(**JIT)
@@ -171,7 +187,7 @@ def advance_adaptive_large(pos, world, body, pdata, n_arms, lists, slots, work, 
     """_advance_adaptive with the large-system kernel (KIND_LARGE; dynamics.advance_large)."""
     return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
                              actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks,
-                             exact, KIND_LARGE, norm)
+                             exact, KIND_LARGE, norm, 0)
 
 
 @njit(**PJIT)

@@ -9,6 +9,12 @@ cos and sin of theta and the arm table, and leave world and trig as they are (a 
 are zero whatever theta, and f does not read trig).
 
 Arrays as in dynamics (Work); no stage writes a row that another particle's iteration reads.
+
+On one thread the pair forces and the stage that uses them are one pass (`sweep_disks`):
+rows of the half list run in increasing i, so when row i is done every pair of particle i is
+(its own row's, and those of rows k < i, where it is the j), and i can move at once: no later
+row reads it. The same arithmetic in the same order, so the same bits as the two parallel
+passes, with one trip through the particles instead of two and no parallel regions.
 """
 
 import numpy as np
@@ -26,9 +32,12 @@ from .layout import (
     M_STEP,
     M_WHO,
     MOTION_BLOCK,
+    P_D,
     P_MOBR,
     P_MOBT,
+    P_R,
 )
+from .pair import disk_pair
 
 # as dynamics.place: inside the box by this fraction of L and |theta| below QUIET_TURN, the
 # wrap would leave x, y, theta as they are
@@ -43,6 +52,27 @@ def velocity_disk(y, mobt, mobr, fx, fy, tau, gamma_dot, L):
     vy = fy * mobt
     w = -gamma_dot * 0.5 + tau * mobr
     return vx, vy, w
+
+
+@njit(inline="always", **JIT)
+def track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since, m_step, m_disp, who):
+    """dynamics.track_motion of a disk at height y before the step, its rotation terms
+    (rho |phi|, rho = 0) left out: u[:, 2], the rotation since the build, is not kept.
+    Returns (m_since, m_step, m_disp, who)."""
+    ddx = dx - gamma_dot * dt * (y - 0.5 * L)
+    ux = u[i, 0] + ddx
+    uy = u[i, 1] + dy
+    u[i, 0] = ux
+    u[i, 1] = uy
+    w_since = np.sqrt(ux * ux + uy * uy)
+    m_since = max(m_since, w_since * w_since)
+    d2 = ddx * ddx + dy * dy
+    w_step = np.sqrt(d2)
+    m_step = max(m_step, w_step * w_step)
+    if d2 > m_disp:
+        m_disp = d2
+        who = i
+    return m_since, m_step, m_disp, who
 
 
 @njit(inline="always", **JIT)
@@ -94,8 +124,7 @@ def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
                   offset_new, vel, pred, u, motion, turns, integrator, v2):
     """dynamics.stage_correct for disks (EULER, HEUN or ADAPTIVE, the same arguments less the
     arms and trig): the step, the wrap, and the per-block motion maxima of the list criterion
-    and the runaway check (dynamics.track_motion with rho = 0; u[:, 2], the rotation since the
-    build, is not kept: the criterion multiplies it by rho)."""
+    and the runaway check (track_disk)."""
     n = pos.shape[0]
     heun = integrator == HEUN
     given = integrator == ADAPTIVE
@@ -129,20 +158,8 @@ def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
                 dth = dt * w
             x = pos[i, 0]
             y = pos[i, 1]
-            # dynamics.track_motion, its rotation terms rho |phi| = 0 left out
-            ddx = dx - gamma_dot * dt * (y - 0.5 * L)
-            ux = u[i, 0] + ddx
-            uy = u[i, 1] + dy
-            u[i, 0] = ux
-            u[i, 1] = uy
-            w_since = np.sqrt(ux * ux + uy * uy)
-            m_since = max(m_since, w_since * w_since)
-            d2 = ddx * ddx + dy * dy
-            w_step = np.sqrt(d2)
-            m_step = max(m_step, w_step * w_step)
-            if d2 > m_disp:
-                m_disp = d2
-                who = i
+            m_since, m_step, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, y, u,
+                                                      m_since, m_step, m_disp, who)
             if not place_disk(i, x + dx, y + dy, pos[i, 2] + dth, L, offset_new, pos, turns):
                 bad = 1.0
         motion[blk, M_SINCE] = m_since
@@ -150,3 +167,95 @@ def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
         motion[blk, M_DISP] = m_disp
         motion[blk, M_WHO] = who
         motion[blk, M_BAD] = bad
+
+
+# what sweep_disks does with each particle's velocities (src: the positions of its forces)
+SWEEP_EULER = 0     # src = pos: the Euler step (correct_disks, EULER)
+SWEEP_PREDICT = 1   # src = pos: vel and the predictor pred (predict_disks)
+SWEEP_HEUN = 2      # src = pred: Heun's corrector from vel (correct_disks, HEUN)
+SWEEP_ERROR = 3     # src = pred: the adaptive scheme's err (adaptive._stage_error)
+
+
+@njit(**JIT)
+def sweep_disks(mode, src, pdata, lists, L, offset, pslot, gamma_dot, dt, offset_new, pos, vel,
+                pred, u, motion, turns, err):
+    """One thread: contacts.pair_forces at src (box offset) and, particle by particle as its
+    forces complete (module docstring), the stage of mode (SWEEP_*; offset_new: the wrap's).
+
+    The slots get F_x, F_y and the torque on j, what the rows after a pair's read; the torque on
+    i is summed as its row goes (its place in the gather's order), its slot column left as it
+    was. motion is written in SWEEP_EULER and SWEEP_HEUN only.
+    """
+    nbr_start, nbr_j, rev_start, rev_k = (lists.nbr_start, lists.nbr_j, lists.rev_start,
+                                          lists.rev_k)
+    n = src.shape[0]
+    half_L = 0.5 * L
+    moves = mode == SWEEP_EULER or mode == SWEEP_HEUN
+    for blk in range(motion.shape[0]):
+        m_since = 0.0
+        m_step = 0.0
+        m_disp = 0.0
+        who = blk * MOTION_BLOCK
+        bad = 0.0
+        for i in range(blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)):
+            # contacts.gather's order: the row's slots, then the slots where i is the j
+            xi, yi, Di = src[i, 0], src[i, 1], pdata[i, P_D]
+            fx = 0.0
+            fy = 0.0
+            tau = 0.0
+            for k in range(nbr_start[i], nbr_start[i + 1]):
+                px, py, ti, tj = disk_pair(xi, yi, Di, nbr_j[k], src, pdata, L, half_L, offset)
+                pslot[k, 0] = px
+                pslot[k, 1] = py
+                pslot[k, 3] = tj
+                fx += px
+                fy += py
+                tau += ti
+            for q in range(rev_start[i], rev_start[i + 1]):
+                k = rev_k[q]
+                fx -= pslot[k, 0]
+                fy -= pslot[k, 1]
+                tau += pslot[k, 3]
+            vx, vy, w = velocity_disk(yi, pdata[i, P_MOBT], pdata[i, P_MOBR], fx, fy, tau,
+                                      gamma_dot, L)
+            if mode == SWEEP_PREDICT:
+                vel[i, 0] = vx
+                vel[i, 1] = vy
+                vel[i, 2] = w
+                pred[i, 0] = xi + dt * vx
+                pred[i, 1] = yi + dt * vy
+                pred[i, 2] = src[i, 2] + dt * w
+                continue
+            if mode == SWEEP_ERROR:
+                # adaptive._stage_error
+                err[i, 0] = vx
+                err[i, 1] = vy
+                err[i, 2] = w
+                ex = vx - vel[i, 0]
+                ey = vy - vel[i, 1]
+                et = pdata[i, P_R] * abs(w - vel[i, 2])
+                err[i, 3] = 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
+                continue
+            if mode == SWEEP_EULER:
+                vel[i, 0] = vx
+                vel[i, 1] = vy
+                vel[i, 2] = w
+                dx = dt * vx
+                dy = dt * vy
+                dth = dt * w
+            else:
+                dx = 0.5 * dt * (vel[i, 0] + vx)
+                dy = 0.5 * dt * (vel[i, 1] + vy)
+                dth = 0.5 * dt * (vel[i, 2] + w)
+            x = pos[i, 0]
+            y = pos[i, 1]
+            m_since, m_step, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, y, u,
+                                                      m_since, m_step, m_disp, who)
+            if not place_disk(i, x + dx, y + dy, pos[i, 2] + dth, L, offset_new, pos, turns):
+                bad = 1.0
+        if moves:
+            motion[blk, M_SINCE] = m_since
+            motion[blk, M_STEP] = m_step
+            motion[blk, M_DISP] = m_disp
+            motion[blk, M_WHO] = who
+            motion[blk, M_BAD] = bad

@@ -22,7 +22,14 @@ from numba import njit, prange
 from .arms import orient, orient_turned
 from .box import box_strain, wrap
 from .contacts import gather, pair_extras, pair_forces, sum_extras
-from .disks import correct_disks, predict_disks
+from .disks import (
+    SWEEP_EULER,
+    SWEEP_HEUN,
+    SWEEP_PREDICT,
+    correct_disks,
+    predict_disks,
+    sweep_disks,
+)
 from .jit import JIT, PJIT
 from .layout import (
     ADAPTIVE,
@@ -324,8 +331,32 @@ def ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L, offs
 
 
 @njit(inline="always", **JIT)
+def _step_stages(pos, world, body, pdata, n_arms, lists, pslot, vel, pred, world_pred, u, motion,
+                 trig, turns, L, gamma_dot, dt, offset, offset_new, integrator, kind):
+    """Steps 2-5 of a step (module docstring) in parallel passes (disks: kernels.disks)."""
+    nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
+    disk = kind == KIND_DISK
+    pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
+    if integrator == HEUN:
+        if disk:
+            predict_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
+                          vel, pred)
+        else:
+            stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                          gamma_dot, L, dt, vel, pred, world_pred, trig)
+        pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
+    if disk:
+        correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
+                      offset_new, vel, pred, u, motion, turns, integrator, vel)
+    else:
+        stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                      gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, turns,
+                      integrator, vel)
+
+
+@njit(inline="always", **JIT)
 def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
-             L, gamma_dot, dt, skin, integrator, step, n_steps, check_every, kind):
+             L, gamma_dot, dt, skin, integrator, step, n_steps, check_every, kind, threads):
     """Advance the state by up to n_steps steps (the step order is in the module docstring).
 
     pos (N, 3) [D, D, rad] x, y, theta, updated in place; world (N, A, 4) its arms.
@@ -336,18 +367,20 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     build_step, rebuilds, pairs needed on OVERFLOW or the bad particle on UNSTABLE, arm pairs
     needed on OVERFLOW].
     kind: the pair kernel, a contacts.KIND_* flag (contacts.pair_kind).
+    threads: numba's thread count (numba.get_num_threads(), which compiled code cannot call
+    and still be cached); on one thread, disks fuse their passes (disks.sweep_disks).
     Returns (status, steps done). Stops early on OVERFLOW (grow lists, call again) and on
     UNSTABLE (a non-finite coordinate, or a step moving a particle by more than RUNAWAY D_min
     relative to the host flow; ints[I_BAD] names the particle, and the caller falls back on its
     last good copy of the state).
     """
-    nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
     pslot = slots.pslot
     vel, pred, world_pred, u, motion, trig, turns = work
     strain_per_step = gamma_dot * dt
     heun = integrator == HEUN
-    # disks skip their angles' cos and sin and their arms (kernels.disks)
-    disk = kind == KIND_DISK
+    # disks skip their angles' cos and sin and their arms (kernels.disks), and on one thread
+    # do their forces and each stage in one pass (disks.sweep_disks)
+    serial = kind == KIND_DISK and threads == 1
     R_max = pdata[:, P_R].max()
     lim2 = (RUNAWAY * pdata[:, P_D].min()) ** 2
     for s in range(n_steps):
@@ -357,22 +390,19 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
                            skin, n_now, strain_per_step, R_max, np.int64(1), 1.0):
             return OVERFLOW, s
         offset_new = box_strain(n_now + 1, strain_per_step) * L
-        pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
-        if heun:
-            if disk:
-                predict_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
-                              vel, pred)
+        if serial:
+            if heun:
+                sweep_disks(np.int64(SWEEP_PREDICT), pos, pdata, lists, L, offset, pslot,
+                            gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, vel)
+                sweep_disks(np.int64(SWEEP_HEUN), pred, pdata, lists, L, offset_new, pslot,
+                            gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, vel)
             else:
-                stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                              gamma_dot, L, dt, vel, pred, world_pred, trig)
-            pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
-        if disk:
-            correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
-                          offset_new, vel, pred, u, motion, turns, integrator, vel)
+                sweep_disks(np.int64(SWEEP_EULER), pos, pdata, lists, L, offset, pslot,
+                            gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, vel)
         else:
-            stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                          gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
-                          turns, integrator, vel)
+            _step_stages(pos, world, body, pdata, n_arms, lists, pslot, vel, pred, world_pred,
+                         u, motion, trig, turns, L, gamma_dot, dt, offset, offset_new,
+                         integrator, kind)
         if check_every > 0 and (s + 1) % check_every == 0:
             bad = check(pos, motion, lim2)
             if bad >= 0:
@@ -383,10 +413,10 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
 
 @njit(**JIT)
 def advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
-            L, gamma_dot, dt, skin, integrator, step, n_steps, check_every, kind):
+            L, gamma_dot, dt, skin, integrator, step, n_steps, check_every, kind, threads=0):
     """_advance with a branched pair kernel (kind: KIND_GENERAL or KIND_DISK)."""
     return _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints, L, gamma_dot,
-                    dt, skin, integrator, step, n_steps, check_every, kind)
+                    dt, skin, integrator, step, n_steps, check_every, kind, threads)
 
 
 @njit(**JIT)
@@ -395,7 +425,7 @@ def advance_large(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     """_advance with the large-system kernel (KIND_LARGE), a separate entry so that runs of
     small systems never compile it (contacts.pair_forces)."""
     return _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints, L, gamma_dot,
-                    dt, skin, integrator, step, n_steps, check_every, KIND_LARGE)
+                    dt, skin, integrator, step, n_steps, check_every, KIND_LARGE, 0)
 
 
 @njit(**JIT)

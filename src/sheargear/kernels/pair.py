@@ -154,10 +154,11 @@ def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslo
 
 
 @njit(inline="always", **JIT)
-def disk_interaction(xi, yi, Di, j, pos, pdata, L, offset, pslot, k):
+def disk_pair(xi, yi, Di, j, pos, pdata, L, half_L, offset):
     """pair_interaction for two point-like arms at the centres (KIND_DISK; no extras), of
-    particle i at (xi, yi) of width Di (its row's values, read once per row) and j."""
-    dx, dy = minimum_image_near(pos[j, 0] - xi, pos[j, 1] - yi, L, 0.5 * L, offset)
+    particle i at (xi, yi) of width Di (its row's values, read once per row) and j; half_L =
+    L / 2. Returns the slot's values: F_x, F_y on i, torques on i and on j."""
+    dx, dy = minimum_image_near(pos[j, 0] - xi, pos[j, 1] - yi, L, half_L, offset)
     fx = 0.0
     fy = 0.0
     ti = 0.0
@@ -179,6 +180,13 @@ def disk_interaction(xi, yi, Di, j, pos, pdata, L, offset, pslot, k):
         fy += Fy
         ti += cx * Fy - cy * Fx
         tj -= (cx - dx) * Fy - (cy - dy) * Fx
+    return fx, fy, ti, tj
+
+
+@njit(inline="always", **JIT)
+def disk_interaction(xi, yi, Di, j, pos, pdata, L, offset, pslot, k):
+    """disk_pair into slot k."""
+    fx, fy, ti, tj = disk_pair(xi, yi, Di, j, pos, pdata, L, 0.5 * L, offset)
     pslot[k, 0] = fx
     pslot[k, 1] = fy
     pslot[k, 2] = ti

@@ -14,6 +14,7 @@ Units: D = 1, k_e = 1, t0 = D^2 k_d / k_e = 1 (k_d = 1).
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from sheargear.kernels import adaptive, dynamics, rkc
@@ -343,12 +344,13 @@ class Simulation:
                     self.gamma_dot, self.dt, self.tol, self.skin, self.step_count, n_steps,
                     self.max_ticks, int(exact))
             return (adaptive.advance_adaptive_large(*args, self._norm) if large else
-                    adaptive.advance_adaptive(*args, self._kind, self._norm))
+                    adaptive.advance_adaptive(*args, self._kind, self._norm,
+                                              numba.get_num_threads()))
         args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
                 self._work, self._ints, s.L, self.gamma_dot, self.dt, self.skin, self._code,
                 self.step_count, n_steps, check_every)
         return (dynamics.advance_large(*args) if large else
-                dynamics.advance(*args, self._kind))
+                dynamics.advance(*args, self._kind, numba.get_num_threads()))
 
     def compile(self):
         """Compile (or load from the kernel cache) the step loop and the measurement kernels
