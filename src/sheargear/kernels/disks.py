@@ -55,24 +55,39 @@ def velocity_disk(y, mobt, mobr, fx, fy, tau, gamma_dot, L):
 
 
 @njit(inline="always", **JIT)
-def track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since, m_step, m_disp, who):
+def track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since2, m_disp, who):
     """dynamics.track_motion of a disk at height y before the step, its rotation terms
     (rho |phi|, rho = 0) left out: u[:, 2], the rotation since the build, is not kept.
-    Returns (m_since, m_step, m_disp, who)."""
+
+    track_motion's maxima are of w^2 = sqrt(x)^2 for x = |u|^2 (since the build) and x = d^2
+    (this step). Rounded sqrt and products are monotone, so the largest sqrt(x)^2 is
+    sqrt(max x)^2, the same number: here the block keeps max x (m_since2, and m_disp, which
+    the runaway check keeps anyway), and `block_motion` takes the roots once per block, not
+    twice per particle (~3 us of a 23 us step at N = 1024). Returns (m_since2, m_disp, who).
+    """
     ddx = dx - gamma_dot * dt * (y - 0.5 * L)
     ux = u[i, 0] + ddx
     uy = u[i, 1] + dy
     u[i, 0] = ux
     u[i, 1] = uy
-    w_since = np.sqrt(ux * ux + uy * uy)
-    m_since = max(m_since, w_since * w_since)
+    m_since2 = max(m_since2, ux * ux + uy * uy)
     d2 = ddx * ddx + dy * dy
-    w_step = np.sqrt(d2)
-    m_step = max(m_step, w_step * w_step)
     if d2 > m_disp:
         m_disp = d2
         who = i
-    return m_since, m_step, m_disp, who
+    return m_since2, m_disp, who
+
+
+@njit(inline="always", **JIT)
+def block_motion(motion, blk, m_since2, m_disp, who, bad):
+    """The block's row of motion (dynamics.stage_correct) from track_disk's maxima."""
+    w = np.sqrt(m_since2)
+    motion[blk, M_SINCE] = w * w
+    w = np.sqrt(m_disp)
+    motion[blk, M_STEP] = w * w
+    motion[blk, M_DISP] = m_disp
+    motion[blk, M_WHO] = who
+    motion[blk, M_BAD] = bad
 
 
 @njit(inline="always", **JIT)
@@ -124,13 +139,12 @@ def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
                   offset_new, vel, pred, u, motion, turns, integrator, v2):
     """dynamics.stage_correct for disks (EULER, HEUN or ADAPTIVE, the same arguments less the
     arms and trig): the step, the wrap, and the per-block motion maxima of the list criterion
-    and the runaway check (track_disk)."""
+    and the runaway check (track_disk, block_motion)."""
     n = pos.shape[0]
     heun = integrator == HEUN
     given = integrator == ADAPTIVE
     for blk in prange(motion.shape[0]):
-        m_since = 0.0
-        m_step = 0.0
+        m_since2 = 0.0
         m_disp = 0.0
         who = blk * MOTION_BLOCK
         bad = 0.0
@@ -158,15 +172,11 @@ def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
                 dth = dt * w
             x = pos[i, 0]
             y = pos[i, 1]
-            m_since, m_step, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, y, u,
-                                                      m_since, m_step, m_disp, who)
+            m_since2, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since2,
+                                               m_disp, who)
             if not place_disk(i, x + dx, y + dy, pos[i, 2] + dth, L, offset_new, pos, turns):
                 bad = 1.0
-        motion[blk, M_SINCE] = m_since
-        motion[blk, M_STEP] = m_step
-        motion[blk, M_DISP] = m_disp
-        motion[blk, M_WHO] = who
-        motion[blk, M_BAD] = bad
+        block_motion(motion, blk, m_since2, m_disp, who, bad)
 
 
 # what sweep_disks does with each particle's velocities (src: the positions of its forces)
@@ -192,8 +202,7 @@ def sweep_disks(mode, src, pdata, lists, L, offset, pslot, gamma_dot, dt, offset
     half_L = 0.5 * L
     moves = mode == SWEEP_EULER or mode == SWEEP_HEUN
     for blk in range(motion.shape[0]):
-        m_since = 0.0
-        m_step = 0.0
+        m_since2 = 0.0
         m_disp = 0.0
         who = blk * MOTION_BLOCK
         bad = 0.0
@@ -249,13 +258,9 @@ def sweep_disks(mode, src, pdata, lists, L, offset, pslot, gamma_dot, dt, offset
                 dth = 0.5 * dt * (vel[i, 2] + w)
             x = pos[i, 0]
             y = pos[i, 1]
-            m_since, m_step, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, y, u,
-                                                      m_since, m_step, m_disp, who)
+            m_since2, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since2,
+                                               m_disp, who)
             if not place_disk(i, x + dx, y + dy, pos[i, 2] + dth, L, offset_new, pos, turns):
                 bad = 1.0
         if moves:
-            motion[blk, M_SINCE] = m_since
-            motion[blk, M_STEP] = m_step
-            motion[blk, M_DISP] = m_disp
-            motion[blk, M_WHO] = who
-            motion[blk, M_BAD] = bad
+            block_motion(motion, blk, m_since2, m_disp, who, bad)
