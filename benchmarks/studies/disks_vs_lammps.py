@@ -11,9 +11,10 @@ One core each: NUMBA_NUM_THREADS = OMP_NUM_THREADS = 1, one MPI rank. The machin
 so the two codes are timed in alternated rounds (which goes first alternates too), each round
 timing `--steps` steps of each; a rate is steps x N over the process's CPU time (what a
 descheduled process waits for is not counted; wall time is stored too), and the ratio is
-taken round by round, its median reported. Then the disk step is taken apart: each stage
-of the step loop timed alone on copies of the state (its own compiled loop, CPU time, best of
-the rounds), beside LAMMPS's own timing breakdown of one run.
+taken round by round, its median reported. sheargear's Heun and adaptive (the default) steps
+on the same scene are timed too, per force evaluation. Then the disk step is taken apart: each
+stage of the step loop timed alone on copies of the state (its own compiled loop, CPU time,
+best of the rounds), beside LAMMPS's own timing breakdown of one run.
 
 Without LAMMPS (no --lammps-python, no SHEARGEAR_LAMMPS_PYTHON, nothing at
 /work/venv-lammps, or a Python there that cannot import lammps) the LAMMPS columns are
@@ -34,7 +35,7 @@ if __name__ == "__main__":   # one core: set before numba is imported (not when 
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))  # common
@@ -48,7 +49,7 @@ from common import (
     write_result,
 )
 
-from sheargear.kernels import contacts, dynamics, layout, neighbours
+from sheargear.kernels import contacts, disks, dynamics, layout, neighbours
 from sheargear.model import shapes
 from sheargear.model.simulation import Simulation
 from sheargear.model.system import System
@@ -107,82 +108,61 @@ def lammps_python(choice):
 
 # --- the stages of sheargear's disk step ------------------------------------------------------
 
-@njit(parallel=True, cache=False)
-def _empty_region(out):
-    for c in prange(out.shape[0]):
-        out[c] += 1.0
-
-
-@njit(cache=False)
-def _trig(theta, trig, reps):
-    # as arms.orient: np.cos and np.sin of one value, which LLVM makes one libm sincos call
-    for _ in range(reps):
-        for i in range(theta.shape[0]):
-            th = theta[i]
-            trig[i, 0] = np.cos(th)
-            trig[i, 1] = np.sin(th)
-
-
 @njit(cache=False)
 def _stage(which, reps, pos, world, body, pdata, n_arms, lists, pslot, L, offset, gamma_dot,
-           dt, work, ints, skin, R_max, out):
+           dt, work, ints, skin, R_max):
     nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
-    vel, pred, _world_pred, u, motion, trig, turns = work
+    vel, pred, _world_pred, u, motion, _trig, turns = work
     D, R = pdata[:, layout.P_D].copy(), pdata[:, layout.P_R].copy()
     for _ in range(reps):
         if which == 0:
+            disks.sweep_disks(np.int64(disks.SWEEP_EULER), pos, pdata, lists, L, offset, pslot,
+                              gamma_dot, dt, offset, pos, vel, pred, u, motion, turns, vel)
+        elif which == 1:
             contacts.pair_forces(pos, world, pdata, lists, L, offset, pslot,
                                  np.int64(layout.KIND_DISK))
-        elif which == 1:
-            dynamics.stage_euler(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L,
-                                 vel, trig)
         elif which == 2:
-            dynamics.stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start,
-                                   rev_k, gamma_dot, L, dt, offset, vel, pred, world, u, motion,
-                                   trig, turns, np.int64(layout.EULER), vel)
+            disks.correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L,
+                                dt, offset, vel, pred, u, motion, turns,
+                                np.int64(layout.EULER), vel)
         elif which == 3:
             motion[:, layout.M_SINCE] = 0.0
             dynamics.ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L,
                                  offset, skin, np.int64(0), gamma_dot * dt, R_max, np.int64(1),
                                  1.0)
-        elif which == 4:
-            neighbours.build(pos, world, body, n_arms, D, R, skin, L, offset, lists)
         else:
-            _empty_region(out)
+            neighbours.build(pos, world, body, n_arms, D, R, skin, L, offset, lists)
 
 
 # (key, what it is, calls per timing, times per step: a number, "build" for the fraction of
-# steps rebuilding, or None for a part of the corrector)
-STAGES = [("forces", "pair forces (disk kernel), into the slots", 1000, 1),
-          ("corrector", ("corrector (Euler): gather of the slots, Eqs. (13)-(14), motion "
-                         "bookkeeping, wrap, cos and sin of theta"), 1000, 1),
+# steps rebuilding, or None for a part of the step timed on its own)
+STAGES = [("sweep", ("one pass: pair forces and the Euler step of each disk as its forces "
+                     "complete (disks.sweep_disks): gather, Eqs. (13)-(14), motion "
+                     "bookkeeping, wrap"), 1000, 1),
           ("check", "list check (no rebuild)", 1000, 1),
           ("build", "list build, per build", 20, "build"),
-          ("region", "launch of a parallel region (empty), per region", 1000, 2),
-          ("velocities", ("of the corrector: the gather and Eqs. (13)-(14) alone "
-                          "(dynamics.stage_euler)"), 1000, None)]
+          ("forces", ("of the pass: the pair forces alone, into the slots (contacts.pair_forces, "
+                      "disk kernel, as on more threads)"), 1000, None),
+          ("stage", ("of the pass: the Euler step alone (disks.correct_disks, as on more "
+                     "threads)"), 1000, None)]
 
 
 def stage_times(sim, rounds):
-    """{stage: best CPU microseconds per call}, each stage on copies of sim's arrays, and the
-    corrector's cos and sin of theta alone ("trig")."""
+    """{stage: best CPU microseconds per call}, each stage on copies of sim's arrays (dt = 0,
+    so that every call sees the same state)."""
     s = sim.system
     work = type(sim._work)(*(w.copy() for w in sim._work))
     lists = type(sim._lists)(*(a.copy() for a in sim._lists))
     ints = sim._ints.copy()
     ints[layout.I_BUILD_STEP] = 0
     args = (sim.pos.copy(), sim.world.copy(), s.body, s.pdata, s.n_arms, lists,
-            sim._slots.pslot.copy(), s.L, sim.offset, sim.gamma_dot, sim.dt, work, ints,
-            sim.skin, float(s.pdata[:, layout.P_R].max()), np.zeros(1))
-    theta = sim.pos[:, 2].copy()
-    trig = np.zeros((N, 2))
-    which = {"forces": 0, "velocities": 1, "corrector": 2, "check": 3, "build": 4, "region": 5}
+            sim._slots.pslot.copy(), s.L, sim.offset, sim.gamma_dot, 0.0, work, ints,
+            sim.skin, float(s.pdata[:, layout.P_R].max()))
+    which = {"sweep": 0, "forces": 1, "stage": 2, "check": 3, "build": 4}
     calls = {key: (lambda w=which[key], reps=reps: _stage(w, reps, *args), reps)
              for key, _, reps, _ in STAGES}
-    calls["trig"] = (lambda: _trig(theta, trig, 1000), 1000)
     for w in which.values():
         _stage(w, 1, *args)
-    _trig(theta, trig, 1)
     best = {k: float("inf") for k in calls}
     for _ in range(rounds):
         for k, (f, reps) in calls.items():
@@ -190,6 +170,25 @@ def stage_times(sim, rounds):
             f()
             best[k] = min(best[k], (time.process_time() - c0) / reps * 1e6)
     return best
+
+
+def other_schemes(system, pos, reps, steps):
+    """{integrator: best force evaluations x particles per CPU second}, Heun (dt as Euler's)
+    and adaptive (its default dt_max and tolerance), from the common start."""
+    out = {}
+    for integrator in ("heun", "adaptive"):
+        kw = {"dt": DT} if integrator == "heun" else {}
+        sim = Simulation(system, gamma_dot=GAMMA_DOT, integrator=integrator, pos=pos,
+                         skin=SKIN, **kw)
+        span = steps if integrator == "heun" else steps * sim.max_ticks // 4
+        sim.run(span // 10)
+        best = 0.0
+        for _ in range(reps):
+            f0, c0 = sim.force_evaluations, time.process_time()
+            sim.run(span)
+            best = max(best, (sim.force_evaluations - f0) * N / (time.process_time() - c0))
+        out[integrator] = best
+    return out
 
 
 # --- the run -----------------------------------------------------------------------------------
@@ -291,6 +290,7 @@ def main():
         if lmp is not None:
             lmp.close()
     res["stages"] = stage_times(sim, 7)
+    res["other_schemes"] = other_schemes(system, pos, 3, args.steps)
     write_result("disks_vs_lammps", res, markdown(res), args.out)
 
 
@@ -334,11 +334,20 @@ def markdown(res):
                    f"of the largest ({lam['force_scale']:.2g}), and the positions after "
                    f"{lam['motion_steps']} steps of both (host flows of the two frames "
                    f"compared) to {lam['motion_difference']:.1g} D: the same scene.")]
+    other = res.get("other_schemes")
+    if other:
+        lines += ["", ("sheargear's other schemes on the same scene, force evaluations x "
+                       "particles per CPU second (best of 3): Heun (dt = "
+                       f"{res['dt']:g}) {other['heun']:.3g}, adaptive (the default: dt_max "
+                       f"the stability bound, tol 0.03 D) {other['adaptive']:.3g}.")]
     lines += ["", "## Where a disk step's time goes (1 thread)", "",
               ("Each stage of sheargear's Euler step timed alone on copies of the state, in its "
-               "own compiled loop (CPU time, best of 7); a step is one pair-force pass, one "
-               "corrector, one list check, two parallel regions and a build on the fraction "
-               "of steps above. LAMMPS: its own breakdown of one run (wall time)."), ""]
+               "own compiled loop (CPU time, best of 7). On one thread a step is a list check, "
+               "one pass that computes each row of pair forces and moves each disk as soon as "
+               "its forces are complete (no cos or sin of theta, no arms: a disk's drag term "
+               "is exactly 1/2), and a build on the fraction of steps above; the two parts of "
+               "the pass are also timed on their own, as the parallel kernels that more "
+               "threads run. LAMMPS: its own breakdown of one run (wall time)."), ""]
     st = res["stages"]
     step_us = 1e6 * res["N"] / np.median(ours)
     rows = []
@@ -349,8 +358,6 @@ def markdown(res):
         per_step = st[key] * (res["rebuild_fraction"] if times == "build" else times)
         rows.append([label, f"{st[key]:.2f}", f"{per_step:.2f}",
                      f"{100 * per_step / step_us:.0f} %"])
-    rows.append(["of the corrector: cos and sin of theta (one libm sincos per particle)",
-                 f"{st['trig']:.2f}", "-", "-"])
     rows.append(["whole step (the median rate above)", "-", f"{step_us:.2f}", "100 %"])
     lines += table(["sheargear stage", "us per call", "us per step", "of the step"], rows)
     if lam is not None and lam.get("sections"):
@@ -371,21 +378,21 @@ def limits(res, step_us, lammps_rate):
     lam_cpu = 1e6 * res["N"] / lammps_rate
     sec = res["lammps"]["sections"]
     lam_pair = sec["sections"].get("pair", 0.0) / sec["wall"] * lam_cpu
-    rest = step_us - st["forces"]
-    return (f"Per step, sheargear's pair loop takes {st['forces']:.1f} us, LAMMPS's `Pair` "
-            f"about {lam_pair:.1f} us of its {lam_cpu:.1f} us (its share of that run's wall "
-            f"time, applied to the CPU time): {st['forces'] / lam_pair:.2f}x. sheargear's pairs "
-            "also take the Lees-Edwards minimum image (LAMMPS has ghost atoms) and the "
-            f"torques. The rest of the step, {rest:.1f} us against {lam_cpu - lam_pair:.1f} us "
-            f"({rest / (lam_cpu - lam_pair):.1f}x; LAMMPS's two fix brownian, its fix deform "
-            "and bookkeeping), is per-particle work that LAMMPS's disks do not have: every disk "
-            f"also turns (theta and its cos and sin, {st['trig']:.1f} us, which the step cannot "
-            "skip: a disk's drag term f(theta), and so its theta, depends on them to the last "
-            "bit), each particle gathers its forces from the pair slots in a fixed order "
-            f"({st['velocities']:.1f} us with Eqs. (13)-(14); LAMMPS adds into its force array "
-            "as it goes, in an order that changes with the partition of the work), and the "
-            "list criterion tracks each particle's motion since the build. The target, at "
-            "least LAMMPS's rate, is not reached.")
+    reached = step_us <= lam_cpu
+    return (f"Per step, sheargear's pair forces alone take {st['forces']:.1f} us, LAMMPS's "
+            f"`Pair` about {lam_pair:.1f} us of its {lam_cpu:.1f} us (its share of that run's "
+            f"wall time, applied to the CPU time): {st['forces'] / lam_pair:.2f}x. sheargear's "
+            "pairs also take the Lees-Edwards minimum image (LAMMPS has ghost atoms), three "
+            "divisions instead of one (the contact normal and 1/D_ij, kept for bit-identical "
+            "results with the general kernel) and the torques that theta sums, and each pair "
+            "writes its slot, from which its second particle gathers in a fixed order (LAMMPS "
+            "adds into its force array as it goes). The Euler step of the disks alone takes "
+            f"{st['stage']:.1f} us against LAMMPS's {lam_cpu - lam_pair:.1f} us outside `Pair` "
+            "(its two fix brownian, fix deform and bookkeeping); in the one pass the two "
+            f"together take {st['sweep']:.1f} us. "
+            + ("The target, at least LAMMPS's rate, is reached." if reached else
+               f"The target, at least LAMMPS's rate, is not reached: the step is "
+               f"{step_us / lam_cpu:.2f}x LAMMPS's."))
 
 
 if __name__ == "__main__":
