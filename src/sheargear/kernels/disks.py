@@ -63,7 +63,7 @@ def track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since2, m_disp, who):
     (this step). Rounded sqrt and products are monotone, so the largest sqrt(x)^2 is
     sqrt(max x)^2, the same number: here the block keeps max x (m_since2, and m_disp, which
     the runaway check keeps anyway), and `block_motion` takes the roots once per block, not
-    twice per particle (~3 us of a 23 us step at N = 1024). Returns (m_since2, m_disp, who).
+    twice per particle. Returns (m_since2, m_disp, who).
     """
     ddx = dx - gamma_dot * dt * (y - 0.5 * L)
     ux = u[i, 0] + ddx
