@@ -158,7 +158,23 @@ def disk_pair(xi, yi, Di, j, pos, pdata, L, half_L, offset):
     """pair_interaction for two point-like arms at the centres (KIND_DISK; no extras), of
     particle i at (xi, yi) of width Di (its row's values, read once per row) and j; half_L =
     L / 2. Returns the slot's values: F_x, F_y on i, torques on i and on j."""
-    dx, dy = minimum_image_near(pos[j, 0] - xi, pos[j, 1] - yi, L, half_L, offset)
+    dx = pos[j, 0] - xi
+    dy = pos[j, 1] - yi
+    if abs(dy) < 1.5 * L and abs(dx) < L:
+        # where minimum_image_near's loops turn at most once each (|offset| <= L/2): the
+        # same shifts with one test each, as for every pair of wrapped positions
+        if dy >= half_L:
+            dy -= L
+            dx -= offset
+        elif dy < -half_L:
+            dy += L
+            dx += offset
+        if dx >= half_L:
+            dx -= L
+        elif dx < -half_L:
+            dx += L
+    else:
+        dx, dy = minimum_image_near(dx, dy, L, half_L, offset)
     fx = 0.0
     fy = 0.0
     ti = 0.0
