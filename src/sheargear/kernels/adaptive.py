@@ -25,6 +25,14 @@ from numba import njit, prange
 from .arms import orient_turned
 from .box import box_strain
 from .contacts import gather, pair_forces
+from .disks import (
+    SWEEP_ERROR,
+    SWEEP_PREDICT,
+    correct_disks,
+    predict_disks,
+    repredict_disks,
+    sweep_disks,
+)
 from .dynamics import (
     ensure_list,
     first_non_finite,
@@ -33,7 +41,7 @@ from .dynamics import (
     velocity,
 )
 from .jit import JIT, PJIT
-from .layout import ADAPTIVE, I_BAD, KIND_LARGE, OK, OVERFLOW, P_R, UNSTABLE
+from .layout import ADAPTIVE, I_BAD, KIND_DISK, KIND_LARGE, OK, OVERFLOW, P_R, UNSTABLE
 from .norms import error_norm
 
 # The norm of the per-particle errors that the controller holds at tol (kernels.norms): the
@@ -71,20 +79,24 @@ def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
 @njit(inline="always", **JIT)
 def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
                       L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind,
-                      norm):
+                      norm, threads):
     """Advance by adaptive Heun-Euler steps of at most max_ticks ticks (module docstring):
     by exactly n_ticks ticks (exact != 0), or by the controller's whole steps as far as they
     fit in n_ticks (exact == 0).
 
     Arrays as in dynamics.advance; err (N, 4) scratch (_stage_error); actl (3,) the controller
     state; norm: layout.norm_code of the error norm (err's column ERR is reordered by a
-    percentile).
+    percentile); threads: as in dynamics.advance.
     Returns (status, ticks done).
     """
     nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
     pslot = slots.pslot
     vel, pred, world_pred, u, motion, trig, turns = work
     R_max = pdata[:, P_R].max()
+    # disks: no angles' cos and sin, no arms (kernels.disks; _stage_error's f(theta) is 1/2
+    # whatever trig holds); on one thread, each stage in one pass with its forces
+    disk = kind == KIND_DISK
+    serial = disk and threads == 1
     spt = gamma_dot * tick
     done = 0
     k_last = actl[0]
@@ -102,21 +114,35 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             if not ensure_list(pos, world, body, pdata, n_arms, lists, u, motion, ints, L,
                                offset, skin, now, spt, R_max, k, k / max(k_last, 1)):
                 return OVERFLOW, done
-            pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
+            if not serial:
+                pair_forces(pos, world, pdata, lists, L, offset, pslot, kind)
             actl[1] += 1
         dt = k * tick
         offset_new = box_strain(now + k, spt) * L
         # stage 1 velocities come from the state's forces: recomputed only after an accepted step
         if not have_v1:
-            stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                           gamma_dot, L, dt, vel, pred, world_pred, trig)
+            if serial:
+                sweep_disks(np.int64(SWEEP_PREDICT), pos, pdata, lists, L, offset, pslot,
+                            gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, err)
+            elif disk:
+                predict_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L,
+                              dt, vel, pred)
+            else:
+                stage_predict(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                              gamma_dot, L, dt, vel, pred, world_pred, trig)
             have_v1 = True
+        elif disk:
+            repredict_disks(pos, dt, vel, pred)
         else:
             _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
-        pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
         actl[1] += 1
-        _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel,
-                     trig, err)
+        if serial:
+            sweep_disks(np.int64(SWEEP_ERROR), pred, pdata, lists, L, offset_new, pslot,
+                        gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, err)
+        else:
+            pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
+            _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
+                         vel, trig, err)
         e = error_norm(err[:, ERR], tol, norm)
         if not np.isfinite(e):
             ints[I_BAD] = first_non_finite(pred)
@@ -126,9 +152,13 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             fac = max(SHRINK_MIN, SAFETY / np.sqrt(e))
             actl[0] = max(1, int(k * fac))
             continue
-        stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
-                       gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig, turns,
-                       np.int64(ADAPTIVE), err)
+        if disk:
+            correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
+                          offset_new, vel, pred, u, motion, turns, np.int64(ADAPTIVE), err)
+        else:
+            stage_correct(pos, pdata, body, n_arms, pslot, nbr_start, rev_start, rev_k,
+                          gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
+                          turns, np.int64(ADAPTIVE), err)
         done += k
         have_v1 = False
         k_last = k
@@ -146,11 +176,11 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
 @njit(**JIT)
 def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
                      L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind,
-                     norm=0):
+                     norm=0, threads=0):
     """_advance_adaptive with a branched pair kernel (kind: KIND_GENERAL or KIND_DISK)."""
     return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
                              actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks,
-                             exact, kind, norm)
+                             exact, kind, norm, threads)
 
 
 @njit(**JIT)
@@ -160,7 +190,7 @@ def advance_adaptive_large(pos, world, body, pdata, n_arms, lists, slots, work, 
     """_advance_adaptive with the large-system kernel (KIND_LARGE; dynamics.advance_large)."""
     return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
                              actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks,
-                             exact, KIND_LARGE, norm)
+                             exact, KIND_LARGE, norm, 0)
 
 
 @njit(**PJIT)

@@ -1,0 +1,266 @@
+"""the disk stages of the step loops (KIND_DISK): Eqs. (13)-(14) where no angle enters the motion.
+
+A disk's one arm is a point at its centre, so its arms do not move with theta, and its drag
+term is exactly f(theta) = 1/2 (c2 = s2 = 0: model.mass): theta only accumulates dt w with
+w = -gamma_dot / 2 + tau / (I_i A_i), and the list criterion ignores it (rho_i = R_i - D_i/2 =
+0, neighbours.needs_rebuild). These stages do the general stages' arithmetic (dynamics) on
+what is left, in the same order, so x, y and theta come out the same bits; they skip the
+cos and sin of theta and the arm table, and leave world and trig as they are (a disk's arms
+are zero whatever theta, and f does not read trig).
+
+Arrays as in dynamics (Work); no stage writes a row that another particle's iteration reads.
+
+On one thread the pair forces and the stage that uses them are one pass (`sweep_disks`):
+rows of the half list run in increasing i, so when row i is done every pair of particle i is
+(its own row's, and those of rows k < i, where it is the j), and i can move at once: no later
+row reads it. The same arithmetic in the same order, so the same bits as the two parallel
+passes, with one trip through the particles instead of two and no parallel regions.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from .box import wrap
+from .contacts import gather
+from .jit import JIT, PJIT
+from .layout import (
+    ADAPTIVE,
+    HEUN,
+    M_BAD,
+    M_DISP,
+    M_SINCE,
+    M_STEP,
+    M_WHO,
+    MOTION_BLOCK,
+    P_D,
+    P_MOBR,
+    P_MOBT,
+    P_R,
+)
+from .pair import disk_pair
+
+# as dynamics.place: inside the box by this fraction of L and |theta| below QUIET_TURN, the
+# wrap would leave x, y, theta as they are
+INNER = 1.0 - 2.0 ** -50
+QUIET_TURN = 3.1
+
+
+@njit(inline="always", **JIT)
+def velocity_disk(y, mobt, mobr, fx, fy, tau, gamma_dot, L):
+    """Eqs. (13)-(14) of a disk at height y [D], f(theta) = 1/2 (dynamics.velocity)."""
+    vx = gamma_dot * (y - 0.5 * L) + fx * mobt
+    vy = fy * mobt
+    w = -gamma_dot * 0.5 + tau * mobr
+    return vx, vy, w
+
+
+@njit(inline="always", **JIT)
+def track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since2, m_disp, who):
+    """dynamics.track_motion of a disk at height y before the step, its rotation terms
+    (rho |phi|, rho = 0) left out: u[:, 2], the rotation since the build, is not kept.
+
+    track_motion's maxima are of w^2 = sqrt(x)^2 for x = |u|^2 (since the build) and x = d^2
+    (this step). Rounded sqrt and products are monotone, so the largest sqrt(x)^2 is
+    sqrt(max x)^2, the same number: here the block keeps max x (m_since2, and m_disp, which
+    the runaway check keeps anyway), and `block_motion` takes the roots once per block, not
+    twice per particle. Returns (m_since2, m_disp, who).
+    """
+    ddx = dx - gamma_dot * dt * (y - 0.5 * L)
+    ux = u[i, 0] + ddx
+    uy = u[i, 1] + dy
+    u[i, 0] = ux
+    u[i, 1] = uy
+    m_since2 = max(m_since2, ux * ux + uy * uy)
+    d2 = ddx * ddx + dy * dy
+    if d2 > m_disp:
+        m_disp = d2
+        who = i
+    return m_since2, m_disp, who
+
+
+@njit(inline="always", **JIT)
+def block_motion(motion, blk, m_since2, m_disp, who, bad):
+    """The block's row of motion (dynamics.stage_correct) from track_disk's maxima."""
+    w = np.sqrt(m_since2)
+    motion[blk, M_SINCE] = w * w
+    w = np.sqrt(m_disp)
+    motion[blk, M_STEP] = w * w
+    motion[blk, M_DISP] = m_disp
+    motion[blk, M_WHO] = who
+    motion[blk, M_BAD] = bad
+
+
+@njit(inline="always", **JIT)
+def place_disk(i, x, y, th, L, offset_new, pos, turns):
+    """dynamics.place without the arms: particle i at the unwrapped (x, y, th), wrapped once.
+    Returns whether all three are finite."""
+    inner = L * INNER
+    if 0.0 < x < inner and 0.0 < y < inner and abs(th) < QUIET_TURN:
+        pos[i, 0] = x
+        pos[i, 1] = y
+        pos[i, 2] = th
+        return True
+    xw, yw = wrap(x, y, L, offset_new)
+    n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
+    thw = th - 2.0 * np.pi * n_turn
+    turns[i] += np.int64(n_turn)
+    pos[i, 0] = xw
+    pos[i, 1] = yw
+    pos[i, 2] = thw
+    return np.isfinite(xw) and np.isfinite(yw) and np.isfinite(thw)
+
+
+@njit(**PJIT)
+def predict_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel, pred):
+    """dynamics.stage_predict for disks: vel (N, 3) at the state, pred = pos + dt vel."""
+    for i in prange(pos.shape[0]):
+        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+        vx, vy, w = velocity_disk(pos[i, 1], pdata[i, P_MOBT], pdata[i, P_MOBR], fx, fy, tau,
+                                  gamma_dot, L)
+        vel[i, 0] = vx
+        vel[i, 1] = vy
+        vel[i, 2] = w
+        pred[i, 0] = pos[i, 0] + dt * vx
+        pred[i, 1] = pos[i, 1] + dt * vy
+        pred[i, 2] = pos[i, 2] + dt * w
+
+
+@njit(**PJIT)
+def repredict_disks(pos, dt, vel, pred):
+    """adaptive._repredict for disks: the predictor again, for a shorter retry."""
+    for i in prange(pos.shape[0]):
+        pred[i, 0] = pos[i, 0] + dt * vel[i, 0]
+        pred[i, 1] = pos[i, 1] + dt * vel[i, 1]
+        pred[i, 2] = pos[i, 2] + dt * vel[i, 2]
+
+
+@njit(**PJIT)
+def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
+                  offset_new, vel, pred, u, motion, turns, integrator, v2):
+    """dynamics.stage_correct for disks (EULER, HEUN or ADAPTIVE, the same arguments less the
+    arms and trig): the step, the wrap, and the per-block motion maxima of the list criterion
+    and the runaway check (track_disk, block_motion)."""
+    n = pos.shape[0]
+    heun = integrator == HEUN
+    given = integrator == ADAPTIVE
+    for blk in prange(motion.shape[0]):
+        m_since2 = 0.0
+        m_disp = 0.0
+        who = blk * MOTION_BLOCK
+        bad = 0.0
+        for i in range(blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)):
+            if given:
+                dx = 0.5 * dt * (vel[i, 0] + v2[i, 0])
+                dy = 0.5 * dt * (vel[i, 1] + v2[i, 1])
+                dth = 0.5 * dt * (vel[i, 2] + v2[i, 2])
+            elif heun:
+                fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+                vx, vy, w = velocity_disk(pred[i, 1], pdata[i, P_MOBT], pdata[i, P_MOBR], fx,
+                                          fy, tau, gamma_dot, L)
+                dx = 0.5 * dt * (vel[i, 0] + vx)
+                dy = 0.5 * dt * (vel[i, 1] + vy)
+                dth = 0.5 * dt * (vel[i, 2] + w)
+            else:
+                fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
+                vx, vy, w = velocity_disk(pos[i, 1], pdata[i, P_MOBT], pdata[i, P_MOBR], fx,
+                                          fy, tau, gamma_dot, L)
+                vel[i, 0] = vx
+                vel[i, 1] = vy
+                vel[i, 2] = w
+                dx = dt * vx
+                dy = dt * vy
+                dth = dt * w
+            x = pos[i, 0]
+            y = pos[i, 1]
+            m_since2, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since2,
+                                               m_disp, who)
+            if not place_disk(i, x + dx, y + dy, pos[i, 2] + dth, L, offset_new, pos, turns):
+                bad = 1.0
+        block_motion(motion, blk, m_since2, m_disp, who, bad)
+
+
+# what sweep_disks does with each particle's velocities (src: the positions of its forces)
+SWEEP_EULER = 0     # src = pos: the Euler step (correct_disks, EULER)
+SWEEP_PREDICT = 1   # src = pos: vel and the predictor pred (predict_disks)
+SWEEP_HEUN = 2      # src = pred: Heun's corrector from vel (correct_disks, HEUN)
+SWEEP_ERROR = 3     # src = pred: the adaptive scheme's err (adaptive._stage_error)
+
+
+@njit(**JIT)
+def sweep_disks(mode, src, pdata, lists, L, offset, pslot, gamma_dot, dt, offset_new, pos, vel,
+                pred, u, motion, turns, err):
+    """One thread: contacts.pair_forces at src (box offset) and, particle by particle as its
+    forces complete (module docstring), the stage of mode (SWEEP_*; offset_new: the wrap's).
+
+    The slots get F_x, F_y and the torque on j, what the rows after a pair's read; the torque on
+    i is summed as its row goes (its place in the gather's order), its slot column left as it
+    was. motion is written in SWEEP_EULER and SWEEP_HEUN only.
+    """
+    nbr_start, nbr_j, rev_start, rev_k = (lists.nbr_start, lists.nbr_j, lists.rev_start,
+                                          lists.rev_k)
+    n = src.shape[0]
+    half_L = 0.5 * L
+    moves = mode == SWEEP_EULER or mode == SWEEP_HEUN
+    for blk in range(motion.shape[0]):
+        m_since2 = 0.0
+        m_disp = 0.0
+        who = blk * MOTION_BLOCK
+        bad = 0.0
+        for i in range(blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)):
+            # contacts.gather's order: the row's slots, then the slots where i is the j
+            xi, yi, Di = src[i, 0], src[i, 1], pdata[i, P_D]
+            fx = 0.0
+            fy = 0.0
+            tau = 0.0
+            for k in range(nbr_start[i], nbr_start[i + 1]):
+                px, py, ti, tj = disk_pair(xi, yi, Di, nbr_j[k], src, pdata, L, half_L, offset)
+                pslot[k, 0] = px
+                pslot[k, 1] = py
+                pslot[k, 3] = tj
+                fx += px
+                fy += py
+                tau += ti
+            for q in range(rev_start[i], rev_start[i + 1]):
+                k = rev_k[q]
+                fx -= pslot[k, 0]
+                fy -= pslot[k, 1]
+                tau += pslot[k, 3]
+            vx, vy, w = velocity_disk(yi, pdata[i, P_MOBT], pdata[i, P_MOBR], fx, fy, tau,
+                                      gamma_dot, L)
+            if mode == SWEEP_PREDICT:
+                vel[i, 0] = vx
+                vel[i, 1] = vy
+                vel[i, 2] = w
+                pred[i, 0] = xi + dt * vx
+                pred[i, 1] = yi + dt * vy
+                pred[i, 2] = src[i, 2] + dt * w
+                continue
+            if mode == SWEEP_ERROR:
+                # adaptive._stage_error
+                err[i, 0] = vx
+                err[i, 1] = vy
+                err[i, 2] = w
+                ex = vx - vel[i, 0]
+                ey = vy - vel[i, 1]
+                et = pdata[i, P_R] * abs(w - vel[i, 2])
+                err[i, 3] = 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
+                continue
+            if mode == SWEEP_EULER:
+                vel[i, 0] = vx
+                vel[i, 1] = vy
+                vel[i, 2] = w
+                dx = dt * vx
+                dy = dt * vy
+                dth = dt * w
+            else:
+                dx = 0.5 * dt * (vel[i, 0] + vx)
+                dy = 0.5 * dt * (vel[i, 1] + vy)
+                dth = 0.5 * dt * (vel[i, 2] + w)
+            x = pos[i, 0]
+            y = pos[i, 1]
+            m_since2, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since2,
+                                               m_disp, who)
+            if not place_disk(i, x + dx, y + dy, pos[i, 2] + dth, L, offset_new, pos, turns):
+                bad = 1.0
+        if moves:
+            block_motion(motion, blk, m_since2, m_disp, who, bad)
