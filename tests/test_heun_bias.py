@@ -72,4 +72,3 @@ def test_a_noise_free_dt2_bias_extrapolates_to_the_papers_step(study):
     f = study.fit_observable(DTS, values, err)
     assert f["p"][0] == pytest.approx(2.0, abs=1e-9) and f["p"][1] == pytest.approx(0.0, abs=1e-9)
     assert f["bias_paper_dt_dt2"][0] == pytest.approx(5.0 * 0.02 ** 2, rel=1e-9)
-    assert f["p_without_largest_dt"][0] == pytest.approx(2.0, abs=1e-9)

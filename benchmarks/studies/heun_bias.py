@@ -4,8 +4,12 @@ A check of the method of the accuracy studies: the bias of a second-order scheme
 steady-state average is C dt^2 + o(dt^2), so |bias| against dt on log-log axes is a line of
 slope 2, and the paper's dt = 0.02 sits (0.02 / dt)^2 below the bias measured at a larger dt.
 
-Scene: N = 64 beta = 0.5 crosses (the accuracy studies' shape) at phi = 0.75, near jamming,
-sheared at gamma_dot = 1e-2, where a strain costs little (5 t0 per 0.05 of strain). Per seed:
+Scene: N = 64 beta = 0.5 crosses (the accuracy studies' shape) at phi = 0.75, above phi_J,
+sheared at gamma_dot = 1e-2, where a strain costs little (5 t0 per 0.05 of strain). The steps
+run from 0.02 to the stability bound (dt_max = 0.3324, model.limits.stability_bound) and two
+past it, 0.45 and 0.64, where Heun is still stable: the bound assumes Z_MAX stiff contacts at
+once, about 3x the spectral radius of sheared states, and inside it the bias stays below the
+noise that the budget buys. Per seed:
 a random placement sheared for strain `--prep` with Heun dt = 0.02 (common.prepared); from that
 one state every dt of `--dt` runs a transient (`--transient`, discarded), then `--blocks`
 blocks of `--block-strain` each, with a sample every strain `--every`. Per block: the means of
@@ -18,8 +22,9 @@ its mean at the reference dt, the first of `--dt`), from the same prepared state
 random numbers); its error is the spread of the paired differences across the independent
 seeds / sqrt(seeds), with the block-averaging error of the same differences beside it as a
 check. Fit per observable: bias(dt) = c (dt^p - dt_ref^p) by weighted least squares (1/err^2),
-p free (its error from a delete-one-seed jackknife of the whole fit) and p = 2; then the bias
-at dt = 0.02 against dt -> 0, c 0.02^p, from the fit.
+p free (its error from a delete-one-seed jackknife of the whole fit) and p = 2, over every dt
+and over dt <= dt_max alone; then the bias at dt = 0.02 against dt -> 0, c 0.02^p, from the
+fit. An exponent counts only where the bias at the largest dt is RESOLVED sigma from 0.
 
 Every (dt, seed) point is cached as a small JSON file under --work (outside the repository), so
 a stopped study resumes where it was. One thread. Writes benchmarks/results/heun_bias.json,
@@ -50,7 +55,10 @@ from sheargear.model.simulation import Simulation, Unstable
 from sheargear.model.system import Species, System
 
 NAME = "heun_bias"
-DTS = (0.02, 0.04, 0.08, 0.11, 0.16, 0.22, 0.32)
+# up to the stability bound (0.3324 here), and two steps past it, where Heun is still stable
+# (the bound assumes Z_MAX stiff contacts at once: about 3x the spectral radius measured in
+# sheared states) and its bias grows large enough to be seen
+DTS = (0.02, 0.04, 0.08, 0.11, 0.16, 0.22, 0.32, 0.45, 0.64)
 # (key, what it is); the block series of each point, S2 formed from cos2 and sin2
 OBSERVABLES = (("p_over_gamma_dot", "p/gamma_dot"), ("Z", "Z"),
                ("rotation_net", "-<theta_dot>/gamma_dot (net rotation)"), ("S2", "S2"))
@@ -211,9 +219,6 @@ def fit_observable(dts, values, err):
         _, c2, chi2_2 = fit_power(dts, d, w, 2.0)
         return np.array([p, c, c * PAPER_DT ** p, c2, c2 * PAPER_DT ** 2]), chi2, chi2_2
 
-    def inner(v):   # p free without the largest dt: is the step next to the bound special?
-        return fit_power(dts[:-1], (v[:-1] - v[0]).mean(axis=1), w[:-1])[0]
-
     full, chi2, chi2_2 = fits(values)
     jack = np.array([fits(np.delete(values, i, axis=1))[0] for i in range(n)])
     jerr = np.sqrt((n - 1) / n * ((jack - jack.mean(axis=0)) ** 2).sum(axis=0))
@@ -221,10 +226,6 @@ def fit_observable(dts, values, err):
     keys = ("p", "c", "bias_paper_dt", "c_dt2", "bias_paper_dt_dt2")
     out = {k: [float(v), float(e)] for k, v, e in zip(keys, full, jerr)}
     out.update(chi2_per_dof=chi2 / (points - 2), chi2_per_dof_dt2=chi2_2 / (points - 1))
-    if len(dts) > 3:
-        inner_jack = np.array([inner(np.delete(values, i, axis=1)) for i in range(n)])
-        out["p_without_largest_dt"] = [inner(values), float(np.sqrt(
-            (n - 1) / n * ((inner_jack - inner_jack.mean()) ** 2).sum()))]
     return out
 
 
@@ -239,7 +240,7 @@ def collect(cfg, work, seeds, dts):
     bound = stability_bound(scene(cfg).shape, scene(cfg).mixture, "heun")
     result = {"machine": machine(), "config": cfg, "seeds": whole, "dts": dts,
               "unstable_dts": unstable, "stability_bound": bound, "rows": [], "fits": {},
-              "per_seed": {},
+              "fits_within_bound": {}, "per_seed": {},
               "cpu_seconds": sum(p["cpu"] for dt in dts for p in points[dt])
               + sum(p["prep_cpu"] for p in points[dts[0]])}
     for dt in dts:
@@ -255,6 +256,10 @@ def collect(cfg, work, seeds, dts):
                         "mean_err": float(v.std(ddof=1) / np.sqrt(v.size)),
                         "bias": float(x), "bias_err": float(e), "bias_block_err": float(be)}
         result["fits"][key] = fit_observable(dts, values, seed_err)
+        inside = [k for k, dt in enumerate(dts) if dt <= bound]
+        if len(inside) >= 4 and len(inside) < len(dts):   # the fit without the steps past it
+            result["fits_within_bound"][key] = fit_observable(
+                [dts[k] for k in inside], values[inside], seed_err[inside])
         result["per_seed"][key] = values.tolist()
     return result
 
@@ -295,8 +300,10 @@ def fit_rows(result):
         z = top["bias"] / top["bias_err"]
         b, b2 = f["bias_paper_dt"], f["bias_paper_dt_dt2"]
         p = pm(*f["p"]) if abs(z) >= RESOLVED else f"not resolved ({pm(*f['p'])})"
-        inner = f.get("p_without_largest_dt")
-        rows.append([name, f"{z:+.1f}", p, pm(*inner) if inner else "-",
+        inner = result.get("fits_within_bound", {}).get(key)
+        # what the pairing gains: the paired error against that of two independent means
+        gain = top["bias_err"] / np.hypot(top["mean_err"], ref[key]["mean_err"])
+        rows.append([name, f"{z:+.1f}", f"{gain:.2f}", p, pm(*inner["p"]) if inner else "-",
                      f"{f['chi2_per_dof']:.2f}",
                      f"{f['chi2_per_dof_dt2']:.2f}", f"{b[0]:.2g} ± {b[1]:.1g}",
                      f"{b2[0]:.2g} ± {b2[1]:.1g}",
@@ -314,6 +321,23 @@ def bias_rows(result):
                          f"{pm(o['bias'], o['bias_err'])} ({o['bias_block_err']:.1g})")
         rows.append(cells)
     return rows
+
+
+def reading(result):
+    """One paragraph: which biases the study resolves, and the bound on the rest at 0.02."""
+    top = result["rows"][-1]
+    seen = [name for key, name in OBSERVABLES
+            if abs(top[key]["bias"]) >= RESOLVED * top[key]["bias_err"]]
+    hidden = [(name, result["fits"][key]["bias_paper_dt_dt2"], result["rows"][0][key]["mean"])
+              for key, name in OBSERVABLES if name not in seen]
+    text = ("Resolved at the largest dt: " + (", ".join(seen) if seen else "none") + ".")
+    if hidden:
+        text += (" Below the noise at every dt: " + ", ".join(n for n, _, _ in hidden)
+                 + "; if the bias scales like dt^2, at dt = 0.02 it is at most (2 sigma of the "
+                 "dt^2 fit) " + ", ".join(f"{abs(b[0]) + 2 * b[1]:.1g} ({n}; "
+                                         f"{(abs(b[0]) + 2 * b[1]) / abs(m):.0e} of its value)"
+                                         for n, b, m in hidden) + ".")
+    return text
 
 
 def markdown(result, image="../benchmarks/results/heun_bias.png"):
@@ -342,9 +366,11 @@ def markdown(result, image="../benchmarks/results/heun_bias.png"):
         "delete-one-seed jackknife of the whole fit) and p = 2; bias at dt = 0.02 is c 0.02^p "
         "(against dt -> 0) from the p = 2 fit (the free fit's in the column before); the "
         "last column is that bias in units of the noise the scheme comparisons aim at (1 % of "
-        "p/gamma_dot and Z, 0.01 of the rotation and S2)."), ""]
+        "p/gamma_dot and Z, 0.01 of the rotation and S2). An exponent is given only where the "
+        f"bias at the largest dt is at least {RESOLVED:g} sigma from 0."), ""]
     lines += table(["observable", f"bias at dt = {result['rows'][-1]['dt']:g} [sigma]",
-                    "exponent p", "p without the largest dt", "chi2/dof (p free)",
+                    "its error paired / unpaired",
+                    "exponent p", "p (dt <= dt_max)", "chi2/dof (p free)",
                     "chi2/dof (p = 2)",
                     "bias at 0.02 (p free)", "bias at 0.02 (p = 2)", "/ study noise"],
                    fit_rows(result))
@@ -352,8 +378,9 @@ def markdown(result, image="../benchmarks/results/heun_bias.png"):
                           bias_rows(result))
     lines += ["", ("First row: the reference's means; below it the bias against it. Figure: "
               "|bias| against dt, the free fit (line), the dt^2 fit (dashed), the bias at "
-              "dt = 0.02 from the dt^2 fit (star); open symbols have the sign opposite to the "
-              "fit's."), "", f"![Heun's bias against dt]({image})"]
+              "dt = 0.02 from the dt^2 fit (star); squares are steps past dt_max (dotted "
+              "line); open symbols have the sign opposite to the fit's."), "",
+              reading(result), "", f"![Heun's bias against dt]({image})"]
     return "\n".join(lines) + "\n"
 
 
@@ -377,8 +404,10 @@ def plot(result, out):
         same = np.sign(d) == np.sign(f["c_dt2"][0])
         y = np.abs(d)
         low = np.minimum(e, 0.9 * y)
-        for mask, face in ((same, "C0"), (~same, "none")):
-            ax.errorbar(dts[1:][mask], y[mask], yerr=[low[mask], e[mask]], fmt="o",
+        past = dts[1:] > result["stability_bound"]
+        for mask, face, mk in ((same & ~past, "C0", "o"), (~same & ~past, "none", "o"),
+                               (same & past, "C0", "s"), (~same & past, "none", "s")):
+            ax.errorbar(dts[1:][mask], y[mask], yerr=[low[mask], e[mask]], fmt=mk,
                         mfc=face, mec="C0", ecolor="C0", capsize=2)
         p, c = f["p"][0], f["c"][0]
         ax.plot(fine, np.abs(c * (fine ** p - dts[0] ** p)), "C1-",
