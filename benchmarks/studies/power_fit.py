@@ -1,0 +1,69 @@
+"""Paired differences of seeds against a reference step, and the fit of a power law in the
+step to them: the analysis of benchmarks/studies/heun_bias.py.
+
+values are (steps, seeds) arrays, row 0 the reference step; every seed ran every step from
+the same prepared state, so a difference is taken seed by seed and its error is the spread of
+the differences over the independent seeds.
+"""
+
+import numpy as np
+
+EXPONENTS = np.arange(0.25, 5.0 + 1e-9, 0.0025)   # the grid the exponent is profiled on
+
+
+def paired(values, blocks):
+    """Per dt (rows of values, (dts, seeds)): the mean paired difference against row 0, its
+    error from the seeds' spread, and the block-averaging error of the same differences
+    (blocks: (dts, seeds, blocks))."""
+    d = values - values[0]
+    n = values.shape[1]
+    seed_err = d.std(axis=1, ddof=1) / np.sqrt(n)
+    db = blocks - blocks[0]
+    per_seed = db.std(axis=2, ddof=1) / np.sqrt(db.shape[2])   # (dts, seeds)
+    block_err = np.sqrt((per_seed ** 2).sum(axis=1)) / n
+    return d.mean(axis=1), seed_err, block_err
+
+
+def fit_scale(x, d, w):
+    """c of d = c x by weighted least squares (weights w), and its chi^2."""
+    c = float((w * x * d).sum() / (w * x * x).sum())
+    return c, float((w * (d - c * x) ** 2).sum())
+
+
+def fit_power(dts, d, w, exponents=EXPONENTS):
+    """(p, c, chi^2) of d = c (dt^p - dt_0^p) over dts[1:] (d[0] is the reference's 0), p the
+    best of exponents (a scalar exponents fixes it)."""
+    dts = np.asarray(dts, dtype=float)
+    best = None
+    for p in np.atleast_1d(exponents):
+        c, chi2 = fit_scale(dts[1:] ** p - dts[0] ** p, d[1:], w[1:])
+        if best is None or chi2 < best[2]:
+            best = (float(p), c, chi2)
+    return best
+
+
+def fit_observable(dts, values, err, at, statistic=None):
+    """The free and the dt^2 fits of one observable's paired differences, values (dts, seeds)
+    and err (dts,) the errors of their statistic over the seeds (statistic: (dts, seeds) ->
+    (dts,), default the mean), with delete-one-seed jackknife errors of p, c and the bias at
+    dt = at (c at^p)."""
+    statistic = statistic or (lambda d: d.mean(axis=1))
+    w = np.zeros(len(dts))
+    w[1:] = 1.0 / np.maximum(err[1:], 1e-300) ** 2
+    n = values.shape[1]
+
+    def fits(v):
+        d = statistic(v - v[0])
+        p, c, chi2 = fit_power(dts, d, w)
+        _, c2, chi2_2 = fit_power(dts, d, w, 2.0)
+        return np.array([p, c, c * at ** p, c2, c2 * at ** 2]), chi2, chi2_2
+
+    full, chi2, chi2_2 = fits(values)
+    jack = np.array([fits(np.delete(values, i, axis=1))[0] for i in range(n)])
+    jerr = np.sqrt((n - 1) / n * ((jack - jack.mean(axis=0)) ** 2).sum(axis=0))
+    points = len(dts) - 1   # the reference's difference is 0 by construction
+    keys = ("p", "c", "bias_paper_dt", "c_dt2", "bias_paper_dt_dt2")
+    out = {k: [float(v), float(e)] for k, v, e in zip(keys, full, jerr)}
+    out.update(chi2_per_dof=chi2 / (points - 2) if points > 2 else float("nan"),
+               chi2_per_dof_dt2=chi2_2 / (points - 1) if points > 1 else float("nan"))
+    return out
