@@ -38,6 +38,13 @@ def test_an_exact_power_law_gives_its_exponent_and_scale(fit):
         assert c == pytest.approx(0.7, rel=1e-9) and chi2 == pytest.approx(0.0, abs=1e-20)
 
 
+def test_an_exact_power_law_with_an_offset_gives_its_exponent_and_scale(fit):
+    d = 3.0 - 0.4 * DTS ** 1.5
+    p, c, chi2 = fit.fit_power(DTS, d, np.ones_like(DTS), offset=True)
+    assert p == pytest.approx(1.5, abs=1e-9)
+    assert c == pytest.approx(-0.4, rel=1e-9) and chi2 == pytest.approx(0.0, abs=1e-20)
+
+
 def test_differences_common_to_every_dt_cancel_in_the_pairing(fit):
     """Seed-to-seed scatter shared by every dt (the same prepared state) drops out of the
     paired difference: its error is the spread of what differs, here exactly 0."""
@@ -73,8 +80,8 @@ def test_the_linearised_order_parameter_blocks_average_to_s2(study):
 
 
 def test_a_noise_free_dt2_bias_extrapolates_to_the_papers_step(fit):
-    """Every seed with the same c dt^2 offset: p = 2, the bias at dt = 0.02 is c 0.02^2, and
-    the jackknife over seeds sees no scatter."""
+    """Every seed with the same c dt^2 on its own offset: p = 2, the bias at dt = 0.02 is
+    c 0.02^2, and the jackknife over seeds sees no scatter (a seed left out moves a alone)."""
     seeds = np.arange(6.0)
     values = 5.0 * DTS[:, None] ** 2 + seeds[None, :]
     err = np.full(len(DTS), 0.01)
@@ -102,3 +109,10 @@ def test_the_short_check_takes_the_dyadic_steps(study):
     # a whole number of steps of each reaches the same clock
     assert all(abs(study.SHORT_TIME / dt - round(study.SHORT_TIME / dt)) < 1e-9
                for dt in study.dyadic(list(study.DTS)))
+
+
+def test_the_tables_name_the_ends_of_the_exponent_grid(fit):
+    render = load("studies/heun_bias_render.py")
+    assert render.EXPONENT_RANGE == pytest.approx((fit.EXPONENTS[0], fit.EXPONENTS[-1]))
+    assert "grid's end" in render.exponent(fit.EXPONENTS[-1], 0.0)
+    assert render.exponent(2.0, 0.25) == "2.00 ± 0.25"

@@ -21,10 +21,12 @@ The bias of dt is the mean over seeds of the paired difference (that seed's mean
 its mean at the reference dt, the first of `--dt`), from the same prepared states (common
 random numbers); its error is the spread of the paired differences across the independent
 seeds / sqrt(seeds), with the block-averaging error of the same differences beside it as a
-check. Fit per observable: bias(dt) = c (dt^p - dt_ref^p) by weighted least squares (1/err^2),
-p free (its error from a delete-one-seed jackknife of the whole fit) and p = 2, over every dt
-and over dt <= dt_max alone; then the bias at dt = 0.02 against dt -> 0, c 0.02^p, from the
-fit. An exponent counts only where the bias at the largest dt is RESOLVED sigma from 0.
+check. Fit per observable: the seeds' mean at dt as a + c dt^p by weighted least squares
+(1/err^2 of each mean; the offset a takes up the reference's own noise, which every paired
+difference shares), p free (its error from a delete-one-seed jackknife of the whole fit) and
+p = 2, over every dt and over dt <= dt_max alone; then the bias at dt = 0.02 against dt -> 0,
+c 0.02^p, from the fit. An exponent counts only where the bias at the largest dt is RESOLVED
+sigma from 0.
 
 The coupled check: the same prepared states run SHORT_TIME = 2.56 t0 (strain 0.0256) at every
 dt that is 0.02 times a power of 2 (a whole number of steps of each), so that the runs are
@@ -53,7 +55,7 @@ if __name__ == "__main__":   # one thread as a script; imported (the report) it 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # common
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # its render, power_fit
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # its render; power_fit
 from common import BIDISPERSE, MONO, machine, parser, prepared, sci, write_result
 from heun_bias_render import COUPLED, NAME, OBSERVABLES, PAPER_DT, markdown, plot
 from power_fit import fit_observable, paired
@@ -273,11 +275,12 @@ def collect(cfg, work, seeds, dts):
             row[key] = {"mean": float(v.mean()),
                         "mean_err": float(v.std(ddof=1) / np.sqrt(v.size)),
                         "bias": float(x), "bias_err": float(e), "bias_block_err": float(be)}
-        result["fits"][key] = fit_observable(dts, values, seed_err, PAPER_DT)
+        mean_err = values.std(axis=1, ddof=1) / np.sqrt(values.shape[1])
+        result["fits"][key] = fit_observable(dts, values, mean_err, PAPER_DT)
         inside = [k for k, dt in enumerate(dts) if dt <= bound]
         if len(inside) >= 4 and len(inside) < len(dts):   # the fit without the steps past it
             result["fits_within_bound"][key] = fit_observable(
-                [dts[k] for k in inside], values[inside], seed_err[inside], PAPER_DT)
+                [dts[k] for k in inside], values[inside], mean_err[inside], PAPER_DT)
         result["per_seed"][key] = values.tolist()
     return result
 

@@ -18,14 +18,25 @@ PAPER_DT = 0.02
 # the coupled check's observables: not Z, a count of contacts, which moves in whole contacts
 COUPLED = ("p_over_gamma_dot", "rotation_net", "S2")
 RESOLVED = 3.0   # the bias at the largest dt in sigma from which an exponent means something
+EXPONENT_RANGE = (0.25, 5.0)   # the ends of power_fit.EXPONENTS
 
 
 def pm(v, e, digits=2):
     """v ± e, both to digits significant figures of e."""
-    if not np.isfinite(e) or e <= 0:
+    if not np.isfinite(e) or e <= 1e-9 * abs(v):
         return f"{v:.4g}"
     places = max(0, digits - 1 - int(np.floor(np.log10(e))))
     return f"{v:.{places}f} ± {e:.{places}f}"
+
+
+def exponent(p, e):
+    """An exponent ± its error, or where the fit ran to an end of the grid (power_fit's
+    EXPONENTS), the bound it reached."""
+    if p >= EXPONENT_RANGE[1] - 1e-6:
+        return f"≥ {EXPONENT_RANGE[1]:g} (the grid's end)"
+    if p <= EXPONENT_RANGE[0] + 1e-6:
+        return f"≤ {EXPONENT_RANGE[0]:g} (the grid's end)"
+    return pm(p, e)
 
 
 def against_noise(key, bias, ref_mean):
@@ -42,11 +53,11 @@ def fit_rows(result):
         top = result["rows"][-1][key]
         z = top["bias"] / top["bias_err"]
         b, b2 = f["bias_paper_dt"], f["bias_paper_dt_dt2"]
-        p = pm(*f["p"]) if abs(z) >= RESOLVED else f"not resolved ({pm(*f['p'])})"
+        p = exponent(*f["p"]) if abs(z) >= RESOLVED else f"not resolved ({exponent(*f['p'])})"
         inner = result.get("fits_within_bound", {}).get(key)
         # what the pairing gains: the paired error against that of two independent means
         gain = top["bias_err"] / np.hypot(top["mean_err"], ref[key]["mean_err"])
-        rows.append([name, f"{z:+.1f}", f"{gain:.2f}", p, pm(*inner["p"]) if inner else "-",
+        rows.append([name, f"{z:+.1f}", f"{gain:.2f}", p, exponent(*inner["p"]) if inner else "-",
                      f"{f['chi2_per_dof']:.2f}",
                      f"{f['chi2_per_dof_dt2']:.2f}", f"{b[0]:.2g} ± {b[1]:.1g}",
                      f"{b2[0]:.2g} ± {b2[1]:.1g}",
@@ -83,7 +94,7 @@ def short_lines(short, shapes=None):
         if key not in COUPLED:
             continue
         o = short["observables"][key]
-        rows.append([name, pm(*o["fit"]["p"]), f"{o['fit']['chi2_per_dof']:.2f}",
+        rows.append([name, exponent(*o["fit"]["p"]), f"{o['fit']['chi2_per_dof']:.2f}",
                      f"{o['rms'][1]:.2g} ± {o['rms_err'][1]:.1g}",
                      f"{o['rms'][-1]:.2g} ± {o['rms_err'][-1]:.1g}",
                      pm(o["mean"][-1], o["mean_err"][-1])])
@@ -103,7 +114,7 @@ def other_shapes(shapes):
         cells = [shape, f"{s['phi']:g}", str(s["seeds"])]
         for key in COUPLED:
             o = s["observables"][key]
-            cells.append(pm(*o["fit"]["p"]) if o["rms"][-1] > 1e-9 else "-")
+            cells.append(exponent(*o["fit"]["p"]) if o["rms"][-1] > 1e-9 else "-")
         rows.append(cells)
     if not rows:
         return []
@@ -114,20 +125,22 @@ def other_shapes(shapes):
 
 
 def reading(result):
-    """One paragraph: which biases the study resolves, and the bound on the rest at 0.02."""
-    top = result["rows"][-1]
-    seen = [name for key, name in OBSERVABLES
-            if abs(top[key]["bias"]) >= RESOLVED * top[key]["bias_err"]]
-    hidden = [(name, result["fits"][key]["bias_paper_dt_dt2"], result["rows"][0][key]["mean"])
-              for key, name in OBSERVABLES if name not in seen]
-    text = ("Resolved at the largest dt: " + (", ".join(seen) if seen else "none") + ".")
-    if hidden:
-        text += (" Below the noise at every dt: " + ", ".join(n for n, _, _ in hidden)
-                 + "; if the bias scales like dt^2, at dt = 0.02 it is at most (2 sigma of the "
-                 "dt^2 fit) " + ", ".join(f"{abs(b[0]) + 2 * b[1]:.1g} ({n}; "
-                                         f"{(abs(b[0]) + 2 * b[1]) / abs(m):.0e} of its value)"
-                                         for n, b, m in hidden) + ".")
-    return text
+    """One paragraph: where a bias is resolved, and the dt^2 bound on each at dt = 0.02."""
+    seen = []
+    for key, name in OBSERVABLES:
+        at = [r["dt"] for r in result["rows"][1:]
+              if abs(r[key]["bias"]) >= RESOLVED * r[key]["bias_err"]]
+        if at:
+            seen.append(f"{name} at dt = " + ", ".join(f"{d:g}" for d in at))
+    bounds = []
+    for key, name in OBSERVABLES:
+        b, m = result["fits"][key]["bias_paper_dt_dt2"], result["rows"][0][key]["mean"]
+        most = abs(b[0]) + 2 * b[1]
+        bounds.append(f"{most:.1g} ({name}; {most / abs(m):.0e} of its value)")
+    return (f"Biases at least {RESOLVED:g} sigma from 0: " + ("; ".join(seen) or "none")
+            + ". At dt = 0.02 the dt^2 fit (which overstates it where the bias rises faster "
+            "than dt^2) puts the bias at most (|c| 0.02^2 + 2 sigma) at " + ", ".join(bounds)
+            + ".")
 
 
 def markdown(result, image="../benchmarks/results/heun_bias.png"):
@@ -152,7 +165,8 @@ def markdown(result, image="../benchmarks/results/heun_bias.png"):
         f"the scene is dt_max = {result['stability_bound']:.4f}. "
         + (f"Unstable (left out): dt = {', '.join(f'{d:g}' for d in result['unstable_dts'])}. "
            if result["unstable_dts"] else ""), "",
-        (f"Fit: bias(dt) = c (dt^p - {ref:g}^p), weighted by 1/error^2, p free (error: "
+        ("Fit: the mean at dt as a + c dt^p, weighted by 1/error^2 (the offset a takes up "
+        f"the noise of dt = {ref:g}, which every paired difference shares), p free (error: "
         "delete-one-seed jackknife of the whole fit) and p = 2; bias at dt = 0.02 is c 0.02^p "
         "(against dt -> 0) from the p = 2 fit (the free fit's in the column before); the "
         "last column is that bias in units of the noise the scheme comparisons aim at (1 % of "
