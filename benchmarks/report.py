@@ -31,7 +31,8 @@ STUDIES = [("speed_vs_error", "studies/speed_vs_error.py", "summary"),
            ("budget", "studies/budget.py", "markdown"),
            ("rkc_cost", "studies/rkc_cost.py", "markdown"),
            ("rkc_vs_default", "studies/rkc_vs_default.py", "markdown"),
-           ("error_norms", "studies/error_norms.py", "markdown")]
+           ("error_norms", "studies/error_norms.py", "markdown"),
+           ("heun_bias", "studies/heun_bias.py", "markdown")]
 
 INTRO = """\
 # Performance

@@ -59,7 +59,8 @@ def fit_rows(result):
         gain = top["bias_err"] / np.hypot(top["mean_err"], ref[key]["mean_err"])
         rows.append([name, f"{z:+.1f}", f"{gain:.2f}", p, exponent(*inner["p"]) if inner else "-",
                      f"{f['chi2_per_dof']:.2f}",
-                     f"{f['chi2_per_dof_dt2']:.2f}", f"{b[0]:.2g} ± {b[1]:.1g}",
+                     f"{f['chi2_per_dof_dt2']:.2f}",
+                     f"{b[0]:.2g} ± {b[1]:.1g}" if abs(z) >= RESOLVED else "-",
                      f"{b2[0]:.2g} ± {b2[1]:.1g}",
                      f"{against_noise(key, b2[0], ref[key]['mean']):.1g}"])
     return rows
@@ -137,10 +138,19 @@ def reading(result):
         b, m = result["fits"][key]["bias_paper_dt_dt2"], result["rows"][0][key]["mean"]
         most = abs(b[0]) + 2 * b[1]
         bounds.append(f"{most:.1g} ({name}; {most / abs(m):.0e} of its value)")
+    linear = []   # c (dt - dt_ref) below |bias| + 2 sigma at every dt: the least such c
+    ref = result["rows"][0]["dt"]
+    for key, name in OBSERVABLES:
+        c = min((abs(r[key]["bias"]) + 2 * r[key]["bias_err"]) / (r["dt"] - ref)
+                for r in result["rows"][1:])
+        m = result["rows"][0][key]["mean"]
+        linear.append(f"{c * PAPER_DT:.1g} ({name}; {c * PAPER_DT / abs(m):.0e})")
     return (f"Biases at least {RESOLVED:g} sigma from 0: " + ("; ".join(seen) or "none")
             + ". At dt = 0.02 the dt^2 fit (which overstates it where the bias rises faster "
             "than dt^2) puts the bias at most (|c| 0.02^2 + 2 sigma) at " + ", ".join(bounds)
-            + ".")
+            + ". Were it first order in dt, like the coupled check's errors below, it would "
+            "still be at most (c 0.02 with c (dt - " + f"{ref:g}" + ") under |bias| + 2 sigma "
+            "at every dt) " + ", ".join(linear) + ".")
 
 
 def markdown(result, image="../benchmarks/results/heun_bias.png"):
@@ -168,9 +178,10 @@ def markdown(result, image="../benchmarks/results/heun_bias.png"):
         ("Fit: the mean at dt as a + c dt^p, weighted by 1/error^2 (the offset a takes up "
         f"the noise of dt = {ref:g}, which every paired difference shares), p free (error: "
         "delete-one-seed jackknife of the whole fit) and p = 2; bias at dt = 0.02 is c 0.02^p "
-        "(against dt -> 0) from the p = 2 fit (the free fit's in the column before); the "
-        "last column is that bias in units of the noise the scheme comparisons aim at (1 % of "
-        "p/gamma_dot and Z, 0.01 of the rotation and S2). An exponent is given only where the "
+        "(against dt -> 0) from the p = 2 fit (the free fit's, where resolved, in the column "
+        "before); the last column is that bias in units of the noise the scheme comparisons "
+        "aim at (1 % of p/gamma_dot and Z, 0.01 of the rotation and S2). An exponent is given "
+        "only where the "
         f"bias at the largest dt is at least {RESOLVED:g} sigma from 0."), ""]
     lines += table(["observable", f"bias at dt = {result['rows'][-1]['dt']:g} [sigma]",
                     "its error paired / unpaired",

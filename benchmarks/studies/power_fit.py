@@ -62,7 +62,8 @@ def fit_observable(dts, values, err, at, statistic=None):
     fitted as c (dt^p - dt_0^p) (err its errors; row 0 is 0 by construction).
     """
     offset = statistic is None
-    w = 1.0 / np.maximum(np.asarray(err, dtype=float), 1e-300) ** 2
+    err = np.asarray(err, dtype=float)
+    w = np.divide(1.0, err ** 2, out=np.zeros_like(err), where=err > 0)
     if not offset:
         w[0] = 0.0
     n = values.shape[1]
