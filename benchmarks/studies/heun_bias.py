@@ -1,21 +1,22 @@
 """The steady-state bias of fixed-step Heun against its step dt: it should scale like dt^2.
 
-A check of the method of the accuracy studies: the bias of a second-order scheme in a
-steady-state average is C dt^2 + o(dt^2), so |bias| against dt on log-log axes is a line of
-slope 2, and the paper's dt = 0.02 sits (0.02 / dt)^2 below the bias measured at a larger dt.
+A check of the method of the accuracy studies: for smooth forces the bias of a second-order
+scheme in a steady-state average is C dt^2 + o(dt^2), so |bias| against dt on log-log axes is
+a line of slope 2, and the paper's dt = 0.02 sits (0.02 / dt)^2 below the bias measured at a
+larger dt. Where a force or torque jumps as the configuration moves, the order of the
+trajectory's error can drop below 2: the coupled check below measures it.
 
 Scene: N = 64 beta = 0.5 crosses (the accuracy studies' shape) at phi = 0.75, above phi_J,
 sheared at gamma_dot = 1e-2, where a strain costs little (5 t0 per 0.05 of strain). The steps
 run from 0.02 to the stability bound (dt_max = 0.3324, model.limits.stability_bound) and two
 past it, 0.45 and 0.64, where Heun is still stable: the bound assumes Z_MAX stiff contacts at
 once, about 3x the spectral radius of sheared states, and inside it the bias stays below the
-noise that the budget buys. Per seed:
-a random placement sheared for strain `--prep` with Heun dt = 0.02 (common.prepared); from that
-one state every dt of `--dt` runs a transient (`--transient`, discarded), then `--blocks`
-blocks of `--block-strain` each, with a sample every strain `--every`. Per block: the means of
-p/gamma_dot, Z, cos 2 theta and sin 2 theta, and -<theta_dot>/gamma_dot as the net rotation
--(Theta(end) - Theta(start)) / strain span (the summaries' rotation_net); S2 from the seed's
-means of cos and sin.
+noise that the budget buys. Per seed: a random placement sheared for strain `--prep` with
+Heun dt = 0.02 (common.prepared); from that one state every dt of `--dt` runs a transient
+(`--transient`, discarded), then `--blocks` blocks of `--block-strain` each, with a sample
+every strain `--every`. Per block: the means of p/gamma_dot, Z, cos 2 theta and sin 2 theta,
+and -<theta_dot>/gamma_dot as the net rotation -(Theta(end) - Theta(start)) / strain span
+(the summaries' rotation_net); S2 from the seed's means of cos and sin.
 
 The bias of dt is the mean over seeds of the paired difference (that seed's mean at dt minus
 its mean at the reference dt, the first of `--dt`), from the same prepared states (common
@@ -40,7 +41,7 @@ a stopped study resumes where it was. One thread. Writes benchmarks/results/heun
 .md and .png.
 
     python benchmarks/studies/heun_bias.py --work /work/runs/heun_bias   # ~30 CPU minutes
-    python benchmarks/studies/heun_bias.py --work ... --seeds 4 --blocks 4   # a pilot, ~1 min
+    python benchmarks/studies/heun_bias.py --work ... --seeds 4 --blocks 4 --out /tmp/x  # ~1 min
     python benchmarks/studies/heun_bias.py --work ... --collect-only        # tables, plot only
 """
 
