@@ -124,8 +124,9 @@ integration steps, 0 to skip) in this process at threads_per_worker threads, whi
 the wall times (for fixed-step points the first point to run stands for all); without a
 calibration (0 steps, or a failed one) their floors, marked >= (every step dt, two force
 evaluations each), and no wall time. The total wall time shares the points among the
-workers, or is the longest ladder if that takes longer. The calibration runs from the random initial state, whose contact count (and so a controller's
-step) differs from the steady state's: treat the estimate as a factor-of-two guide.
+workers, or is the longest ladder if that takes longer. The calibration runs from the random
+initial state, whose contact count (and so a controller's step) differs from the steady
+state's: treat the estimate as a factor-of-two guide.
 
 Exit codes: 0 every point is done, 1 some point failed, 2 a bad sweep file or a refused
 change (one line naming the key), 130 stopped by Ctrl-C, 143 stopped by SIGTERM.

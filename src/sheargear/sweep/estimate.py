@@ -50,8 +50,8 @@ class Calibration:
 
 # Force evaluations of an accepted step of a controller's scheme, at the least: adaptive
 # Heun-Euler evaluates at the state and at the predictor (a rejected try adds more); an RKC2
-# step takes s >= 2 stages of one evaluation each (kernels.rkc.stages_for), power iterations
-# and the evaluations at a step's start that a wrap or a rebuild makes due adding more.
+# step takes s >= 2 stages of one evaluation each (kernels.rkc.stages_for); power iterations,
+# and the evaluation at a step's start that a wrap or a rebuild makes necessary, add more.
 FEWEST_EVALUATIONS_PER_STEP = {"adaptive": 2, "rkc": 2}
 
 
