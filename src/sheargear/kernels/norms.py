@@ -12,8 +12,9 @@ The percentile is an exact selection (Wirth's in-place variant of Hoare's quicks
 Algorithms + Data Structures = Programs, 1976, sec. 2.3.4): a value of err itself, chosen by
 comparisons only, so it depends only on the values (not on the thread count or the order the
 errors were written in) and equals np.percentile(err, Q, method="inverted_cdf") bit for bit.
-It costs O(N) comparisons, serial: about 1.5 us at N = 512, against about 0.5 us for the max
-and 100 us for one force evaluation (benchmarks/studies/error_norms.py).
+It costs O(N) comparisons on average (O(N^2) at worst, as any quickselect), serial: about
+1.5 us at N = 512, against about 0.5 us for the max and 100 us for one force evaluation
+(benchmarks/studies/error_norms.py).
 """
 
 import numpy as np
