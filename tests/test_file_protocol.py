@@ -419,6 +419,35 @@ def test_a_file_moved_or_deleted_under_a_run(reference, tmp_path, how):
         _resume_to_the_end(cfg, path, reference)
 
 
+@pytest.mark.parametrize("how", ["deleted", "moved"])
+def test_a_file_that_goes_as_a_transaction_opens_it(tmp_path, monkeypatch, how):
+    """The path goes between HDF5's open and the writer's check that it still names the file
+    (a window that a loaded machine can hold open): the same one-line WriteFailed as at any
+    other moment, never a bare FileNotFoundError; the moved file is intact."""
+    from sheargear.runs import transaction as tx
+    path = tmp_path / "run.h5"
+    with h5py.File(path, "w", libver="latest") as f:
+        f["x"] = np.arange(3)
+    ident = tx.identity(path)
+    real_open = h5py.h5f.open
+
+    def open_then_lose(*args):
+        fid = real_open(*args)
+        if how == "deleted":
+            os.remove(path)
+        else:
+            os.rename(path, tmp_path / "moved.h5")
+        return fid
+    monkeypatch.setattr(h5py.h5f, "open", open_then_lose)
+    with pytest.raises(tx.WriteFailed, match="was deleted or moved away while the run"):
+        tx.open_for_writing(path, ident=ident)
+    monkeypatch.undo()
+    assert not path.exists()
+    if how == "moved":
+        with h5py.File(tmp_path / "moved.h5", "r") as f:
+            assert f["x"][...].tolist() == [0, 1, 2]
+
+
 def test_resume_of_a_mistyped_path(warm, tmp_path):
     cfg = _write(tmp_path, tmp_path / "typo.h5")
     rc, _, err = _sheargear("run", cfg, "-q", "--resume")

@@ -153,10 +153,16 @@ def open_for_writing(path, swmr=True, ident=None, say=note):
             if cleared or not clear_stale_flags(path, say):
                 raise
             cleared = True
-    if ident is not None and not os.path.samestat(os.fstat(fid.get_vfd_handle()),
-                                                  os.stat(path)):
-        fid.close()
-        raise WriteFailed(f"{path} was replaced by another file during the run")
+    if ident is not None:
+        # the path can go between the open and this check, as at any other moment of the run
+        try:
+            same = os.path.samestat(os.fstat(fid.get_vfd_handle()), os.stat(path))
+            why = None if same else f"{path} was replaced by another file during the run"
+        except FileNotFoundError:
+            why = f"{path} was deleted or moved away while the run was writing it"
+        if why:
+            fid.close()
+            raise WriteFailed(why)
     return h5py.File(fid)
 
 
