@@ -29,9 +29,9 @@ from sheargear.runs.lock import PathLock
 HERE = os.path.dirname(__file__)
 
 # ~1 s of adaptive run on one thread, a checkpoint every 0.05 of strain (30 in all)
-RUN = dict(shape={"name": "rod", "alpha": 4.0}, N=48, phi=0.8, gamma_dot=0.01, strain=1.5,
-           transient=0.5, sample_interval=0.01, snapshot_interval=0.25,
-           checkpoint={"strain": 0.05}, seed=3)
+RUN = {"shape": {"name": "rod", "alpha": 4.0}, "N": 48, "phi": 0.8, "gamma_dot": 0.01,
+       "strain": 1.5, "transient": 0.5, "sample_interval": 0.01, "snapshot_interval": 0.25,
+       "checkpoint": {"strain": 0.05}, "seed": 3}
 
 
 def _config(path, **changes):
@@ -71,7 +71,14 @@ def _spawn(*args, kill=None):
 
 def _sheargear(*args, kill=None, timeout=300):
     proc = _spawn(*args, kill=kill)
-    out, err = proc.communicate(timeout=timeout)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        # killed rather than left running into the next test, with what it said so far
+        proc.kill()
+        out, err = proc.communicate()
+        raise AssertionError(f"sheargear {' '.join(map(str, args))} ran over {timeout} s: "
+                             f"{err[-2000:]}") from None
     return proc.returncode, out, err
 
 
