@@ -455,6 +455,26 @@ def test_a_file_that_goes_as_a_transaction_opens_it(tmp_path, monkeypatch, how):
             assert f["x"][...].tolist() == [0, 1, 2]
 
 
+def test_a_file_that_goes_after_the_last_checkpoint(reference, tmp_path, monkeypatch):
+    """Moved after the last checkpoint, before the summary reads it (the run's end on a
+    loaded machine): the run stops with the same 'deleted or moved away' RunError as at any
+    other moment, writes no CSV, and the file moved back ends by --resume bit for bit."""
+    path = tmp_path / "run.h5"
+    cfg = _write(tmp_path, path)
+    real = driver._summarise
+
+    def moved_first(config, p, *args):
+        os.rename(p, tmp_path / "moved.h5")
+        return real(config, p, *args)
+    monkeypatch.setattr(driver, "_summarise", moved_first)
+    with pytest.raises(driver.RunError, match="was deleted or moved away while the run"):
+        driver.run(load_config(str(cfg)), quiet=True)
+    monkeypatch.undo()
+    assert not path.exists() and not os.path.exists(driver.summary_path(path))
+    os.rename(tmp_path / "moved.h5", path)
+    _resume_to_the_end(cfg, path, reference)
+
+
 def test_resume_of_a_mistyped_path(warm, tmp_path):
     cfg = _write(tmp_path, tmp_path / "typo.h5")
     rc, _, err = _sheargear("run", cfg, "-q", "--resume")

@@ -305,6 +305,17 @@ class _RunFile:
             raise self._failed(e, sim) from None
         self.drop()
 
+    def summarise(self, sim, wall):
+        """The steady-state summary row of the file (_summarise); RunError if the path no
+        longer names the run's file (deleted or moved since the last checkpoint)."""
+        try:
+            return _summarise(self.config, self.path, sim, wall)
+        except (OSError, output.CorruptCheckpoint):
+            why = transaction.gone(self.path, self.ident)
+            if why is None:
+                raise
+            raise RunError(f"{why} (stopped at {progress.position(self.config, sim)})") from None
+
     def mark(self, sim, status, summary=None):
         """The file's status (and the summary's scalars), output.set_status."""
         try:
@@ -414,7 +425,7 @@ def _ramp(config, sim, writer, sigs, fresh, shown):
         if caught is not None:
             writer.mark(sim, INTERRUPTED)
             return caught, None, wall
-        row = _summarise(config, path, sim, wall)
+        row = writer.summarise(sim, wall)
         _write_summary(row, path)
         writer.mark(sim, COMPLETE, {k: v for k, v in row.items() if v is not None})
         return None, row, wall

@@ -105,7 +105,7 @@ def clear_stale_flags(path, say=note):
     return True
 
 
-def _gone(path, ident):
+def gone(path, ident):
     """Why path no longer names the file ident (None if it does)."""
     try:
         now = identity(path)
@@ -129,7 +129,7 @@ def open_for_writing(path, swmr=True, ident=None, say=note):
     delay = 0.005
     cleared = False
     while True:
-        if ident is not None and (why := _gone(path, ident)):
+        if ident is not None and (why := gone(path, ident)):
             raise WriteFailed(why)
         try:
             fid = h5py.h5f.open(os.fsencode(str(path)), mode, fapl)
@@ -148,7 +148,7 @@ def open_for_writing(path, swmr=True, ident=None, say=note):
                                   "it") from None
             raise
         except OSError:
-            if ident is not None and (why := _gone(path, ident)):   # went during the open
+            if ident is not None and (why := gone(path, ident)):   # went during the open
                 raise WriteFailed(why) from None
             if cleared or not clear_stale_flags(path, say):
                 raise
