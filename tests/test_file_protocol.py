@@ -411,7 +411,9 @@ def test_a_lock_held_elsewhere_and_a_stale_one(warm, tmp_path):
 def test_a_file_moved_or_deleted_under_a_run(reference, tmp_path, how):
     path = tmp_path / "run.h5"
     cfg = _write(tmp_path, path)
-    proc = _spawn("run", cfg, "-q")
+    # 0.3 s more in every checkpoint: after the first, the run has 9 s to go, however slow
+    # this process is to move the file (a run that ends first would exit 0)
+    proc = _spawn("run", cfg, "-q", kill=("sleep:checkpoint", 3))
     wait_for_checkpoint(path, 1, proc)
     if how == "deleted":
         os.remove(path)
