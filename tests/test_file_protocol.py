@@ -29,9 +29,9 @@ from sheargear.runs.lock import PathLock
 HERE = os.path.dirname(__file__)
 
 # ~1 s of adaptive run on one thread, a checkpoint every 0.05 of strain (30 in all)
-RUN = dict(shape={"name": "rod", "alpha": 4.0}, N=48, phi=0.8, gamma_dot=0.01, strain=1.5,
-           transient=0.5, sample_interval=0.01, snapshot_interval=0.25,
-           checkpoint={"strain": 0.05}, seed=3)
+RUN = {"shape": {"name": "rod", "alpha": 4.0}, "N": 48, "phi": 0.8, "gamma_dot": 0.01,
+       "strain": 1.5, "transient": 0.5, "sample_interval": 0.01, "snapshot_interval": 0.25,
+       "checkpoint": {"strain": 0.05}, "seed": 3}
 
 
 def _config(path, **changes):
@@ -71,7 +71,14 @@ def _spawn(*args, kill=None):
 
 def _sheargear(*args, kill=None, timeout=300):
     proc = _spawn(*args, kill=kill)
-    out, err = proc.communicate(timeout=timeout)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        # killed rather than left running into the next test, with what it said so far
+        proc.kill()
+        out, err = proc.communicate()
+        raise AssertionError(f"sheargear {' '.join(map(str, args))} ran over {timeout} s: "
+                             f"{err[-2000:]}") from None
     return proc.returncode, out, err
 
 
@@ -404,7 +411,9 @@ def test_a_lock_held_elsewhere_and_a_stale_one(warm, tmp_path):
 def test_a_file_moved_or_deleted_under_a_run(reference, tmp_path, how):
     path = tmp_path / "run.h5"
     cfg = _write(tmp_path, path)
-    proc = _spawn("run", cfg, "-q")
+    # 0.3 s more in every checkpoint: after the first, the run has 9 s to go, however slow
+    # this process is to move the file (a run that ends first would exit 0)
+    proc = _spawn("run", cfg, "-q", kill=("sleep:checkpoint", 3))
     wait_for_checkpoint(path, 1, proc)
     if how == "deleted":
         os.remove(path)
@@ -417,6 +426,55 @@ def test_a_file_moved_or_deleted_under_a_run(reference, tmp_path, how):
     if how == "moved":
         os.rename(tmp_path / "moved.h5", path)
         _resume_to_the_end(cfg, path, reference)
+
+
+@pytest.mark.parametrize("how", ["deleted", "moved"])
+def test_a_file_that_goes_as_a_transaction_opens_it(tmp_path, monkeypatch, how):
+    """The path goes between HDF5's open and the writer's check that it still names the file
+    (a window that a loaded machine can hold open): the same one-line WriteFailed as at any
+    other moment, never a bare FileNotFoundError; the moved file is intact."""
+    from sheargear.runs import transaction as tx
+    path = tmp_path / "run.h5"
+    with h5py.File(path, "w", libver="latest") as f:
+        f["x"] = np.arange(3)
+    ident = tx.identity(path)
+    real_open = h5py.h5f.open
+
+    def open_then_lose(*args):
+        fid = real_open(*args)
+        if how == "deleted":
+            os.remove(path)
+        else:
+            os.rename(path, tmp_path / "moved.h5")
+        return fid
+    monkeypatch.setattr(h5py.h5f, "open", open_then_lose)
+    with pytest.raises(tx.WriteFailed, match="was deleted or moved away while the run"):
+        tx.open_for_writing(path, ident=ident)
+    monkeypatch.undo()
+    assert not path.exists()
+    if how == "moved":
+        with h5py.File(tmp_path / "moved.h5", "r") as f:
+            assert f["x"][...].tolist() == [0, 1, 2]
+
+
+def test_a_file_that_goes_after_the_last_checkpoint(reference, tmp_path, monkeypatch):
+    """Moved after the last checkpoint, before the summary reads it (the run's end on a
+    loaded machine): the run stops with the same 'deleted or moved away' RunError as at any
+    other moment, writes no CSV, and the file moved back ends by --resume bit for bit."""
+    path = tmp_path / "run.h5"
+    cfg = _write(tmp_path, path)
+    real = driver._summarise
+
+    def moved_first(config, p, *args):
+        os.rename(p, tmp_path / "moved.h5")
+        return real(config, p, *args)
+    monkeypatch.setattr(driver, "_summarise", moved_first)
+    with pytest.raises(driver.RunError, match="was deleted or moved away while the run"):
+        driver.run(load_config(str(cfg)), quiet=True)
+    monkeypatch.undo()
+    assert not path.exists() and not os.path.exists(driver.summary_path(path))
+    os.rename(tmp_path / "moved.h5", path)
+    _resume_to_the_end(cfg, path, reference)
 
 
 def test_resume_of_a_mistyped_path(warm, tmp_path):
