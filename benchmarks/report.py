@@ -32,7 +32,8 @@ STUDIES = [("speed_vs_error", "studies/speed_vs_error.py", "summary"),
            ("rkc_cost", "studies/rkc_cost.py", "markdown"),
            ("rkc_vs_default", "studies/rkc_vs_default.py", "markdown"),
            ("error_norms", "studies/error_norms.py", "markdown"),
-           ("heun_bias", "studies/heun_bias.py", "markdown")]
+           ("heun_bias", "studies/heun_bias.py", "markdown"),
+           ("slow_rate_point", "studies/slow_rate_point.py", "markdown")]
 
 INTRO = """\
 # Performance

@@ -71,3 +71,21 @@ def test_the_scheme_comparison_measures_differences_in_combined_errors(tmp_path)
     means = "\n".join(study._seed_means(twin + [other]))
     assert "| 0.6 | 0.03, max | 2 | +0.5 ± 0.35 (+1.4) |" in means   # (1 + 0) / 2, 0.5 sqrt(2) / 2
     assert "p99" not in means
+
+
+def test_the_slow_rate_point_extrapolates_its_window_to_strain_110():
+    """slow_rate_point on a hand-made summary row: 100 s over strain 0.5 is 22 000 s for strain
+    110; 2e6 force evaluations over 0.5 / 1e-6 = 5e5 t0 are 4 per t0, 25x fewer than Heun's
+    100; 1e5 steps over 5e5 t0 are a mean step of 5 t0."""
+    spec = importlib.util.spec_from_file_location("report", ROOT / "benchmarks" / "report.py")
+    report = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(report)
+    study = report.load("studies/slow_rate_point.py")
+    row = {"integration_steps": 1e5, "force_evaluations": 2e6, "rejected_steps": 10.0,
+           "wall_seconds": 100.0, "p_over_gamma_dot": 1.0, "Z": 5.0}
+    p = study.point(row, 0.5, 1, "rkc, max")
+    assert abs(p["hours_110"] - 22000 / 3600) < 1e-12
+    assert abs(p["evals_per_t0"] - 4.0) < 1e-12 and abs(p["mean_step"] - 5.0) < 1e-12
+    text = study.markdown({"machine": "test machine", "phis": {"0.7": {"state": "s",
+                                                                        "points": [p]}}})
+    assert "| rkc, max | 1 | 4 | 25x | 5 |" in text and "6.11 h" in text
