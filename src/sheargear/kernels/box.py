@@ -77,6 +77,28 @@ def wrap(x, y, L, offset):
     return x, y
 
 
+# settle's shortcut: 0 < x < L INNER gives x / L < 1 - 2^-51 after rounding, so floor(x / L) is
+# 0 and wrap leaves x as it is; |th| < QUIET_TURN makes the turn count 0 and th - 0 = th.
+INNER = 1.0 - 2.0 ** -50
+QUIET_TURN = 3.1
+
+
+@njit(inline="always", **JIT)
+def settle(x, y, th, L, offset):
+    """The unwrapped (x, y, th) of a particle after a step, wrapped once into the box (wrap)
+    and theta into [-pi, pi): (x, y, th, n_turn, finite), n_turn the whole turns removed,
+    finite whether all three are (the shortcut's comparisons are false for a NaN)."""
+    inner = L * INNER
+    if 0.0 < x < inner and 0.0 < y < inner and abs(th) < QUIET_TURN:
+        # where nearly every particle is after a step: the wrap and the turn count would
+        # return x, y, th unchanged, so their three divisions are skipped
+        return x, y, th, 0.0, True
+    xw, yw = wrap(x, y, L, offset)
+    n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
+    thw = th - 2.0 * np.pi * n_turn
+    return xw, yw, thw, n_turn, np.isfinite(xw) and np.isfinite(yw) and np.isfinite(thw)
+
+
 @njit(inline="always", **JIT)
 def sheared_row(cy, dcy, x, nc, L, offset):
     """Cell row cy + dcy (periodic in nc rows) and where to look in it for neighbours of x.

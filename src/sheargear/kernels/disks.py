@@ -20,7 +20,7 @@ passes, with one trip through the particles instead of two and no parallel regio
 import numpy as np
 from numba import njit, prange
 
-from .box import wrap
+from .box import settle
 from .contacts import gather
 from .jit import JIT, PJIT
 from .layout import (
@@ -38,11 +38,6 @@ from .layout import (
     P_R,
 )
 from .pair import disk_pair
-
-# as dynamics.place: inside the box by this fraction of L and |theta| below QUIET_TURN, the
-# wrap would leave x, y, theta as they are
-INNER = 1.0 - 2.0 ** -50
-QUIET_TURN = 3.1
 
 
 @njit(inline="always", **JIT)
@@ -94,20 +89,13 @@ def block_motion(motion, blk, m_since2, m_disp, who, bad):
 def place_disk(i, x, y, th, L, offset_new, pos, turns):
     """dynamics.place without the arms: particle i at the unwrapped (x, y, th), wrapped once.
     Returns whether all three are finite."""
-    inner = L * INNER
-    if 0.0 < x < inner and 0.0 < y < inner and abs(th) < QUIET_TURN:
-        pos[i, 0] = x
-        pos[i, 1] = y
-        pos[i, 2] = th
-        return True
-    xw, yw = wrap(x, y, L, offset_new)
-    n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
-    thw = th - 2.0 * np.pi * n_turn
-    turns[i] += np.int64(n_turn)
+    xw, yw, thw, n_turn, finite = settle(x, y, th, L, offset_new)
+    if n_turn != 0.0:
+        turns[i] += np.int64(n_turn)
     pos[i, 0] = xw
     pos[i, 1] = yw
     pos[i, 2] = thw
-    return np.isfinite(xw) and np.isfinite(yw) and np.isfinite(thw)
+    return finite
 
 
 @njit(**PJIT)

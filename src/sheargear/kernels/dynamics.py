@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit, prange
 
 from .arms import orient, orient_turned
-from .box import box_strain, wrap
+from .box import box_strain, settle
 from .contacts import gather, pair_extras, pair_forces, sum_extras
 from .disks import (
     SWEEP_EULER,
@@ -162,35 +162,21 @@ def track_motion(i, dx, dy, dth, dt, gamma_dot, L, pos, pdata, u, m_since, m_ste
     return m_since, m_step, m_disp, who
 
 
-# place's shortcut: 0 < x < L INNER gives x / L < 1 - 2^-51 after rounding, so floor(x / L) is
-# 0 and wrap leaves x as it is; |th| < QUIET_TURN makes the turn count 0 and th - 0 = th.
-INNER = 1.0 - 2.0 ** -50
-QUIET_TURN = 3.1
-
-
 @njit(inline="always", **JIT)
 def place(i, x, y, th, L, offset_new, pos, body, n_arms, trig, world, turns):
     """Particle i at the unwrapped (x, y, th): wrapped once into the box (offset_new), theta
     into [-pi, pi) with the turns removed counted in turns[i] (cos/sin stay accurate over any
     number of turns, the net rotation exact), its arms oriented. Returns (whether a coordinate
     was wrapped, whether all three are finite)."""
-    inner = L * INNER
-    if 0.0 < x < inner and 0.0 < y < inner and abs(th) < QUIET_TURN:
-        # where nearly every particle is after a step: the wrap and the turn count would
-        # return x, y, th unchanged (floor(x / L) = 0 exactly), so their three divisions
-        # are skipped
-        xw, yw, thw, n_turn = x, y, th, 0.0
-    else:
-        xw, yw = wrap(x, y, L, offset_new)
-        n_turn = np.floor(th / (2.0 * np.pi) + 0.5)
-        thw = th - 2.0 * np.pi * n_turn
+    xw, yw, thw, n_turn, finite = settle(x, y, th, L, offset_new)
+    if n_turn != 0.0:
         turns[i] += np.int64(n_turn)
     pos[i, 0] = xw
     pos[i, 1] = yw
     pos[i, 2] = thw
     orient(body[i], n_arms[i], thw, trig[i], 0, world[i])
     wrapped = xw != x or yw != y or n_turn != 0.0
-    return wrapped, np.isfinite(xw) and np.isfinite(yw) and np.isfinite(thw)
+    return wrapped, finite
 
 
 @njit(**PJIT)
