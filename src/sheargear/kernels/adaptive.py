@@ -42,7 +42,7 @@ from .dynamics import (
 )
 from .jit import JIT, PJIT
 from .layout import ADAPTIVE, I_BAD, KIND_DISK, KIND_LARGE, OK, OVERFLOW, P_R, UNSTABLE
-from .norms import error_norm
+from .norms import error_norm, euler_heun_error
 
 # The norm of the per-particle errors that the controller holds at tol (kernels.norms): the
 # largest (every particle's local error below tol; the default, the one
@@ -70,10 +70,8 @@ def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
         err[i, 0] = vx
         err[i, 1] = vy
         err[i, 2] = w
-        ex = vx - vel[i, 0]
-        ey = vy - vel[i, 1]
-        et = pdata[i, P_R] * abs(w - vel[i, 2])
-        err[i, ERR] = 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
+        err[i, ERR] = euler_heun_error(vx, vy, w, vel[i, 0], vel[i, 1], vel[i, 2], pdata[i, P_R],
+                                       dt)
 
 
 @njit(inline="always", **JIT)

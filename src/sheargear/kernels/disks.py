@@ -37,6 +37,7 @@ from .layout import (
     P_MOBT,
     P_R,
 )
+from .norms import euler_heun_error
 from .pair import disk_pair
 
 
@@ -228,10 +229,8 @@ def sweep_disks(mode, src, pdata, lists, L, offset, pslot, gamma_dot, dt, offset
                 err[i, 0] = vx
                 err[i, 1] = vy
                 err[i, 2] = w
-                ex = vx - vel[i, 0]
-                ey = vy - vel[i, 1]
-                et = pdata[i, P_R] * abs(w - vel[i, 2])
-                err[i, 3] = 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
+                err[i, 3] = euler_heun_error(vx, vy, w, vel[i, 0], vel[i, 1], vel[i, 2],
+                                             pdata[i, P_R], dt)
                 continue
             if mode == SWEEP_EULER:
                 vel[i, 0] = vx

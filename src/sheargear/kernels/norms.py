@@ -24,6 +24,16 @@ from .jit import JIT
 from .layout import NORM_MAX, NORM_PERCENTILE, NORM_RMS
 
 
+@njit(inline="always", **JIT)
+def euler_heun_error(vx, vy, w, v1x, v1y, w1, R, dt):
+    """The local error of one particle's Euler step, dt/2 max(|v2 - v1|, R |w2 - w1|) [D]: the
+    Euler-Heun difference of its displacement, and of its rotation times its bounding radius R."""
+    ex = vx - v1x
+    ey = vy - v1y
+    et = R * abs(w - w1)
+    return 0.5 * dt * max(np.sqrt(ex * ex + ey * ey), et)
+
+
 @njit(**JIT)
 def select(a, r):
     """The value of rank r (0-based: r = 0 the smallest) of a (n,), found in place: a is
