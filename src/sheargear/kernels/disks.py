@@ -123,6 +123,20 @@ def repredict_disks(pos, dt, vel, pred):
         pred[i, 2] = pos[i, 2] + dt * vel[i, 2]
 
 
+@njit(inline="always", **JIT)
+def move_disk(i, dx, dy, dth, dt, gamma_dot, L, offset_new, pos, u, turns, m_since2, m_disp,
+              who, bad):
+    """Disk i moved by (dx, dy, dth): its motion into its block's maxima (track_disk), then
+    placed and wrapped (place_disk). Returns (m_since2, m_disp, who, bad), bad 1.0 once a
+    coordinate is not finite."""
+    m_since2, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, pos[i, 1], u, m_since2,
+                                       m_disp, who)
+    if not place_disk(i, pos[i, 0] + dx, pos[i, 1] + dy, pos[i, 2] + dth, L, offset_new, pos,
+                      turns):
+        bad = 1.0
+    return m_since2, m_disp, who, bad
+
+
 @njit(**PJIT)
 def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
                   offset_new, vel, pred, u, motion, turns, integrator, v2):
@@ -159,12 +173,8 @@ def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
                 dx = dt * vx
                 dy = dt * vy
                 dth = dt * w
-            x = pos[i, 0]
-            y = pos[i, 1]
-            m_since2, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since2,
-                                               m_disp, who)
-            if not place_disk(i, x + dx, y + dy, pos[i, 2] + dth, L, offset_new, pos, turns):
-                bad = 1.0
+            m_since2, m_disp, who, bad = move_disk(i, dx, dy, dth, dt, gamma_dot, L, offset_new,
+                                                   pos, u, turns, m_since2, m_disp, who, bad)
         block_motion(motion, blk, m_since2, m_disp, who, bad)
 
 
@@ -243,11 +253,7 @@ def sweep_disks(mode, src, pdata, lists, L, offset, pslot, gamma_dot, dt, offset
                 dx = 0.5 * dt * (vel[i, 0] + vx)
                 dy = 0.5 * dt * (vel[i, 1] + vy)
                 dth = 0.5 * dt * (vel[i, 2] + w)
-            x = pos[i, 0]
-            y = pos[i, 1]
-            m_since2, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, y, u, m_since2,
-                                               m_disp, who)
-            if not place_disk(i, x + dx, y + dy, pos[i, 2] + dth, L, offset_new, pos, turns):
-                bad = 1.0
+            m_since2, m_disp, who, bad = move_disk(i, dx, dy, dth, dt, gamma_dot, L, offset_new,
+                                                   pos, u, turns, m_since2, m_disp, who, bad)
         if moves:
             block_motion(motion, blk, m_since2, m_disp, who, bad)
