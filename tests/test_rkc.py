@@ -246,3 +246,28 @@ def test_a_run_records_its_cost(warm, tmp_path, integrator):
         assert steps == cfg.n_steps and evals == 2 * steps and rejected == 0
     else:
         assert steps >= 1 and evals >= 2 * (steps + rejected)
+
+
+def test_a_run_in_chunks_costs_what_its_landings_cost(warm, tmp_path):
+    """The run's step loop cuts the clock into chunks of wall time; a chunk that ends inside a
+    step is reached by a branch of extra steps (Simulation.run). A run whose steps are all at
+    the largest, 1 t0 (a dilute packing: the error never limits it), and much longer than the
+    2^20-tick floor of a chunk, needs branches only where it lands on its samples: its force
+    evaluations are those of one Simulation advanced from sample to sample (the reference),
+    up to the few short chunks at the start (within 10 %)."""
+    from sheargear.config import load_config
+    from sheargear.runs import driver
+    from sheargear.runs.reader import RunFile
+    cfg = load_config({"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16,
+                       "phi": 0.3, "gamma_dot": 1e-3, "integrator": "rkc", "dt": 1.0,
+                       "strain": 1.0, "transient": 0.05, "sample_interval": 0.01,
+                       "snapshot_interval": None, "output": str(tmp_path / "run.h5")})
+    result = driver.run(cfg, quiet=True)
+    system = cfg.system()
+    ref = driver._simulation(cfg, system, None, None)
+    per_sample = round(0.01 / (cfg.gamma_dot * cfg.tick))
+    for _ in range(100):
+        ref.run(per_sample)
+    evals = int(result.summary["force_evaluations"])
+    assert ref.force_evaluations <= evals <= 1.1 * ref.force_evaluations
+    np.testing.assert_array_equal(RunFile(tmp_path / "run.h5").last_state[0], ref.pos)

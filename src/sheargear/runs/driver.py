@@ -51,6 +51,8 @@ from .output import COMPLETE, FAILED, INTERRUPTED
 COMPILE_NOTE_S = 2.0
 # Wall seconds between progress lines of a run whose stderr is not a terminal (batch jobs).
 LOG_EVERY_S = 600.0
+# The longest chunk of the step loop, in the scheme's largest steps (_chunk_after).
+CHUNK_STEPS = 1024
 
 
 class RunError(RuntimeError):
@@ -358,12 +360,15 @@ def _record(sim, when, writer, shown=None):
         writer.snapshot(sim)
 
 
-def _chunk_after(chunk, elapsed):
+def _chunk_after(chunk, elapsed, step_ticks):
     """The next chunk's ticks: ~0.25 s of work, from the last chunk's elapsed seconds
-    (responsive to signals and the progress bar, negligible call overhead). Where chunks end
-    never changes the trajectory (Simulation.run), so wall time may decide it."""
+    (responsive to signals and the progress bar, negligible call overhead), at most
+    CHUNK_STEPS of the scheme's largest steps (step_ticks). Where chunks end never changes the
+    trajectory (Simulation.run), so wall time may decide it; but a chunk that ends inside a
+    step of a scheme with a step controller is reached by a branch of extra steps, so a chunk
+    must span many of its steps."""
     if elapsed > 0:
-        return int(min(max(16, chunk * 0.25 / elapsed), 1 << 20))
+        return int(min(max(16, chunk * 0.25 / elapsed), max(1 << 20, CHUNK_STEPS * step_ticks)))
     return chunk
 
 
@@ -383,7 +388,7 @@ def _loop(sim, total, when, writer, sigs, shown):
         # checked every step: a non-finite coordinate carried into the next step's
         # neighbour-list build would index its cells out of bounds
         sim.run(target - s, check_every=1)
-        chunk = _chunk_after(chunk, time.monotonic() - tic)
+        chunk = _chunk_after(chunk, time.monotonic() - tic, sim.max_ticks)
         _record(sim, when, writer, shown)
         shown.advanced(sim)
         if sigs.caught is not None:
