@@ -317,19 +317,73 @@ def test_changed_base_is_refused_and_force_reruns(local_sweep, tmp_path):
         assert stored["dt"] == 0.01
 
 
-def test_invalid_point_fails_alone(tmp_path):
-    # N = 8 at phi = 0.6 gives a box L = 9.4 < 4 R_max = 10; phi = 0.5 gives L = 10.25
-    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out", base={"N": 8},
-                       axes={"phi": [0.6, 0.5]})
-    res = invoke(path)
-    assert res.exit_code == 1
-    assert "failed: phi=0.6: N = 8: gives a box" in res.output
-    m = manifest(tmp_path / "out")
-    assert m["phi=0.6"]["status"] == "failed" and "4 R_max" in m["phi=0.6"]["error"]
-    assert m["phi=0.6"]["attempts"] == 0
-    assert m["phi=0.5"]["status"] == "done"
-    assert [r["point"] for r in summary_rows(tmp_path / "out")] == ["phi=0.5"]
-    assert not (tmp_path / "out" / "phi=0.6.h5").exists()
+INVALID_AXES = {"phi": [0.5, 1.5], "dt": [0.02, 0.5]}
+INVALID = {"phi=0.5_dt=0.5": (0.5, 0.5), "phi=1.5_dt=0.02": (1.5, 0.02),
+           "phi=1.5_dt=0.5": (1.5, 0.5)}   # point name: (phi, dt)
+
+
+def point_errors():
+    """{point name: the one-line error load_config gives its config} of the points of
+    INVALID_AXES that are not valid, and their expected words: phi must lie in (0, 1); dt =
+    0.5 lies above heun's stability bound for these crosses (limits.stability_bound, 0.33)."""
+    from sheargear.model.limits import stability_bound
+    from sheargear.model.shapes import cross
+    from sheargear.model.system import Species
+    bound = stability_bound(cross(4.0, beta=0.5), (Species(),), "heun")
+    assert 0.02 < bound < 0.5
+    errors = {}
+    for name, (phi, dt) in INVALID.items():
+        with pytest.raises(config.ConfigError) as e:
+            config.load_config(TINY, [("phi", phi), ("dt", dt)])
+        errors[name] = str(e.value)
+    assert errors["phi=0.5_dt=0.5"].startswith(f"dt = 0.5: must be <= {bound:.4g} [t0]")
+    assert errors["phi=1.5_dt=0.02"] == "phi = 1.5: must be a number in (0, 1)"
+    return errors
+
+
+def error_lines(output):
+    return [line for line in output.splitlines() if line.startswith("error: ")]
+
+
+@pytest.mark.parametrize("dry", [True, False])
+def test_invalid_points_refuse_the_sweep_before_anything_is_written(tmp_path, dry):
+    """One valid point and three that are not: every invalid one named with its config
+    error (as load_config gives it), a closing line, exit 2, and no output directory."""
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out", axes=INVALID_AXES)
+    res = invoke(path, *(["--dry-run", "--calibration-steps", "0"] if dry else []))
+    assert res.exit_code == 2, res.output
+    errors = point_errors()
+    closing = ("error: 3 of 4 points are not valid run configs: nothing is run until every "
+               "point is (change or remove their axis values)")
+    assert error_lines(res.output) == [f"error: {n}: {errors[n]}" for n in INVALID] + [closing]
+    if dry:   # the table still shows the points
+        assert "phi=0.5_dt=0.02.h5  new" in res.output and "to run: 1 points" in res.output
+    else:
+        assert res.output.count("\n") == 4, res.output
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("dry", [True, False])
+def test_invalid_points_leave_an_earlier_sweep_untouched(tmp_path, warm, dry):
+    """A sweep run once; invalid values added to its axes: refused with exit 2 (dry run and
+    run), and every file of the directory keeps its content and modification time."""
+    out = tmp_path / "out"
+    sw = sweep.load_sweep({"base": dict(TINY, strain=0.1), "axes": {"phi": [0.5]},
+                           "output_dir": str(out)})
+    assert sweep.run_sweep(sw, pool=InlinePool(), quiet=True) == 0
+    before = {f: ((out / f).read_bytes(), os.stat(out / f).st_mtime_ns)
+              for f in os.listdir(out)}
+    assert "manifest.yaml" in before and "phi=0.5.h5" in before
+    path = write_sweep(tmp_path / "sweep.yaml", out, base={"strain": 0.1},
+                       axes={"phi": [0.5, 1.5]})
+    res = invoke(path, *(["--dry-run", "--calibration-steps", "0"] if dry else []))
+    assert res.exit_code == 2, res.output
+    assert error_lines(res.output)[0] == \
+        "error: phi=1.5: phi = 1.5: must be a number in (0, 1)"
+    with pytest.raises(sweep.InvalidPoints, match=r"^axes = 'phi=1\.5': is not a valid run"):
+        sweep.run_sweep(sweep.load_sweep(path), pool=InlinePool(), quiet=True)
+    assert {f: ((out / f).read_bytes(), os.stat(out / f).st_mtime_ns)
+            for f in os.listdir(out)} == before
 
 
 def test_gamma_dot_ladder_hands_on_the_final_state(tmp_path):

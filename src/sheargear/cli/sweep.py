@@ -37,11 +37,11 @@ def sweep(sweep_file, dry, force, scheduler, scheduler_file, workers,
       sheargear sweep sweep.yaml --workers 2 --threads-per-worker 2
       sheargear sweep sweep.yaml --scheduler tcp://192.168.1.5:8786
 
-    Exit codes: 0 every point done, 1 some point failed, 2 a bad sweep file or a refused
-    change, 130 stopped by Ctrl-C, 143 stopped by SIGTERM (rerun to continue).
+    Exit codes: 0 every point done, 1 some point failed, 2 a bad sweep file, a point that is
+    not a valid run config (each one named; nothing is run) or a refused change, 130 stopped by Ctrl-C, 143 stopped by SIGTERM (rerun to continue).
     """
     from sheargear.config import ConfigError
-    from sheargear.sweep import dry_run, load_sweep, run_sweep
+    from sheargear.sweep import InvalidPoints, dry_run, load_sweep, run_sweep
 
     from .run import wall_seconds
     if scheduler and scheduler_file:
@@ -57,6 +57,10 @@ def sweep(sweep_file, dry, force, scheduler, scheduler_file, workers,
         else:
             code = run_sweep(sw, scheduler=scheduler, scheduler_file=scheduler_file,
                              force=force, quiet=quiet, log_every=every)
+    except InvalidPoints as e:   # every invalid point named, one line each
+        for line in e.lines():
+            click.echo(f"error: {line}", err=True)
+        sys.exit(2)
     except ConfigError as e:
         click.echo(f"error: {e}", err=True)
         sys.exit(2)

@@ -28,9 +28,11 @@ Sweep file reference::
 
 Values made from a range are rounded to 12 significant digits, so that a linspace gives 0.725
 and not 0.7250000000000001. Each point is the base with its axis values set, checked like a
-run config; a point whose values are not allowed (a box too small at this phi, say) fails
-alone. ``workers``, ``threads_per_worker``, ``retries`` and ``output_dir`` can also be given on
-the command line (``--workers 4`` ...), which wins over the file.
+run config; a point whose values are not allowed (a box too small at this phi, say) refuses
+the whole sweep before anything is run or written (plan.InvalidPoints: each such point named
+with its one-line error, exit code 2; the dry run prints its table, then the same errors).
+``workers``, ``threads_per_worker``, ``retries`` and ``output_dir`` can also be given on the
+command line (``--workers 4`` ...), which wins over the file.
 
 Outputs, in output_dir: one run file per point named from its axis values in the order of
 ``axes``, e.g. ``phi=0.72_gamma_dot=1e-05_shape.beta=0.5.h5`` (numbers written with 12
@@ -128,8 +130,9 @@ workers, or is the longest ladder if that takes longer. The calibration runs fro
 initial state, whose contact count (and so a controller's step) differs from the steady
 state's: treat the estimate as a factor-of-two guide.
 
-Exit codes: 0 every point is done, 1 some point failed, 2 a bad sweep file or a refused
-change (one line naming the key), 130 stopped by Ctrl-C, 143 stopped by SIGTERM.
+Exit codes: 0 every point is done, 1 some point failed, 2 a bad sweep file, a point that is
+not a valid run config or a refused change (one line naming the key, a line for each invalid
+point), 130 stopped by Ctrl-C, 143 stopped by SIGTERM.
 
 The modules, one job each: spec (the sweep file), plan (its points, what their files hold,
 the manifest), executor (where points run), runner (the loop), progress (how far the
@@ -149,6 +152,8 @@ from sheargear.sweep.executor import (
     point_spec,
 )
 from sheargear.sweep.plan import (
+    InvalidPoints,
+    check_points,
     inspect_file,
     plan_points,
     read_manifest,
@@ -170,12 +175,14 @@ __all__ = [
     "SWEEP_KEYS",
     "DaskExecutor",
     "Executor",
+    "InvalidPoints",
     "LocalExecutor",
     "Point",
     "Sweep",
     "available_cores",
     "axis_values",
     "calibrate",
+    "check_points",
     "dry_run",
     "execute_point",
     "format_value",

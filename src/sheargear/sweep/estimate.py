@@ -16,6 +16,8 @@ from sheargear.kernels.layout import TICKED
 from sheargear.sweep.executor import DaskExecutor, available_cores
 from sheargear.sweep.plan import (
     ACTION,
+    InvalidPoints,
+    check_points,
     ladder_root,
     plan_points,
     read_manifest,
@@ -239,9 +241,7 @@ def _table(sw, points, on_disk, costs, echo):
     for r in [head] + rows:
         echo("  " + "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
     for p in points:
-        if p.config is None:
-            echo(f"invalid: {p.name}: {p.error}")
-        elif p.note:
+        if p.config is not None and p.note:
             echo(f"warning: {p.name}: {p.note}")
 
 
@@ -292,9 +292,15 @@ def dry_run(sw: Sweep, *, force=False, calibration_steps=300, scheduler=None,
     """Print the points, their files, the planned action, their integration steps, force
     evaluations and wall time, and the totals of the points to run; write nothing. Returns
     the exit code a real run would start with (0, or 2 when it would refuse a changed
-    config)."""
+    config or a point that is not a valid run config: each such point's error is printed
+    after the totals, as plan.InvalidPoints.lines)."""
     echo = out or (lambda m: click.echo(m))
     points = sweep_points(sw)
+    try:
+        check_points(points)
+        invalid = []
+    except InvalidPoints as e:
+        invalid = e.lines()
     manifest = read_manifest(sw.output_dir)
     refusal = None
     try:
@@ -312,7 +318,8 @@ def dry_run(sw: Sweep, *, force=False, calibration_steps=300, scheduler=None,
     for line in said:
         echo(line)
     _totals(points, to_run, costs, workers, where, echo)
+    for line in invalid:
+        echo(f"error: {line}")
     if refusal:
         echo(f"error: {refusal}")
-        return 2
-    return 0
+    return 2 if refusal or invalid else 0

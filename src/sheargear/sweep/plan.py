@@ -20,7 +20,9 @@ __all__ = [
     "INTERRUPTED",
     "PENDING",
     "RUNNING",
+    "InvalidPoints",
     "PointState",
+    "check_points",
     "diff_text",
     "inspect_file",
     "ladder_root",
@@ -118,6 +120,36 @@ def sweep_points(sw: Sweep) -> list:
         points.append(Point(index=index, name=name, params=MappingProxyType(params), file=file,
                             config=cfg, error=error, prev=prev, scale=scale, note=note))
     return points
+
+
+class InvalidPoints(ConfigError):
+    """Points of a sweep that are not valid run configs, which refuse the whole sweep (exit
+    code 2, nothing run or written). errors: [(point name, its one-line ConfigError)] in sweep
+    order; total: the sweep's points. str() is one line naming the first; lines() names every
+    one."""
+
+    def __init__(self, errors, total):
+        self.errors, self.total = list(errors), total
+        name, first = self.errors[0]
+        more = f" and {len(self.errors) - 1} more" if len(self.errors) > 1 else ""
+        super().__init__("axes", name, f"is not a valid run config ({first}){more}; "
+                                       f"{self.refusal()}")
+
+    def refusal(self):
+        return (f"{len(self.errors)} of {self.total} points are not valid run configs: nothing "
+                "is run until every point is (change or remove their axis values)")
+
+    def lines(self):
+        """One line per invalid point, its name then its config error (key = value: what
+        is allowed), and a closing line that says what the sweep does."""
+        return [f"{name}: {error}" for name, error in self.errors] + [self.refusal()]
+
+
+def check_points(points):
+    """Raise InvalidPoints when some point is not a valid run config (Point.error)."""
+    errors = [(p.name, p.error) for p in points if p.config is None]
+    if errors:
+        raise InvalidPoints(errors, len(points))
 
 
 def ladder_root(points, i):

@@ -1,6 +1,7 @@
 """the sweep loop: points to an executor in ladder order, retries, Ctrl-C, the summary.
 
-`run_sweep` holds the directory's lock for the whole run. In this order: plan every point
+`run_sweep` refuses a sweep with a point that is not a valid run config before anything is
+written, then holds the directory's lock for the whole run. In this order: plan every point
 from what its file holds (refusing changes), write the manifest and summary.csv, then until
 no point is ready or running: submit the ready points the executor has room for, take the
 results that arrived (a finished ladder point makes its successor ready, a passing failure is
@@ -45,6 +46,7 @@ from sheargear.sweep.plan import (
     PENDING,
     RUNNING,
     PointState,
+    check_points,
     inspect_file,
     ladder_root,
     manifest_points,
@@ -434,14 +436,12 @@ def run_sweep(sw: Sweep, *, scheduler=None, scheduler_file=None, force=False, qu
     worker processes). pool: an Executor (tests), closed at the end. log_every: seconds
     between progress lines (the sweep's, and each running point's besides one at its
     checkpoints) in sweep.log, and the sweep's on stderr off a terminal unless quiet (None:
-    driver.LOG_EVERY_S; inf: only the last). Raises ConfigError for a bad sweep, an
+    driver.LOG_EVERY_S; inf: only the last). Raises ConfigError for a bad sweep, a point that
+    is not a valid run config (plan.InvalidPoints, before anything is written), an
     unreachable scheduler or a refused change (exit code 2: nothing is run).
     """
     points = sweep_points(sw)
-    valid = [p for p in points if p.config is not None]
-    if not valid:
-        raise ConfigError("axes", points[0].name, f"no point of the sweep is a valid run "
-                                                  f"config; the first says: {points[0].error}")
+    check_points(points)
     local = pool is None and scheduler is None and scheduler_file is None
     cores = available_cores()
     workers = sw.workers or max(1, cores // sw.threads_per_worker)
