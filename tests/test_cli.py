@@ -2,6 +2,7 @@
 
 import csv
 import glob
+import math
 import os
 import signal
 import subprocess
@@ -186,7 +187,40 @@ def test_validate_prints_a_unit_and_a_meaning_for_every_derived_value(tmp_path, 
     # a controller chooses its steps: the fewest it can take, and --estimate for the rest
     assert printed["integration_steps"][0].startswith(">= ") == controller
     assert ("--estimate" in printed["force_evaluations"][2]) == controller
-    assert (printed["force_evaluations"][0] == "unknown") == controller
+    assert printed["force_evaluations"][0].startswith(">= ") == controller
+
+
+@pytest.mark.parametrize("integrator, gamma_dot", [("adaptive", 1e-4), ("rkc", 1e-5)])
+def test_validate_prints_a_controllers_floor(tmp_path, integrator, gamma_dot):
+    """dt left to its default, the stability bound (limits.stability_bound; at these rates
+    below the strain-step bound): no step is longer, so the run takes at least
+    ceil(strain / (gamma_dot dt_max)) steps, of at least two force evaluations each (adaptive:
+    the state and the predictor; rkc: s >= 2 stages). A largest step is a whole number of
+    ticks, shorter than dt_max by less than one tick, at most dt_max / layout.TICKED: not
+    enough to change the ceiling here. The dry run's floor is the same number."""
+    from sheargear.kernels.layout import TICKED
+    from sheargear.model.limits import stability_bound, strain_step_bound
+    from sheargear.model.shapes import cross
+    from sheargear.model.system import Species
+    from sheargear.sweep.estimate import point_cost
+    strain = 0.02
+    shape, mixture = cross(4.0, beta=0.5), (Species(),)
+    dt_max = stability_bound(shape, mixture, integrator)
+    assert gamma_dot * dt_max < strain_step_bound(shape, mixture)
+    x = strain / (gamma_dot * dt_max)
+    steps = math.ceil(x)
+    assert math.ceil(x / (1 - 1 / TICKED[integrator])) == steps
+    path = write_config(tmp_path, integrator=integrator, gamma_dot=gamma_dot, dt=None,
+                        strain=strain, transient=0.002, sample_interval=0.001,
+                        snapshot_interval=0.01)
+    res = cli("validate", path)
+    assert res.exit_code == 0, res.output
+    printed = derived_table(res.output)
+    assert printed["dt_max"][0] == f"{dt_max:.6g}"
+    assert printed["integration_steps"][0] == f">= {steps}"
+    assert printed["force_evaluations"][0] == f">= {2 * steps}"
+    cost = point_cost(load_config(path), None)
+    assert cost.floor and (cost.steps, cost.force_evaluations) == (steps, 2 * steps)
 
 
 @pytest.mark.parametrize("integrator", ["heun", "adaptive"])

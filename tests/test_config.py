@@ -475,10 +475,11 @@ def test_derived_monodisperse():
 @pytest.mark.parametrize("integrator", ["adaptive", "rkc"])
 def test_derived_steps_of_a_step_controller_are_the_fewest(integrator):
     """A controller chooses its steps: derived() gives the fewest, every step the largest dt,
-    ceil(1.0 / (1e-3 x 0.3)) = ceil(3333.3) = 3334, and no force evaluations (unknown)."""
+    ceil(1.0 / (1e-3 x 0.3)) = ceil(3333.3) = 3334, and the fewest force evaluations, two a
+    step (adaptive's state and predictor; rkc's s >= 2 stages)."""
     cfg = load_config(with_(strain=1.0, gamma_dot=1e-3, dt=0.3, integrator=integrator))
     d = cfg.derived()
-    assert d["integration_steps"] == 3334 and d["force_evaluations"] is None
+    assert d["integration_steps"] == 3334 and d["force_evaluations"] == 2 * 3334
 
 
 def test_derived_bidisperse():

@@ -21,13 +21,18 @@ from sheargear.model.limits import (
 )
 from sheargear.model.system import box_length, species_counts
 
-__all__ = ["EVALUATIONS_PER_STEP", "QUANTITIES", "Quantity", "derived_rows", "derived_values",
-           "fewest_steps", "meaning"]
+__all__ = ["EVALUATIONS_PER_STEP", "FEWEST_EVALUATIONS_PER_STEP", "QUANTITIES", "Quantity",
+           "derived_rows", "derived_values", "fewest_evaluations", "fewest_steps", "meaning"]
 
 # Force evaluations per integration step of the fixed-step schemes: Euler one, Heun two (the
 # predictor's and the corrector's). A controller's schemes take steps of their own choosing
 # at a varying cost (rejected tries, RKC's stages): only a calibration run measures both.
 EVALUATIONS_PER_STEP = {"euler": 1, "heun": 2}
+# Force evaluations of an accepted step of a controller's scheme, at the least: adaptive
+# Heun-Euler evaluates at the state and at the predictor (a rejected try adds more); an RKC2
+# step takes s >= 2 stages of one evaluation each (kernels.rkc.stages_for); power iterations,
+# and the evaluation at a step's start that a wrap or a rebuild makes necessary, add more.
+FEWEST_EVALUATIONS_PER_STEP = {"adaptive": 2, "rkc": 2}
 
 
 @dataclass(frozen=True)
@@ -63,8 +68,9 @@ QUANTITIES = (
              "dt); it chooses its steps: --estimate estimates them"),
     Quantity("force_evaluations", "", "the pair-force evaluations of the run, exact: one a "
              "step for euler, two for heun (predictor and corrector)",
-             controller="chosen with the steps (rejected tries, rkc's stages): --estimate "
-             "estimates them"),
+             controller="the fewest the controller can take: two for each of the fewest "
+             "steps (adaptive's state and predictor, rkc's s >= 2 stages); rejected tries and "
+             "further stages add more: --estimate estimates them"),
     Quantity("n_samples", "", "the samples of the steady state: one every sample_interval "
              "after the transient"),
     Quantity("n_snapshots", "", "the snapshots over the whole run, one every "
@@ -86,6 +92,8 @@ QUANTITIES = (
 )
 
 _BY_NAME = {q.name: q for q in QUANTITIES}
+# the quantities that are a floor for a controller's scheme
+FLOORS = ("integration_steps", "force_evaluations")
 
 
 def meaning(name: str, integrator: str) -> str:
@@ -102,18 +110,27 @@ def fewest_steps(cfg) -> int:
     return -(-cfg.n_steps // int(cfg.dt // cfg.tick))
 
 
+def fewest_evaluations(cfg) -> int:
+    """The fewest force evaluations of cfg's run: its exact count for a fixed-step scheme
+    (EVALUATIONS_PER_STEP a step); for a controller's, FEWEST_EVALUATIONS_PER_STEP for each
+    of fewest_steps."""
+    per_step = EVALUATIONS_PER_STEP.get(cfg.integrator)
+    if per_step is None:
+        per_step = FEWEST_EVALUATIONS_PER_STEP[cfg.integrator]
+    return fewest_steps(cfg) * per_step
+
+
 def derived_values(cfg) -> dict:
     """{name: value} of QUANTITIES for cfg (a RunConfig), in their order: units and meanings
-    in the table. integration_steps of a controller's scheme is fewest_steps, its
-    force_evaluations None (unknown before the run)."""
+    in the table. integration_steps and force_evaluations of a controller's scheme are the
+    fewest it can take (fewest_steps, fewest_evaluations); their counts are chosen in the
+    run."""
     shape = cfg.shape_obj()
     area = total_area(shape, cfg.mixture, cfg.N)
     C = min(float(shape.C), 1.0)   # round-off: C = dI/I <= 1
     n_steps = cfg.n_steps
     snap = cfg.snapshot_steps
-    steps = fewest_steps(cfg)
-    per_step = EVALUATIONS_PER_STEP.get(cfg.integrator)
-    return {
+    values = {
         "L": box_length(area, cfg.phi),
         "min_L": min_box(shape, cfg.mixture),
         "area": shape.area,
@@ -121,8 +138,8 @@ def derived_values(cfg) -> dict:
         "C": C,
         "convexity": shape.convexity,
         "counts": [int(c) for c in species_counts(cfg.N, cfg.mixture)],
-        "integration_steps": steps,
-        "force_evaluations": None if per_step is None else steps * per_step,
+        "integration_steps": fewest_steps(cfg),
+        "force_evaluations": fewest_evaluations(cfg),
         "n_samples": max(0, n_steps - cfg.transient_steps) // cfg.sample_steps,
         "n_snapshots": n_steps // snap if snap else 0,
         "isolated_rotation": float(shapes.isolated_rotation(C)),
@@ -132,6 +149,7 @@ def derived_values(cfg) -> dict:
         "min_N": min_particles(shape, cfg.mixture, cfg.phi),
         "memory_MiB": memory_estimate(cfg.N, shape.n_arms, cfg.integrator) / 2**20,
     }
+    return values
 
 
 def _text(value) -> str:
@@ -146,11 +164,12 @@ def _text(value) -> str:
 
 def derived_rows(cfg):
     """(name, value text, unit, meaning) of each quantity for cfg, as validate prints them:
-    a controller's integration_steps as '>= N' (the fewest), an unknown value 'unknown'."""
+    a controller's integration_steps and force_evaluations as '>= N' (the fewest), an
+    unknown value 'unknown'."""
     rows = []
     for name, value in derived_values(cfg).items():
         text = _text(value)
-        if name == "integration_steps" and cfg.integrator in TICKED:
+        if name in FLOORS and cfg.integrator in TICKED:
             text = ">= " + text
         rows.append((name, text, _BY_NAME[name].unit, meaning(name, cfg.integrator)))
     return rows

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import click
 
 from sheargear.config import ConfigError
-from sheargear.config.derived import EVALUATIONS_PER_STEP, fewest_steps
+from sheargear.config.derived import EVALUATIONS_PER_STEP, fewest_evaluations, fewest_steps
 from sheargear.kernels.layout import TICKED
 from sheargear.sweep.executor import DaskExecutor, available_cores
 from sheargear.sweep.plan import (
@@ -50,20 +50,13 @@ class Calibration:
     evaluations_per_step: float
 
 
-# Force evaluations of an accepted step of a controller's scheme, at the least: adaptive
-# Heun-Euler evaluates at the state and at the predictor (a rejected try adds more); an RKC2
-# step takes s >= 2 stages of one evaluation each (kernels.rkc.stages_for); power iterations,
-# and the evaluation at a step's start that a wrap or a rebuild makes necessary, add more.
-FEWEST_EVALUATIONS_PER_STEP = {"adaptive": 2, "rkc": 2}
-
-
 @dataclass(frozen=True)
 class Cost:
     """What one point costs: integration steps, force evaluations, wall [s] on this machine
     (nan when unknown); estimated: the steps come from a calibration (a controller chooses
     them), not from the config alone; floor: a controller's point without a calibration,
-    whose counts are the fewest it can take (config.derived.fewest_steps, and
-    FEWEST_EVALUATIONS_PER_STEP of them each)."""
+    whose counts are the fewest it can take (config.derived.fewest_steps and
+    fewest_evaluations, which `sheargear validate` prints too)."""
 
     steps: float
     force_evaluations: float
@@ -118,7 +111,7 @@ def point_cost(cfg, cal: Calibration | None) -> Cost:
     (gamma_dot dt)) and EVALUATIONS_PER_STEP of them each; a controller's from the
     calibration (ticks / ticks per step, at least fewest_steps: a step ends cut short at the
     end of a call, so the calibration's mean step can fall below dt), or without one its
-    floor (fewest_steps, FEWEST_EVALUATIONS_PER_STEP each; wall unknown). Wall time from the
+    floor (fewest_steps and fewest_evaluations; wall unknown). Wall time from the
     calibration's step rate."""
     nan = float("nan")
     if cfg.integrator in EVALUATIONS_PER_STEP:
@@ -126,9 +119,7 @@ def point_cost(cfg, cal: Calibration | None) -> Cost:
         wall = steps / cal.step_rate if cal is not None else nan
         return Cost(steps, steps * EVALUATIONS_PER_STEP[cfg.integrator], wall, False)
     if cal is None:
-        steps = fewest_steps(cfg)
-        return Cost(steps, steps * FEWEST_EVALUATIONS_PER_STEP.get(cfg.integrator, 1), nan,
-                    True, floor=True)
+        return Cost(fewest_steps(cfg), fewest_evaluations(cfg), nan, True, floor=True)
     steps = max(cfg.n_steps / cal.ticks_per_step, fewest_steps(cfg))
     return Cost(steps, steps * cal.evaluations_per_step, steps / cal.step_rate, True)
 
