@@ -179,7 +179,9 @@ def test_validate_prints_a_unit_and_a_meaning_for_every_derived_value(tmp_path, 
     assert res.exit_code == 0, res.output
     printed = derived_table(res.output)
     values = load_config(path).derived()
-    assert list(printed) == list(values) == [q.name for q in table_of.QUANTITIES]
+    # all but norm_rank, which is there for a percentile error_norm only
+    assert list(printed) == list(values) == [q.name for q in table_of.QUANTITIES
+                                             if q.name != "norm_rank"]
     units = {q.name: q.unit for q in table_of.QUANTITIES}
     for name, (value, unit, meaning) in printed.items():
         assert unit == units[name] and meaning == table_of.meaning(name, integrator)
@@ -221,6 +223,20 @@ def test_validate_prints_a_controllers_floor(tmp_path, integrator, gamma_dot):
     assert printed["force_evaluations"][0] == f">= {2 * steps}"
     cost = point_cost(load_config(path), None)
     assert cost.floor and (cost.steps, cost.force_evaluations) == (steps, 2 * steps)
+
+
+def test_validate_says_what_a_percentile_norm_means(tmp_path):
+    """p99 at N = 512: ceil(512 x 0.99) = ceil(506.88) = 507, the value numpy.percentile(...,
+    99, method="inverted_cdf") takes on the errors 1, ..., 512."""
+    path = write_config(tmp_path, integrator="adaptive", dt=0.3, N=512, phi=0.6,
+                        error_norm="p99")
+    res = cli("validate", path)
+    assert res.exit_code == 0, res.output
+    assert np.percentile(np.arange(1, 513), 99, method="inverted_cdf") == 507
+    value, unit, meaning = derived_table(res.output)["norm_rank"]
+    assert value == "507" and unit == ""
+    assert meaning.startswith("p99 at N = 512: the 507th smallest of the 512 per-particle "
+                              "errors; ")
 
 
 @pytest.mark.parametrize("integrator", ["heun", "adaptive"])

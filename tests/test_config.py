@@ -480,6 +480,23 @@ def test_derived_steps_of_a_step_controller_are_the_fewest(integrator):
     cfg = load_config(with_(strain=1.0, gamma_dot=1e-3, dt=0.3, integrator=integrator))
     d = cfg.derived()
     assert d["integration_steps"] == 3334 and d["force_evaluations"] == 2 * 3334
+    assert "norm_rank" not in d   # the default norm, max, is no percentile
+
+
+@pytest.mark.parametrize("norm", sorted(layout.PERCENTILES))
+@pytest.mark.parametrize("N", [11, 16, 99, 100, 101, 512, 1000, 1023])
+def test_percentile_norm_rank_is_numpys_inverted_cdf(N, norm):
+    """On the errors 1, 2, ..., N the pQ of numpy.percentile(method="inverted_cdf") is the
+    value of the order statistic the norm selects, so it is its rank; derived() gives it, and
+    validate's words name it."""
+    q = int(norm[1:])
+    cfg = load_config(with_(N=N, phi=0.5, integrator="adaptive", error_norm=norm))
+    rank = cfg.derived()["norm_rank"]
+    expect = np.percentile(np.arange(1, N + 1), q, method="inverted_cdf")
+    assert rank == expect
+    words = config.derived.norm_text(cfg)
+    assert words.startswith(f"{norm} at N = {N}: the {rank}")
+    assert words.endswith(f" smallest of the {N} per-particle errors")
 
 
 def test_derived_bidisperse():

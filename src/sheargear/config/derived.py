@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sheargear.kernels.layout import TICKED
+from sheargear.kernels.layout import NORM_PERCENTILE, PERCENTILES, TICKED, norm_code
 from sheargear.model import shapes
 from sheargear.model.limits import (
     memory_estimate,
@@ -22,7 +22,8 @@ from sheargear.model.limits import (
 from sheargear.model.system import box_length, species_counts
 
 __all__ = ["EVALUATIONS_PER_STEP", "FEWEST_EVALUATIONS_PER_STEP", "QUANTITIES", "Quantity",
-           "derived_rows", "derived_values", "fewest_evaluations", "fewest_steps", "meaning"]
+           "derived_rows", "derived_values", "fewest_evaluations", "fewest_steps", "meaning",
+           "norm_rank", "norm_text"]
 
 # Force evaluations per integration step of the fixed-step schemes: Euler one, Heun two (the
 # predictor's and the corrector's). A controller's schemes take steps of their own choosing
@@ -86,6 +87,9 @@ QUANTITIES = (
              "carried across the neighbour-list skin in one step"),
     Quantity("min_N", "", "the fewest particles from which on every N gives a box edge "
              "larger than min_L at this phi"),
+    Quantity("norm_rank", "", "the rank, from the smallest, of the per-particle error that "
+             "the step controller holds at tol: ceil(N Q / 100) of the N (error_norm pQ only; "
+             "numpy.percentile's inverted_cdf)"),
     Quantity("memory_MiB", "MiB", "the run's arrays (state, neighbour lists at their starting "
              "capacity, pair slots); the interpreter, the compiled kernels and HDF5 add a "
              "fixed amount"),
@@ -120,11 +124,36 @@ def fewest_evaluations(cfg) -> int:
     return fewest_steps(cfg) * per_step
 
 
+def norm_rank(cfg) -> int | None:
+    """The rank (1-based, from the smallest) of the per-particle error that cfg's percentile
+    error_norm holds at tol, the order statistic the step loops select (layout.norm_code);
+    None for the other norms and for the fixed-step schemes."""
+    if cfg.integrator not in TICKED or cfg.error_norm not in PERCENTILES:
+        return None
+    return norm_code(cfg.error_norm, cfg.N) - NORM_PERCENTILE + 1
+
+
+def _ordinal(n: int) -> str:
+    """1st, 2nd, 3rd, 4th, 11th, 12th, 13th, 21st, ..."""
+    tail = "th" if n % 100 in (11, 12, 13) else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{tail}"
+
+
+def norm_text(cfg) -> str | None:
+    """What cfg's percentile error_norm means at its N, e.g. 'p99 at N = 512: the 507th
+    smallest of the 512 per-particle errors'; None when norm_rank is."""
+    rank = norm_rank(cfg)
+    if rank is None:
+        return None
+    return (f"{cfg.error_norm} at N = {cfg.N}: the {_ordinal(rank)} smallest of the {cfg.N} "
+            "per-particle errors")
+
+
 def derived_values(cfg) -> dict:
     """{name: value} of QUANTITIES for cfg (a RunConfig), in their order: units and meanings
     in the table. integration_steps and force_evaluations of a controller's scheme are the
     fewest it can take (fewest_steps, fewest_evaluations); their counts are chosen in the
-    run."""
+    run. norm_rank only with a percentile error_norm."""
     shape = cfg.shape_obj()
     area = total_area(shape, cfg.mixture, cfg.N)
     C = min(float(shape.C), 1.0)   # round-off: C = dI/I <= 1
@@ -147,8 +176,11 @@ def derived_values(cfg) -> dict:
         "dt_max": stability_bound(shape, cfg.mixture, cfg.integrator),
         "strain_step_max": strain_step_bound(shape, cfg.mixture, cfg.skin),
         "min_N": min_particles(shape, cfg.mixture, cfg.phi),
+        "norm_rank": norm_rank(cfg),
         "memory_MiB": memory_estimate(cfg.N, shape.n_arms, cfg.integrator) / 2**20,
     }
+    if values["norm_rank"] is None:
+        del values["norm_rank"]
     return values
 
 
@@ -171,5 +203,8 @@ def derived_rows(cfg):
         text = _text(value)
         if name in FLOORS and cfg.integrator in TICKED:
             text = ">= " + text
-        rows.append((name, text, _BY_NAME[name].unit, meaning(name, cfg.integrator)))
+        what = meaning(name, cfg.integrator)
+        if name == "norm_rank":
+            what = f"{norm_text(cfg)}; {what}"
+        rows.append((name, text, _BY_NAME[name].unit, what))
     return rows
