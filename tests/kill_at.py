@@ -9,6 +9,11 @@ The N-th time (1-based) the process reaches POINT, it sends itself SIGKILL there
   written:<what>   after the transaction wrote everything, before it closed the file
   append           inside a checkpoint: after the N-th dataset append (rows written, the
                    checkpoint pointer not yet switched)
+  append:fields    inside a checkpoint: after the N-th append of a snapshot field's dataset
+                   (runs/fields.py: force, torque, z, contact_start, contact_count, then the
+                   /contacts columns and their row index), flushed to the file, so that the
+                   file holds the positions and some of the fields past the checkpoint, the
+                   pointer not yet switched
   nospacecheck     (N ignored) never refuse for lack of space: a full disk is met inside HDF5
   sleep:<what>     (no kill) sleep N/10 s inside every such transaction, the file open: a slow
                    disk, or a run that lasts long enough for a second writer to meet it
@@ -37,13 +42,17 @@ def hit():
 if point == "nospacecheck":
     from sheargear.runs import transaction as tx
     tx.SPACE_MARGIN = -(1 << 62)
-elif point == "append":
-    real_append = output._append
+elif point in ("append", "append:fields"):
+    from sheargear.runs import fields
+    module = fields if point == "append:fields" else output
+    real_append = module._append
 
-    def _append(*args):
-        real_append(*args)
+    def _append(ds, *args):
+        real_append(ds, *args)
+        if module is fields:
+            ds.file.flush()   # the rows appended so far are in the file, not only in HDF5's cache
         hit()
-    output._append = _append
+    module._append = _append
 else:
     when, what = point.split(":")
     real_transaction = output.transaction

@@ -10,11 +10,12 @@ import h5py
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import assert_same_run
 
 from sheargear.cli import main
 from sheargear.config import ConfigError, load_config
 from sheargear.model.simulation import Simulation
-from sheargear.runs import reader
+from sheargear.runs import output, reader
 from sheargear.runs.driver import run
 
 BASE = {"shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 24, "phi": 0.6,
@@ -299,6 +300,59 @@ def test_killed_and_resumed_fields_are_the_uninterrupted_ones(uninterrupted, tmp
                              check=False, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
     _same_fields(path, uninterrupted)
+
+
+def _field_datasets(path):
+    """Every dataset of /snapshots and /contacts, whole (rows past the last checkpoint
+    included)."""
+    out = {}
+    with output.open_run(path) as f:
+        for group in ("snapshots", "contacts"):
+            for name, ds in f[group].items():
+                out[f"{group}/{name}"] = ds[...]
+    return out
+
+
+# A checkpoint appends 16 field datasets: force, torque, z, contact_start, contact_count, the
+# 10 contact columns and the contacts' row index. The kills below land in the second
+# checkpoint (appends 17-32) after force (17), after the snapshots' contact index (21),
+# after half the contact columns (26: i to r and point written, the rest not), after all of
+# them (32), and in the fifth checkpoint after z (67).
+@pytest.mark.parametrize("n, columns_half_written", [(17, False), (21, False), (26, True),
+                                                     (32, False), (67, False)])
+def test_killed_while_the_fields_are_appended(uninterrupted, tmp_path, n,
+                                              columns_half_written):
+    """SIGKILL after the n-th append of a field's dataset, flushed (kill_at append:fields):
+    the file holds the new positions and some of the new fields past the last checkpoint.
+    --resume makes the file the uninterrupted run's, bit for bit: time series, snapshots and
+    the checkpoint (conftest.assert_same_run), every committed snapshot's fields and
+    contacts, and every field dataset whole."""
+    import subprocess
+    import sys
+    path = tmp_path / "run.h5"
+    cfg = tmp_path / "run.yaml"
+    cfg.write_text(load_config(dict(LONG, output=str(path))).to_yaml())
+    env = dict(os.environ, PYTHONUNBUFFERED="1", NUMBA_NUM_THREADS="1")
+    killed = subprocess.run([sys.executable, os.path.join(HERE, "kill_at.py"),
+                             "append:fields", str(n), "run", str(cfg), "-q"],
+                            capture_output=True, text=True, env=env, check=False, timeout=300)
+    assert killed.returncode == -9, killed.stderr
+    committed = len(reader.open(path).snapshots)
+    rows = {k: len(v) for k, v in _field_datasets(path).items()}
+    assert rows["snapshots/pos"] == committed + 1           # positions past the checkpoint
+    assert rows["snapshots/force"] == committed + 1          # and some of the fields
+    half = rows["contacts/i"] != rows["contacts/side"]
+    assert half == columns_half_written and rows["contacts/side"] == rows["contacts/contact"]
+    resumed = subprocess.run([sys.executable, "-m", "sheargear.cli", "run", str(cfg), "-q",
+                              "--resume"], capture_output=True, text=True, env=env,
+                             check=False, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert_same_run(path, uninterrupted)
+    _same_fields(path, uninterrupted)
+    a, b = _field_datasets(path), _field_datasets(uninterrupted)
+    assert set(a) == set(b)
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
 
 
 def test_extended_fields_are_the_long_runs(uninterrupted, tmp_path):
