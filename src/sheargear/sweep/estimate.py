@@ -11,7 +11,11 @@ from dataclasses import dataclass
 import click
 
 from sheargear.config import ConfigError
-from sheargear.config.derived import EVALUATIONS_PER_STEP, fewest_evaluations, fewest_steps
+from sheargear.config.derived import (
+    EVALUATIONS_PER_STEP,
+    fewest_evaluations,
+    fewest_steps,
+)
 from sheargear.kernels.layout import TICKED
 from sheargear.sweep.executor import DaskExecutor, available_cores
 from sheargear.sweep.plan import (
