@@ -378,8 +378,10 @@ def test_invalid_points_leave_an_earlier_sweep_untouched(tmp_path, warm, dry):
                        axes={"phi": [0.5, 1.5]})
     res = invoke(path, *(["--dry-run", "--calibration-steps", "0"] if dry else []))
     assert res.exit_code == 2, res.output
-    assert error_lines(res.output)[0] == \
-        "error: phi=1.5: phi = 1.5: must be a number in (0, 1)"
+    closing = ("error: 1 of 2 points is not a valid run config: nothing is run until every "
+               "point is (change or remove their axis values)")
+    assert error_lines(res.output) == [
+        "error: phi=1.5: phi = 1.5: must be a number in (0, 1)", closing]
     with pytest.raises(sweep.InvalidPoints, match=r"^axes = 'phi=1\.5': is not a valid run"):
         sweep.run_sweep(sweep.load_sweep(path), pool=InlinePool(), quiet=True)
     assert {f: ((out / f).read_bytes(), os.stat(out / f).st_mtime_ns)

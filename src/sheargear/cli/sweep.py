@@ -38,7 +38,8 @@ def sweep(sweep_file, dry, force, scheduler, scheduler_file, workers,
       sheargear sweep sweep.yaml --scheduler tcp://192.168.1.5:8786
 
     Exit codes: 0 every point done, 1 some point failed, 2 a bad sweep file, a point that is
-    not a valid run config (each one named; nothing is run) or a refused change, 130 stopped by Ctrl-C, 143 stopped by SIGTERM (rerun to continue).
+    not a valid run config (each one named; nothing is run) or a refused change, 130 stopped
+    by Ctrl-C, 143 stopped by SIGTERM (rerun to continue).
     """
     from sheargear.config import ConfigError
     from sheargear.sweep import InvalidPoints, dry_run, load_sweep, run_sweep

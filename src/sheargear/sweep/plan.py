@@ -136,8 +136,11 @@ class InvalidPoints(ConfigError):
                                        f"{self.refusal()}")
 
     def refusal(self):
-        return (f"{len(self.errors)} of {self.total} points are not valid run configs: nothing "
-                "is run until every point is (change or remove their axis values)")
+        """The closing line: how many points are not valid, and that nothing runs."""
+        n = len(self.errors)
+        are = "is not a valid run config" if n == 1 else "are not valid run configs"
+        return (f"{n} of {self.total} points {are}: nothing is run until every point is "
+                "(change or remove their axis values)")
 
     def lines(self):
         """One line per invalid point, its name then its config error (key = value: what
