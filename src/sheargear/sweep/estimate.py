@@ -11,11 +11,17 @@ from dataclasses import dataclass
 import click
 
 from sheargear.config import ConfigError
-from sheargear.config.derived import EVALUATIONS_PER_STEP, fewest_steps
+from sheargear.config.derived import (
+    EVALUATIONS_PER_STEP,
+    fewest_evaluations,
+    fewest_steps,
+)
 from sheargear.kernels.layout import TICKED
 from sheargear.sweep.executor import DaskExecutor, available_cores
 from sheargear.sweep.plan import (
     ACTION,
+    InvalidPoints,
+    check_points,
     ladder_root,
     plan_points,
     read_manifest,
@@ -48,20 +54,13 @@ class Calibration:
     evaluations_per_step: float
 
 
-# Force evaluations of an accepted step of a controller's scheme, at the least: adaptive
-# Heun-Euler evaluates at the state and at the predictor (a rejected try adds more); an RKC2
-# step takes s >= 2 stages of one evaluation each (kernels.rkc.stages_for); power iterations,
-# and the evaluation at a step's start that a wrap or a rebuild makes necessary, add more.
-FEWEST_EVALUATIONS_PER_STEP = {"adaptive": 2, "rkc": 2}
-
-
 @dataclass(frozen=True)
 class Cost:
     """What one point costs: integration steps, force evaluations, wall [s] on this machine
     (nan when unknown); estimated: the steps come from a calibration (a controller chooses
     them), not from the config alone; floor: a controller's point without a calibration,
-    whose counts are the fewest it can take (config.derived.fewest_steps, and
-    FEWEST_EVALUATIONS_PER_STEP of them each)."""
+    whose counts are the fewest it can take (config.derived.fewest_steps and
+    fewest_evaluations, which `sheargear validate` prints too)."""
 
     steps: float
     force_evaluations: float
@@ -116,7 +115,7 @@ def point_cost(cfg, cal: Calibration | None) -> Cost:
     (gamma_dot dt)) and EVALUATIONS_PER_STEP of them each; a controller's from the
     calibration (ticks / ticks per step, at least fewest_steps: a step ends cut short at the
     end of a call, so the calibration's mean step can fall below dt), or without one its
-    floor (fewest_steps, FEWEST_EVALUATIONS_PER_STEP each; wall unknown). Wall time from the
+    floor (fewest_steps and fewest_evaluations; wall unknown). Wall time from the
     calibration's step rate."""
     nan = float("nan")
     if cfg.integrator in EVALUATIONS_PER_STEP:
@@ -124,9 +123,7 @@ def point_cost(cfg, cal: Calibration | None) -> Cost:
         wall = steps / cal.step_rate if cal is not None else nan
         return Cost(steps, steps * EVALUATIONS_PER_STEP[cfg.integrator], wall, False)
     if cal is None:
-        steps = fewest_steps(cfg)
-        return Cost(steps, steps * FEWEST_EVALUATIONS_PER_STEP.get(cfg.integrator, 1), nan,
-                    True, floor=True)
+        return Cost(fewest_steps(cfg), fewest_evaluations(cfg), nan, True, floor=True)
     steps = max(cfg.n_steps / cal.ticks_per_step, fewest_steps(cfg))
     return Cost(steps, steps * cal.evaluations_per_step, steps / cal.step_rate, True)
 
@@ -239,9 +236,7 @@ def _table(sw, points, on_disk, costs, echo):
     for r in [head] + rows:
         echo("  " + "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
     for p in points:
-        if p.config is None:
-            echo(f"invalid: {p.name}: {p.error}")
-        elif p.note:
+        if p.config is not None and p.note:
             echo(f"warning: {p.name}: {p.note}")
 
 
@@ -292,9 +287,15 @@ def dry_run(sw: Sweep, *, force=False, calibration_steps=300, scheduler=None,
     """Print the points, their files, the planned action, their integration steps, force
     evaluations and wall time, and the totals of the points to run; write nothing. Returns
     the exit code a real run would start with (0, or 2 when it would refuse a changed
-    config)."""
+    config or a point that is not a valid run config: each such point's error is printed
+    after the totals, as plan.InvalidPoints.lines)."""
     echo = out or (lambda m: click.echo(m))
     points = sweep_points(sw)
+    try:
+        check_points(points)
+        invalid = []
+    except InvalidPoints as e:
+        invalid = e.lines()
     manifest = read_manifest(sw.output_dir)
     refusal = None
     try:
@@ -312,7 +313,8 @@ def dry_run(sw: Sweep, *, force=False, calibration_steps=300, scheduler=None,
     for line in said:
         echo(line)
     _totals(points, to_run, costs, workers, where, echo)
+    for line in invalid:
+        echo(f"error: {line}")
     if refusal:
         echo(f"error: {refusal}")
-        return 2
-    return 0
+    return 2 if refusal or invalid else 0
