@@ -33,6 +33,7 @@ STUDIES = [("speed_vs_error", "studies/speed_vs_error.py", "summary"),
            ("rkc_vs_default", "studies/rkc_vs_default.py", "markdown"),
            ("error_norms", "studies/error_norms.py", "markdown"),
            ("heun_bias", "studies/heun_bias.py", "markdown"),
+           ("coupled_bias", "studies/coupled_bias.py", "markdown"),
            ("slow_rate_point", "studies/slow_rate_point.py", "markdown")]
 
 INTRO = """\
