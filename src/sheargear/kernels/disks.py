@@ -87,16 +87,20 @@ def block_motion(motion, blk, m_since2, m_disp, who, bad):
 
 
 @njit(inline="always", **JIT)
-def place_disk(i, x, y, th, L, offset_new, pos, turns):
-    """dynamics.place without the arms: particle i at the unwrapped (x, y, th), wrapped once.
-    Returns whether all three are finite."""
-    xw, yw, thw, n_turn, finite = settle(x, y, th, L, offset_new)
-    if n_turn != 0.0:
-        turns[i] += np.int64(n_turn)
-    pos[i, 0] = xw
-    pos[i, 1] = yw
-    pos[i, 2] = thw
-    return finite
+def settle_disks(i0, i1, L, offset_new, pos, turns):
+    """dynamics.place without the arms for disks i0:i1, each at its unwrapped place after the
+    step (shift_disk): wrapped once. Returns 1.0 if a coordinate is not finite, else 0.0."""
+    bad = 0.0
+    for i in range(i0, i1):
+        xw, yw, thw, n_turn, finite = settle(pos[i, 0], pos[i, 1], pos[i, 2], L, offset_new)
+        if n_turn != 0.0:
+            turns[i] += np.int64(n_turn)
+        pos[i, 0] = xw
+        pos[i, 1] = yw
+        pos[i, 2] = thw
+        if not finite:
+            bad = 1.0
+    return bad
 
 
 @njit(**PJIT)
@@ -123,18 +127,23 @@ def repredict_disks(pos, dt, vel, pred):
         pred[i, 2] = pos[i, 2] + dt * vel[i, 2]
 
 
+# A block's disks move in two loops: each is shifted as its velocity is known (shift_disk),
+# then the block is wrapped (settle_disks), the same numbers as wrapping each at once.
+# Wrapping inside the loop that computes the velocities made that loop 1.8x slower (the
+# one-thread pass, N = 1024 at phi = 0.80: 42 us against 24 us per Euler step on a loaded
+# machine) although settle's rare branch is all that it adds; apart, the wrap costs ~1.6 us.
+
+
 @njit(inline="always", **JIT)
-def move_disk(i, dx, dy, dth, dt, gamma_dot, L, offset_new, pos, u, turns, m_since2, m_disp,
-              who, bad):
-    """Disk i moved by (dx, dy, dth): its motion into its block's maxima (track_disk), then
-    placed and wrapped (place_disk). Returns (m_since2, m_disp, who, bad), bad 1.0 once a
-    coordinate is not finite."""
+def shift_disk(i, dx, dy, dth, dt, gamma_dot, L, pos, u, m_since2, m_disp, who):
+    """Disk i moved by (dx, dy, dth): its motion into its block's maxima (track_disk), and
+    its unwrapped place into pos (settle_disks wraps it). Returns (m_since2, m_disp, who)."""
     m_since2, m_disp, who = track_disk(i, dx, dy, dt, gamma_dot, L, pos[i, 1], u, m_since2,
                                        m_disp, who)
-    if not place_disk(i, pos[i, 0] + dx, pos[i, 1] + dy, pos[i, 2] + dth, L, offset_new, pos,
-                      turns):
-        bad = 1.0
-    return m_since2, m_disp, who, bad
+    pos[i, 0] += dx
+    pos[i, 1] += dy
+    pos[i, 2] += dth
+    return m_since2, m_disp, who
 
 
 @njit(**PJIT)
@@ -150,8 +159,8 @@ def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
         m_since2 = 0.0
         m_disp = 0.0
         who = blk * MOTION_BLOCK
-        bad = 0.0
-        for i in range(blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)):
+        i0, i1 = blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)
+        for i in range(i0, i1):
             if given:
                 dx = 0.5 * dt * (vel[i, 0] + v2[i, 0])
                 dy = 0.5 * dt * (vel[i, 1] + v2[i, 1])
@@ -173,8 +182,9 @@ def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
                 dx = dt * vx
                 dy = dt * vy
                 dth = dt * w
-            m_since2, m_disp, who, bad = move_disk(i, dx, dy, dth, dt, gamma_dot, L, offset_new,
-                                                   pos, u, turns, m_since2, m_disp, who, bad)
+            m_since2, m_disp, who = shift_disk(i, dx, dy, dth, dt, gamma_dot, L, pos, u,
+                                               m_since2, m_disp, who)
+        bad = settle_disks(i0, i1, L, offset_new, pos, turns)
         block_motion(motion, blk, m_since2, m_disp, who, bad)
 
 
@@ -204,8 +214,8 @@ def sweep_disks(mode, src, pdata, lists, L, offset, pslot, gamma_dot, dt, offset
         m_since2 = 0.0
         m_disp = 0.0
         who = blk * MOTION_BLOCK
-        bad = 0.0
-        for i in range(blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)):
+        i0, i1 = blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)
+        for i in range(i0, i1):
             # contacts.gather's order: the row's slots, then the slots where i is the j
             xi, yi, Di = src[i, 0], src[i, 1], pdata[i, P_D]
             fx = 0.0
@@ -253,7 +263,9 @@ def sweep_disks(mode, src, pdata, lists, L, offset, pslot, gamma_dot, dt, offset
                 dx = 0.5 * dt * (vel[i, 0] + vx)
                 dy = 0.5 * dt * (vel[i, 1] + vy)
                 dth = 0.5 * dt * (vel[i, 2] + w)
-            m_since2, m_disp, who, bad = move_disk(i, dx, dy, dth, dt, gamma_dot, L, offset_new,
-                                                   pos, u, turns, m_since2, m_disp, who, bad)
+            m_since2, m_disp, who = shift_disk(i, dx, dy, dth, dt, gamma_dot, L, pos, u,
+                                               m_since2, m_disp, who)
         if moves:
+            # the block's disks are complete, and no later row reads them (module docstring)
+            bad = settle_disks(i0, i1, L, offset_new, pos, turns)
             block_motion(motion, blk, m_since2, m_disp, who, bad)
