@@ -32,7 +32,7 @@ def stage_calls(sim):
     rev_sorted = rev_k.copy()
     rev_sorted[:n_pairs] = np.sort(rev_k[:n_pairs])
     pslot = sim._slots[0].copy()
-    vel, pred, world_pred, u, motion, trig, turns = (w.copy() for w in sim._work)
+    vel, pred, world_pred, u, motion, trig, turns, _force = (w.copy() for w in sim._work)
     pos, world = sim.pos.copy(), sim.world.copy()
     pos_c, world_c = pos.copy(), world.copy()
     D, R = s.pdata[:, layout.P_D].copy(), s.pdata[:, layout.P_R].copy()

@@ -113,7 +113,7 @@ def main():
 
     s, L, dt, gd = system, system.L, sim.dt, sim.gamma_dot
     pslot = sim._slots[0].copy()
-    vel, pred, world_pred, u, motion, trig, turns = (w.copy() for w in sim._work)
+    vel, pred, world_pred, u, motion, trig, turns, _force = (w.copy() for w in sim._work)
     pos, world = sim.pos.copy(), sim.world.copy()
     pos_c, world_c = pos.copy(), world.copy()
     reps_stage = 1000

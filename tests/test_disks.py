@@ -1,13 +1,14 @@
-"""disks: an exactly isotropic drag term, and a step that ignores their orientation."""
+"""disks: an exactly isotropic drag term, no torque, and a step that ignores their orientation."""
 
 import dataclasses
 
 import numba
 import numpy as np
 import pytest
+import reference
 from conftest import BIDISPERSE
 
-from sheargear.kernels import layout
+from sheargear.kernels import contacts, disks, layout
 from sheargear.model import shapes
 from sheargear.model.simulation import Simulation
 from sheargear.model.system import System
@@ -101,18 +102,90 @@ def _dense(integrator, threads, kind=None, cuts=1):
         numba.set_num_threads(before)
 
 
+def _disk_path_forces(sim):
+    """(N, 2) [k_e/D] the disk path's forces at sim's state: its pair kernel into the slots,
+    summed per disk as the parallel passes sum them (disks.gather_disk)."""
+    s, lists = sim.system, sim._lists
+    pslot = sim._slots.pslot.copy()
+    contacts.pair_forces(sim.pos, sim.world, s.pdata, lists, s.L, sim.offset, pslot,
+                         np.int64(layout.KIND_DISK))
+    return np.array([disks.gather_disk(i, pslot, lists.nbr_start, lists.rev_start, lists.rev_k)
+                     for i in range(s.N)])
+
+
+def test_disk_forces_match_the_general_kernel_and_brute_force(warm):
+    # References: the general kernel (arms, closest points, torques) at the same sheared
+    # state, and Eq. (1) over all pairs and images (tests/reference.py). The disk path takes
+    # one division per contact instead of three and sums in another order: round-off apart,
+    # within 1e-12 of the largest force. Its torques are zero; the general kernel's are zero
+    # analytically, and round-off there.
+    system = System(shapes.disk(), BIDISPERSE, N=80, phi=0.84)
+    sim = Simulation(system, gamma_dot=1e-2, dt=0.02, integrator="heun", seed=5)
+    sim.run(300)
+    assert sim.measure()["n_contacts"] > 40 and sim.box_strain != 0.0
+    got = _disk_path_forces(sim)
+    general = sim.forces()
+    _, brute, _ = reference.energy_forces_stress(system, sim.pos, sim.box_strain)
+    scale = np.abs(brute[:, :2]).max()
+    np.testing.assert_allclose(got, brute[:, :2], rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(got, general[:, :2], rtol=0, atol=1e-12 * scale)
+    assert np.abs(general[:, 2]).max() < 1e-12 * scale
+    np.testing.assert_allclose(general[:, 2], brute[:, 2], rtol=0, atol=1e-12 * scale)
+
+
 @pytest.mark.parametrize("integrator", ["euler", "heun", "adaptive"])
 def test_disk_path_matches_the_general_kernel(warm, integrator):
-    # Reference: the general kernel and stages (arms, cos and sin of theta) on the same scene.
-    # The disk path does the same arithmetic on the terms that are not identically zero, in
-    # the same order: the same bits, on one thread (forces and stages fused) and on more.
+    # Reference: the general kernel and stages (arms, cos and sin of theta, torques) on the
+    # same scene, through contacts forming and breaking, list rebuilds and the Lees-Edwards
+    # boundary. The disk path's forces differ from the general kernel's by round-off (above),
+    # so the trajectories part by round-off, which a dense packing amplifies but, over this
+    # short run, to far below 1e-10 D (and rad: the general kernel's theta turns by its
+    # round-off torques). On one thread (forces and stages fused) and on more.
     general = _dense(integrator, 1, kind=layout.KIND_GENERAL)
     assert general[2] > 1   # the lists were rebuilt on the way
+    scale = np.abs(general[1][:, :2]).max()
     for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
         disk = _dense(integrator, threads)
-        np.testing.assert_array_equal(disk[0], general[0])
-        np.testing.assert_array_equal(disk[1], general[1])
+        np.testing.assert_allclose(disk[0], general[0], rtol=0, atol=1e-10)
+        np.testing.assert_allclose(disk[1][:, :2], general[1][:, :2], rtol=0,
+                                   atol=1e-10 * scale)
         assert disk[2:] == general[2:]
+
+
+@pytest.mark.parametrize("threads", sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}))
+@pytest.mark.parametrize("integrator", ["euler", "heun", "adaptive"])
+def test_dense_disks_turn_at_half_the_shear_rate(warm, integrator, threads):
+    # Eq. (14) with f = 1/2 and no torque (a contact force passes through both centres):
+    # theta' = -gamma_dot / 2 whatever the contacts. Euler and Heun add dt (-gamma_dot / 2)
+    # each step (Heun: dt/2 times twice the rate, the same number), wrapped as in
+    # test_free_disks_turn_at_half_the_shear_rate: exactly that sequence. The adaptive
+    # scheme's steps vary; its net rotation is -strain / 2 to round-off.
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        system = System(shapes.disk(), BIDISPERSE, N=150, phi=0.86)
+        kw = {} if integrator == "adaptive" else {"dt": 0.02}
+        sim = Simulation(system, gamma_dot=1e-2, integrator=integrator, seed=3, **kw)
+        theta0 = sim.theta_unwrapped.copy()
+        n = DENSE[integrator]
+        sim.run(n)
+    finally:
+        numba.set_num_threads(before)
+    assert sim.measure()["n_contacts"] > 100
+    if integrator == "adaptive":
+        np.testing.assert_allclose(sim.theta_unwrapped - theta0, -0.5 * sim.strain, rtol=0,
+                                   atol=1e-11)
+        return
+    theta = theta0.copy()
+    turns = np.zeros(system.N, np.int64)
+    for _ in range(n):
+        theta = theta + 0.02 * (-1e-2 * 0.5)
+        wrap = np.abs(theta) >= 3.1
+        k = np.floor(theta / (2.0 * np.pi) + 0.5)
+        theta = np.where(wrap, theta - 2.0 * np.pi * k, theta)
+        turns += np.where(wrap, k, 0.0).astype(np.int64)
+    np.testing.assert_array_equal(sim.pos[:, 2], theta)
+    np.testing.assert_array_equal(sim.turns, turns)
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs NUMBA_NUM_THREADS >= 2")

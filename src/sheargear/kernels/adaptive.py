@@ -29,6 +29,7 @@ from .disks import (
     SWEEP_ERROR,
     SWEEP_PREDICT,
     correct_disks,
+    error_disks,
     predict_disks,
     repredict_disks,
     sweep_disks,
@@ -89,12 +90,14 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
     """
     nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
     pslot = slots.pslot
-    vel, pred, world_pred, u, motion, trig, turns = work
+    vel, pred, world_pred, u, motion, trig, turns, force = work
     R_max = pdata[:, P_R].max()
-    # disks: no angles' cos and sin, no arms (kernels.disks; _stage_error's f(theta) is 1/2
-    # whatever trig holds); on one thread, each stage in one pass with its forces
+    # disks: no angles' cos and sin, no arms, no torques, stages of their own (kernels.disks);
+    # on one thread, each stage in one pass with its forces
     disk = kind == KIND_DISK
     serial = disk and threads == 1
+    if serial:
+        force[:] = 0.0   # (sweep_disks leaves it zero; this call does not rely on others)
     spt = gamma_dot * tick
     done = 0
     k_last = actl[0]
@@ -120,7 +123,7 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
         # stage 1 velocities come from the state's forces: recomputed only after an accepted step
         if not have_v1:
             if serial:
-                sweep_disks(np.int64(SWEEP_PREDICT), pos, pdata, lists, L, offset, pslot,
+                sweep_disks(np.int64(SWEEP_PREDICT), pos, pdata, lists, L, offset, force,
                             gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, err)
             elif disk:
                 predict_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L,
@@ -135,12 +138,16 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
         actl[1] += 1
         if serial:
-            sweep_disks(np.int64(SWEEP_ERROR), pred, pdata, lists, L, offset_new, pslot,
+            sweep_disks(np.int64(SWEEP_ERROR), pred, pdata, lists, L, offset_new, force,
                         gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, err)
         else:
             pair_forces(pred, world_pred, pdata, lists, L, offset_new, pslot, kind)
-            _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
-                         vel, trig, err)
+            if disk:
+                error_disks(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
+                            vel, err)
+            else:
+                _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L,
+                             dt, vel, trig, err)
         e = error_norm(err[:, ERR], tol, norm)
         if not np.isfinite(e):
             ints[I_BAD] = first_non_finite(pred)

@@ -1,27 +1,28 @@
 """the disk stages of the step loops (KIND_DISK): Eqs. (13)-(14) where no angle enters the motion.
 
-A disk's one arm is a point at its centre, so its arms do not move with theta, and its drag
-term is exactly f(theta) = 1/2 (c2 = s2 = 0: model.mass): theta only accumulates dt w with
-w = -gamma_dot / 2 + tau / (I_i A_i), and the list criterion ignores it (rho_i = R_i - D_i/2 =
-0, neighbours.needs_rebuild). These stages do the general stages' arithmetic (dynamics) on
-what is left, in the same order, so x, y and theta come out the same bits; they skip the
-cos and sin of theta and the arm table, and leave world and trig as they are (a disk's arms
-are zero whatever theta, and f does not read trig).
+A disk's one arm is a point at its centre, so its arms do not move with theta, its drag term
+is exactly f(theta) = 1/2 (c2 = s2 = 0: model.mass), and a contact force passes through both
+centres: no torque. theta only accumulates dt w with w = -gamma_dot / 2 exactly, and the list
+criterion ignores it (rho_i = R_i - D_i/2 = 0, neighbours.needs_rebuild). These stages skip
+the cos and sin of theta, the arm table and the torques, and leave world and trig as they
+are (a disk's arms are zero whatever theta, and f does not read trig). The forces are the
+general kernel's to round-off (pair.disk_pair; tests/test_disks.py).
 
 Arrays as in dynamics (Work); no stage writes a row that another particle's iteration reads.
 
 On one thread the pair forces and the stage that uses them are one pass (`sweep_disks`):
 rows of the half list run in increasing i, so when row i is done every pair of particle i is
 (its own row's, and those of rows k < i, where it is the j), and i can move at once: no later
-row reads it. The same arithmetic in the same order, so the same bits as the two parallel
-passes, with one trip through the particles instead of two and no parallel regions.
+row reads it. Each pair's force is added to both disks as its row goes (Newton's third law:
+-F into j's accumulator in Work.force), so a disk's force is the sum over the rows before its
+own, in increasing row, then over its own row. The parallel passes sum each disk's slots in
+that order (gather_disk), so both give the same bits at any thread count.
 """
 
 import numpy as np
 from numba import njit, prange
 
 from .box import settle
-from .contacts import gather
 from .jit import JIT, PJIT
 from .layout import (
     ADAPTIVE,
@@ -33,7 +34,6 @@ from .layout import (
     M_WHO,
     MOTION_BLOCK,
     P_D,
-    P_MOBR,
     P_MOBT,
     P_R,
 )
@@ -42,12 +42,28 @@ from .pair import disk_pair
 
 
 @njit(inline="always", **JIT)
-def velocity_disk(y, mobt, mobr, fx, fy, tau, gamma_dot, L):
-    """Eqs. (13)-(14) of a disk at height y [D], f(theta) = 1/2 (dynamics.velocity)."""
+def velocity_disk(y, mobt, fx, fy, gamma_dot, L):
+    """Eqs. (13)-(14) of a disk at height y [D] (dynamics.velocity): f(theta) = 1/2 and no
+    torque, so w = -gamma_dot / 2."""
     vx = gamma_dot * (y - 0.5 * L) + fx * mobt
     vy = fy * mobt
-    w = -gamma_dot * 0.5 + tau * mobr
-    return vx, vy, w
+    return vx, vy, -gamma_dot * 0.5
+
+
+@njit(inline="always", **JIT)
+def gather_disk(i, pslot, nbr_start, rev_start, rev_k):
+    """Eq. (2): the force on disk i from its slots, in the one-thread pass's order (module
+    docstring): the slots where i is the j, in increasing row, then its own row's."""
+    fx = 0.0
+    fy = 0.0
+    for q in range(rev_start[i], rev_start[i + 1]):
+        k = rev_k[q]
+        fx -= pslot[k, 0]
+        fy -= pslot[k, 1]
+    for k in range(nbr_start[i], nbr_start[i + 1]):
+        fx += pslot[k, 0]
+        fy += pslot[k, 1]
+    return fx, fy
 
 
 @njit(inline="always", **JIT)
@@ -107,15 +123,28 @@ def settle_disks(i0, i1, L, offset_new, pos, turns):
 def predict_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel, pred):
     """dynamics.stage_predict for disks: vel (N, 3) at the state, pred = pos + dt vel."""
     for i in prange(pos.shape[0]):
-        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
-        vx, vy, w = velocity_disk(pos[i, 1], pdata[i, P_MOBT], pdata[i, P_MOBR], fx, fy, tau,
-                                  gamma_dot, L)
+        fx, fy = gather_disk(i, pslot, nbr_start, rev_start, rev_k)
+        vx, vy, w = velocity_disk(pos[i, 1], pdata[i, P_MOBT], fx, fy, gamma_dot, L)
         vel[i, 0] = vx
         vel[i, 1] = vy
         vel[i, 2] = w
         pred[i, 0] = pos[i, 0] + dt * vx
         pred[i, 1] = pos[i, 1] + dt * vy
         pred[i, 2] = pos[i, 2] + dt * w
+
+
+@njit(**PJIT)
+def error_disks(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt, vel, err):
+    """adaptive._stage_error for disks: err (N, 4), the velocities at the predictor and each
+    disk's Euler-Heun difference (norms.euler_heun_error)."""
+    for i in prange(pred.shape[0]):
+        fx, fy = gather_disk(i, pslot, nbr_start, rev_start, rev_k)
+        vx, vy, w = velocity_disk(pred[i, 1], pdata[i, P_MOBT], fx, fy, gamma_dot, L)
+        err[i, 0] = vx
+        err[i, 1] = vy
+        err[i, 2] = w
+        err[i, 3] = euler_heun_error(vx, vy, w, vel[i, 0], vel[i, 1], vel[i, 2], pdata[i, P_R],
+                                     dt)
 
 
 @njit(**PJIT)
@@ -166,16 +195,14 @@ def correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
                 dy = 0.5 * dt * (vel[i, 1] + v2[i, 1])
                 dth = 0.5 * dt * (vel[i, 2] + v2[i, 2])
             elif heun:
-                fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
-                vx, vy, w = velocity_disk(pred[i, 1], pdata[i, P_MOBT], pdata[i, P_MOBR], fx,
-                                          fy, tau, gamma_dot, L)
+                fx, fy = gather_disk(i, pslot, nbr_start, rev_start, rev_k)
+                vx, vy, w = velocity_disk(pred[i, 1], pdata[i, P_MOBT], fx, fy, gamma_dot, L)
                 dx = 0.5 * dt * (vel[i, 0] + vx)
                 dy = 0.5 * dt * (vel[i, 1] + vy)
                 dth = 0.5 * dt * (vel[i, 2] + w)
             else:
-                fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
-                vx, vy, w = velocity_disk(pos[i, 1], pdata[i, P_MOBT], pdata[i, P_MOBR], fx,
-                                          fy, tau, gamma_dot, L)
+                fx, fy = gather_disk(i, pslot, nbr_start, rev_start, rev_k)
+                vx, vy, w = velocity_disk(pos[i, 1], pdata[i, P_MOBT], fx, fy, gamma_dot, L)
                 vel[i, 0] = vx
                 vel[i, 1] = vy
                 vel[i, 2] = w
@@ -196,17 +223,16 @@ SWEEP_ERROR = 3     # src = pred: the adaptive scheme's err (adaptive._stage_err
 
 
 @njit(**JIT)
-def sweep_disks(mode, src, pdata, lists, L, offset, pslot, gamma_dot, dt, offset_new, pos, vel,
+def sweep_disks(mode, src, pdata, lists, L, offset, force, gamma_dot, dt, offset_new, pos, vel,
                 pred, u, motion, turns, err):
-    """One thread: contacts.pair_forces at src (box offset) and, particle by particle as its
+    """One thread: the pair forces at src (box offset) and, particle by particle as its
     forces complete (module docstring), the stage of mode (SWEEP_*; offset_new: the wrap's).
 
-    The slots get F_x, F_y and the torque on j, what the rows after a pair's read; the torque on
-    i is summed as its row goes (its place in the gather's order), its slot column left as it
-    was. motion is written in SWEEP_EULER and SWEEP_HEUN only.
+    force (N, 2): each disk's accumulator of the forces from the rows before its own; zero on
+    entry, and zero again on return (each disk's is read and cleared when its row starts).
+    No slot is written. motion is written in SWEEP_EULER and SWEEP_HEUN only.
     """
-    nbr_start, nbr_j, rev_start, rev_k = (lists.nbr_start, lists.nbr_j, lists.rev_start,
-                                          lists.rev_k)
+    nbr_start, nbr_j = lists.nbr_start, lists.nbr_j
     n = src.shape[0]
     half_L = 0.5 * L
     moves = mode == SWEEP_EULER or mode == SWEEP_HEUN
@@ -216,26 +242,23 @@ def sweep_disks(mode, src, pdata, lists, L, offset, pslot, gamma_dot, dt, offset
         who = blk * MOTION_BLOCK
         i0, i1 = blk * MOTION_BLOCK, min(n, (blk + 1) * MOTION_BLOCK)
         for i in range(i0, i1):
-            # contacts.gather's order: the row's slots, then the slots where i is the j
             xi, yi, Di = src[i, 0], src[i, 1], pdata[i, P_D]
-            fx = 0.0
-            fy = 0.0
-            tau = 0.0
+            fx = force[i, 0]
+            fy = force[i, 1]
+            force[i, 0] = 0.0
+            force[i, 1] = 0.0
             for k in range(nbr_start[i], nbr_start[i + 1]):
-                px, py, ti, tj = disk_pair(xi, yi, Di, nbr_j[k], src, pdata, L, half_L, offset)
-                pslot[k, 0] = px
-                pslot[k, 1] = py
-                pslot[k, 3] = tj
-                fx += px
-                fy += py
-                tau += ti
-            for q in range(rev_start[i], rev_start[i + 1]):
-                k = rev_k[q]
-                fx -= pslot[k, 0]
-                fy -= pslot[k, 1]
-                tau += pslot[k, 3]
-            vx, vy, w = velocity_disk(yi, pdata[i, P_MOBT], pdata[i, P_MOBR], fx, fy, tau,
-                                      gamma_dot, L)
+                j = nbr_j[k]
+                touch, px, py = disk_pair(xi, yi, Di, j, src, pdata, L, half_L, offset)
+                # a pair out of contact would add +0.0 (its slot in gather_disk), which
+                # changes no sum: each starts at +0.0, and never becomes -0.0 on the way
+                # (round to nearest), so it is skipped
+                if touch:
+                    fx += px
+                    fy += py
+                    force[j, 0] -= px
+                    force[j, 1] -= py
+            vx, vy, w = velocity_disk(yi, pdata[i, P_MOBT], fx, fy, gamma_dot, L)
             if mode == SWEEP_PREDICT:
                 vel[i, 0] = vx
                 vel[i, 1] = vy

@@ -127,12 +127,14 @@ class Work(NamedTuple):
     trig: np.ndarray        # (N, 4) cos, sin of theta at the state and at the predictor
     turns: np.ndarray       # (N,) int64 whole turns the wrap of theta into [-pi, pi) removed:
                             # theta + 2 pi turns is the unwrapped angle
+    force: np.ndarray       # (N, 2) [k_e/D] the one-thread disk pass's force accumulators
+                            # (disks.sweep_disks), zero between its calls
 
 
 def make_work(N, A):
     """Work for N particles of at most A arms (motion_blocks(N) blocks)."""
     return Work(np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, A, 4)), np.zeros((N, 3)),
-                motion_blocks(N), np.zeros((N, 4)), np.zeros(N, np.int64))
+                motion_blocks(N), np.zeros((N, 4)), np.zeros(N, np.int64), np.zeros((N, 2)))
 
 
 @njit(inline="always", **JIT)
@@ -363,12 +365,14 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
     last good copy of the state).
     """
     pslot = slots.pslot
-    vel, pred, world_pred, u, motion, trig, turns = work
+    vel, pred, world_pred, u, motion, trig, turns, force = work
     strain_per_step = gamma_dot * dt
     heun = integrator == HEUN
     # disks skip their angles' cos and sin and their arms (kernels.disks), and on one thread
     # do their forces and each stage in one pass (disks.sweep_disks)
     serial = kind == KIND_DISK and threads == 1
+    if serial:
+        force[:] = 0.0   # (sweep_disks leaves it zero; this call does not rely on others)
     R_max = pdata[:, P_R].max()
     lim2 = (RUNAWAY * pdata[:, P_D].min()) ** 2
     for s in range(n_steps):
@@ -380,12 +384,12 @@ def _advance(pos, world, body, pdata, n_arms, lists, slots, work, ints,
         offset_new = box_strain(n_now + 1, strain_per_step) * L
         if serial:
             if heun:
-                sweep_disks(np.int64(SWEEP_PREDICT), pos, pdata, lists, L, offset, pslot,
+                sweep_disks(np.int64(SWEEP_PREDICT), pos, pdata, lists, L, offset, force,
                             gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, vel)
-                sweep_disks(np.int64(SWEEP_HEUN), pred, pdata, lists, L, offset_new, pslot,
+                sweep_disks(np.int64(SWEEP_HEUN), pred, pdata, lists, L, offset_new, force,
                             gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, vel)
             else:
-                sweep_disks(np.int64(SWEEP_EULER), pos, pdata, lists, L, offset, pslot,
+                sweep_disks(np.int64(SWEEP_EULER), pos, pdata, lists, L, offset, force,
                             gamma_dot, dt, offset_new, pos, vel, pred, u, motion, turns, vel)
         else:
             _step_stages(pos, world, body, pdata, n_arms, lists, pslot, vel, pred, world_pred,

@@ -155,9 +155,14 @@ def pair_interaction(i, j, pos, world, pdata, L, offset, arm_start, arm_ab, pslo
 
 @njit(inline="always", **JIT)
 def disk_pair(xi, yi, Di, j, pos, pdata, L, half_L, offset):
-    """pair_interaction for two point-like arms at the centres (KIND_DISK; no extras), of
-    particle i at (xi, yi) of width Di (its row's values, read once per row) and j; half_L =
-    L / 2. Returns the slot's values: F_x, F_y on i, torques on i and on j."""
+    """Eq. (1) for two disks (KIND_DISK; no extras): particle i at (xi, yi) of width Di (its
+    row's values, read once per row) and j; half_L = L / 2. Returns (touch, F_x, F_y), the
+    force on i, (False, 0, 0) out of contact.
+
+    pair_interaction's force with the closest points at the centres, F = -(D_ij - r) /
+    (D_ij^2 r) (dx, dy), in one division: (1/D_ij)(1 - r/D_ij) along -(dx, dy)/r would take
+    three. No torque: the force passes through both centres.
+    """
     dx = pos[j, 0] - xi
     dy = pos[j, 1] - yi
     if abs(dy) < 1.5 * L and abs(dx) < L:
@@ -175,35 +180,24 @@ def disk_pair(xi, yi, Di, j, pos, pdata, L, half_L, offset):
             dx += L
     else:
         dx, dy = minimum_image_near(dx, dy, L, half_L, offset)
-    fx = 0.0
-    fy = 0.0
-    ti = 0.0
-    tj = 0.0
     Dij = 0.5 * (Di + pdata[j, P_D])
+    D2 = Dij * Dij
     r2 = dx * dx + dy * dy
-    if r2 < Dij * Dij:
-        inv_D = 1.0 / Dij
+    if r2 < D2:
         r = np.sqrt(r2)
-        # the closest points are the centres: p_i = 0, q_j = (dx, dy)
-        nx, ny = contact_normal(-dx, -dy, r, dx, dy)
-        overlap = 1.0 - r * inv_D
-        fmag = inv_D * overlap
-        Fx = fmag * nx
-        Fy = fmag * ny
-        cx = 0.5 * dx
-        cy = 0.5 * dy
-        fx += Fx
-        fy += Fy
-        ti += cx * Fy - cy * Fx
-        tj -= (cx - dx) * Fy - (cy - dy) * Fx
-    return fx, fy, ti, tj
+        if r > 0.0:
+            c = (Dij - r) / (D2 * r)
+            return True, -c * dx, -c * dy
+        # coincident centres: contact_normal's fallback normal (1, 0), overlap 1
+        return True, 1.0 / Dij, 0.0
+    return False, 0.0, 0.0
 
 
 @njit(inline="always", **JIT)
 def disk_interaction(xi, yi, Di, j, pos, pdata, L, offset, pslot, k):
-    """disk_pair into slot k."""
-    fx, fy, ti, tj = disk_pair(xi, yi, Di, j, pos, pdata, L, 0.5 * L, offset)
+    """disk_pair into slot k (the torques zero)."""
+    _, fx, fy = disk_pair(xi, yi, Di, j, pos, pdata, L, 0.5 * L, offset)
     pslot[k, 0] = fx
     pslot[k, 1] = fy
-    pslot[k, 2] = ti
-    pslot[k, 3] = tj
+    pslot[k, 2] = 0.0
+    pslot[k, 3] = 0.0
