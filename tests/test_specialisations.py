@@ -167,8 +167,8 @@ def run_both(shape, mixture, phi, N=120, steps=400, integrator="heun"):
 def test_specialised_run_matches_general(warm, shape, mixture, phi, integrator):
     # Reference: the general kernel on the same scene. A sheared dense run mixes every branch
     # (contacts forming and breaking, list rebuilds, boundary crossings); the specialised
-    # kernel does the same arithmetic on the non-zero terms, so the match is to round-off
-    # (in practice bit for bit).
+    # kernel's forces are the general kernel's to round-off (one division per contact, not
+    # three; no torques, which are zero analytically), so the match is to round-off.
     (p_s, m_s, rb_s), (p_g, m_g, rb_g) = run_both(shape, mixture, phi, integrator=integrator)
     assert m_g["n_contacts"] > 0
     assert rb_s == rb_g

@@ -112,11 +112,11 @@ def lammps_python(choice):
 def _stage(which, reps, pos, world, body, pdata, n_arms, lists, pslot, L, offset, gamma_dot,
            dt, work, ints, skin, R_max):
     nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
-    vel, pred, _world_pred, u, motion, _trig, turns = work
+    vel, pred, _world_pred, u, motion, _trig, turns, force = work
     D, R = pdata[:, layout.P_D].copy(), pdata[:, layout.P_R].copy()
     for _ in range(reps):
         if which == 0:
-            disks.sweep_disks(np.int64(disks.SWEEP_EULER), pos, pdata, lists, L, offset, pslot,
+            disks.sweep_disks(np.int64(disks.SWEEP_EULER), pos, pdata, lists, L, offset, force,
                               gamma_dot, dt, offset, pos, vel, pred, u, motion, turns, vel)
         elif which == 1:
             contacts.pair_forces(pos, world, pdata, lists, L, offset, pslot,
@@ -136,15 +136,15 @@ def _stage(which, reps, pos, world, body, pdata, n_arms, lists, pslot, L, offset
 
 # (key, what it is, calls per timing, times per step: a number, "build" for the fraction of
 # steps rebuilding, or None for a part of the step timed on its own)
-STAGES = [("sweep", ("one pass: pair forces and the Euler step of each disk as its forces "
-                     "complete (disks.sweep_disks): gather, Eqs. (13)-(14), motion "
-                     "bookkeeping, wrap"), 1000, 1),
+STAGES = [("sweep", ("one pass: pair forces, each added to both disks as its row goes, and "
+                     "the Euler step of each disk as its forces complete (disks.sweep_disks): "
+                     "Eqs. (13)-(14), motion bookkeeping, wrap"), 1000, 1),
           ("check", "list check (no rebuild)", 1000, 1),
           ("build", "list build, per build", 20, "build"),
-          ("forces", ("of the pass: the pair forces alone, into the slots (contacts.pair_forces, "
-                      "disk kernel, as on more threads)"), 1000, None),
-          ("stage", ("of the pass: the Euler step alone (disks.correct_disks, as on more "
-                     "threads)"), 1000, None)]
+          ("forces", ("on more threads, one pass's work in two: the pair forces into the "
+                      "slots (contacts.pair_forces, disk kernel)"), 1000, None),
+          ("stage", ("on more threads: the Euler step from the slots (disks.correct_disks)"),
+           1000, None)]
 
 
 def stage_times(sim, rounds):
@@ -343,11 +343,13 @@ def markdown(res):
     lines += ["", "## Where a disk step's time goes (1 thread)", "",
               ("Each stage of sheargear's Euler step timed alone on copies of the state, in its "
                "own compiled loop (CPU time, best of 7). On one thread a step is a list check, "
-               "one pass that computes each row of pair forces and moves each disk as soon as "
-               "its forces are complete (no cos or sin of theta, no arms: a disk's drag term "
-               "is exactly 1/2), and a build on the fraction of steps above; the two parts of "
-               "the pass are also timed on their own, as the parallel kernels that more "
-               "threads run. LAMMPS: its own breakdown of one run (wall time)."), ""]
+               "one pass that computes each row of pair forces, adds each pair's force to both "
+               "disks (Newton's third law) and moves each disk as soon as its forces are "
+               "complete (no cos or sin of theta, no arms, no torques: a disk's drag term is "
+               "exactly 1/2 and a contact force passes through its centre), and a build on "
+               "the fraction of steps above; the two parallel kernels that do the pass's work "
+               "on more threads (pairs into slots, then each disk sums its own) are timed on "
+               "one thread too. LAMMPS: its own breakdown of one run (wall time)."), ""]
     st = res["stages"]
     step_us = 1e6 * res["N"] / np.median(ours)
     rows = []
@@ -373,24 +375,26 @@ def markdown(res):
 
 
 def limits(res, step_us, lammps_rate):
-    """What the stage times say about the gap, in one paragraph."""
+    """What the stage times say about the two codes' steps, in one paragraph."""
     st = res["stages"]
     lam_cpu = 1e6 * res["N"] / lammps_rate
     sec = res["lammps"]["sections"]
     lam_pair = sec["sections"].get("pair", 0.0) / sec["wall"] * lam_cpu
     reached = step_us <= lam_cpu
-    return (f"Per step, sheargear's pair forces alone take {st['forces']:.1f} us, LAMMPS's "
-            f"`Pair` about {lam_pair:.1f} us of its {lam_cpu:.1f} us (its share of that run's "
-            f"wall time, applied to the CPU time): {st['forces'] / lam_pair:.2f}x. sheargear's "
-            "pairs also take the Lees-Edwards minimum image (LAMMPS has ghost atoms), three "
-            "divisions instead of one (the contact normal and 1/D_ij, kept for bit-identical "
-            "results with the general kernel) and the torques that theta sums, and each pair "
-            "writes its slot, from which its second particle gathers in a fixed order (LAMMPS "
-            "adds into its force array as it goes). The Euler step of the disks alone takes "
-            f"{st['stage']:.1f} us against LAMMPS's {lam_cpu - lam_pair:.1f} us outside `Pair` "
-            "(its two fix brownian, fix deform and bookkeeping); in the one pass the two "
-            f"together take {st['sweep']:.1f} us. "
-            + ("The target, at least LAMMPS's rate, is reached." if reached else
+    return (f"Per step, sheargear's one pass takes {st['sweep']:.1f} us and its whole step "
+            f"{step_us:.1f} us, against LAMMPS's {lam_cpu:.1f} us of CPU time: `Pair` about "
+            f"{lam_pair:.1f} us (its share of that run's wall time, applied to the CPU time), "
+            f"the rest, {lam_cpu - lam_pair:.1f} us, its two fixes (brownian, deform) and "
+            "bookkeeping. As in harmonic/cut, a contact costs one square root and one "
+            "division, and each pair's force goes into both particles as it is computed "
+            "(LAMMPS's newton on); sheargear's pairs also take the Lees-Edwards minimum image, "
+            "where LAMMPS has ghost atoms, and its pass moves each disk as soon as its forces "
+            "are complete, where LAMMPS takes a second trip through the particles. The two "
+            f"kernels of more threads take {st['forces']:.1f} us (pairs into slots) and "
+            f"{st['stage']:.1f} us (the Euler step from the slots) on one thread: "
+            f"{st['forces'] + st['stage']:.1f} us for the pass's work. "
+            + (f"The target, at least LAMMPS's rate, is reached: sheargear's step takes "
+               f"{step_us / lam_cpu:.2f}x LAMMPS's time." if reached else
                f"The target, at least LAMMPS's rate, is not reached: the step is "
                f"{step_us / lam_cpu:.2f}x LAMMPS's."))
 

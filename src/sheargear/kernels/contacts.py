@@ -40,12 +40,12 @@ class Slots(NamedTuple):
 
 
 # Pair kernels, chosen once per system by `pair_kind` and passed down as an integer (a flag,
-# not a closure over a dispatcher: one compiled kernel, a stable cache key). The disk path does
-# the general path's arithmetic on the terms that are not identically zero, in the same order,
-# so it gives the same bits (tests/test_specialisations.py). Large systems take the unbranched
-# kernel (kernels.unbranched): the branch predictor learns the general kernel's outcomes by
-# heart only up to ~2000 particles; the crossover LARGE_N and the specialisations that were
-# not worth a compiled copy of their own are measured in docs/performance.md.
+# not a closure over a dispatcher: one compiled kernel, a stable cache key). The disk kernel
+# gives the general kernel's forces to round-off, in one division per contact, and no torques
+# (pair.disk_pair; tests/test_specialisations.py, tests/test_disks.py). Large systems take the
+# unbranched kernel (kernels.unbranched): the branch predictor learns the general kernel's
+# outcomes by heart only up to ~2000 particles; the crossover LARGE_N and the specialisations
+# that were not worth a compiled copy of their own are measured in docs/performance.md.
 
 
 def pair_kind(body, n_arms, choice="auto"):
