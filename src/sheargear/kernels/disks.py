@@ -158,9 +158,10 @@ def repredict_disks(pos, dt, vel, pred):
 
 # A block's disks move in two loops: each is shifted as its velocity is known (shift_disk),
 # then the block is wrapped (settle_disks), the same numbers as wrapping each at once.
-# Wrapping inside the loop that computes the velocities made that loop 1.8x slower (the
-# one-thread pass, N = 1024 at phi = 0.80: 42 us against 24 us per Euler step on a loaded
-# machine) although settle's rare branch is all that it adds; apart, the wrap costs ~1.6 us.
+# Wrapping each disk through box.settle inside the loop that computes the velocities made
+# that loop 1.8x slower (the one-thread pass, N = 1024 at phi = 0.80: 43 against 24 us per
+# Euler step), although settle's rare branch is all that it adds; in a loop of its own the
+# wrap of 1024 disks costs ~1.6 us.
 
 
 @njit(inline="always", **JIT)
