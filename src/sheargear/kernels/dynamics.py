@@ -10,8 +10,8 @@ One call advances many steps with no Python in the loop. A step is, in this orde
      r' = r + dt/2 [v(r) + v(r~)];
   5. wrap once into the box with the offset of step n + 1, advance the step counter (Euler
      does 3 and 5 in one pass over the particles).
-Disks take stages of their own (kernels.disks: no angles' cos and sin, no arms), and on one
-thread each force evaluation and the stage that uses it are one pass.
+Disks take stages of their own (kernels.disks: no angles' cos and sin, no arms, no torques),
+and on one thread each force evaluation and the stage that uses it are one pass.
 Each particle writes only its own rows, and each gathers its forces in a fixed order, so the
 result is bit-identical for any number of threads.
 """
