@@ -13,13 +13,15 @@ from sheargear.model.limits import rkc_stage_bound, spectral_bound
 from sheargear.model.simulation import Simulation
 
 STAGES = (2, 3, 5, 10, 20, layout.RKC_STAGES_MAX)
+# dampings: none, the default, and stronger ones (rkc_damping)
+DAMPINGS = (0.0, layout.RKC_DAMPING, 1.0, 5.0, 10.0)
 
 
-def rkc_step(f, t, y0, h, s):
-    """One RKC2 step of y' = f(t, y) with the kernel's coefficients, in NumPy (the kernel's
-    recurrence: rkc._stages)."""
+def rkc_step(f, t, y0, h, s, eps=layout.RKC_DAMPING):
+    """One RKC2 step of y' = f(t, y) with the kernel's coefficients at damping eps, in NumPy
+    (the kernel's recurrence: rkc._stages)."""
     coef = np.zeros((s + 1, 5))
-    rkc.coefficients(s, coef)
+    rkc.coefficients(s, coef, eps)
     f0 = f(t, y0)
     prev, prev2 = y0 + h * coef[1, 2] * f0, y0
     for j in range(2, s + 1):
@@ -30,10 +32,10 @@ def rkc_step(f, t, y0, h, s):
     return prev
 
 
-def amplification(s, z):
+def amplification(s, z, eps=layout.RKC_DAMPING):
     """Analytic R_s(z) = a_s + b_s T_s(w0 + w1 z), b_s = T_s''(w0) / T_s'(w0)^2,
-    a_s = 1 - b_s T_s(w0) (Verwer, Sommeijer and Hundsdorfer 2004, Eq. 2.4)."""
-    eps = layout.RKC_DAMPING
+    a_s = 1 - b_s T_s(w0), w0 = 1 + eps/s^2, w1 = T_s'(w0)/T_s''(w0) (Verwer, Sommeijer and
+    Hundsdorfer 2004, Eq. 2.4)."""
     T = chebyshev.Chebyshev.basis(s)
     w0 = 1.0 + eps / s**2
     w1 = T.deriv(1)(w0) / T.deriv(2)(w0)
@@ -41,45 +43,100 @@ def amplification(s, z):
     return 1.0 - b * T(w0) + b * T(w0 + w1 * z)
 
 
-def test_stage_bound_is_where_the_chebyshev_argument_reaches_minus_one():
-    eps = layout.RKC_DAMPING
+def real_axis_bound(s, eps):
+    """Where w0 + w1 z = -1, z = -(1 + w0)/w1, with w1 = T_s'(w0)/T_s''(w0) from numpy's
+    Chebyshev series (independent of the kernel's arithmetic)."""
+    T = chebyshev.Chebyshev.basis(s)
+    w0 = 1.0 + eps / s**2
+    return (1.0 + w0) * T.deriv(2)(w0) / T.deriv(1)(w0)
+
+
+@pytest.mark.parametrize("eps", DAMPINGS)
+def test_stage_bound_is_where_the_chebyshev_argument_reaches_minus_one(eps):
     for s in STAGES:
-        beta = rkc.stage_bound(s)
-        assert beta == pytest.approx(rkc_stage_bound(s), rel=1e-12)
-        # the closed form (2/3)(s^2 - 1)(1 - 2 eps / 15), to 0.3 %
-        assert beta == pytest.approx(2.0 / 3.0 * (s * s - 1) * (1.0 - 2.0 * eps / 15.0),
-                                     rel=3e-3)
-        assert rkc.stages_for(beta) == s and rkc.stages_for(beta * (1 + 1e-9)) == s + 1 \
-            or s == layout.RKC_STAGES_MAX
+        beta = rkc.stage_bound(s, eps)
+        assert beta == pytest.approx(real_axis_bound(s, eps), rel=1e-11)
+        assert beta == pytest.approx(rkc_stage_bound(s, eps), rel=1e-12)
+        assert rkc.stages_for(beta, eps) == s and rkc.stages_for(beta * (1 + 1e-9), eps) \
+            == s + 1 or s == layout.RKC_STAGES_MAX
         # the stage times end at c_s = 1 (the step's end)
         coef = np.zeros((s + 1, 5))
-        rkc.coefficients(s, coef)
+        rkc.coefficients(s, coef, eps)
         assert coef[s, 4] == pytest.approx(1.0, abs=1e-12)
 
 
+def test_stage_bound_at_small_damping():
+    """The closed form (2/3)(s^2 - 1)(1 - 2 eps / 15) to 0.3 % at the default damping, and
+    (2/3)(s^2 - 1) exactly at eps = 0 (T_s'(1) = s^2, T_s''(1) = s^2 (s^2 - 1)/3); either
+    side of RKC_CLOSED_FORM, where chebyshev_w changes its arithmetic, the bounds agree."""
+    eps = layout.RKC_DAMPING
+    cut = layout.RKC_CLOSED_FORM
+    for s in STAGES:
+        assert rkc.stage_bound(s, eps) == pytest.approx(
+            2.0 / 3.0 * (s * s - 1) * (1.0 - 2.0 * eps / 15.0), rel=3e-3)
+        assert rkc.stage_bound(s, 0.0) == pytest.approx(2.0 / 3.0 * (s * s - 1), rel=1e-13)
+        assert rkc.stage_bound(s, np.nextafter(cut, 0.0)) == pytest.approx(
+            rkc.stage_bound(s, cut), rel=1e-12)
+        assert rkc.stage_bound(s, 1e-12) == pytest.approx(2.0 / 3.0 * (s * s - 1), rel=1e-11)
+
+
+def test_the_stage_search_starts_below_its_answer_at_any_damping():
+    """stages_for counts up from sqrt(1.5 h rho + 1): a lower bound on the answer if beta(s)
+    <= (2/3)(s^2 - 1) and beta grows with s, at every damping of the allowed range; then the
+    search finds the smallest s, as a scan from s = 2 does."""
+    for eps in np.concatenate([[0.0], np.geomspace(1e-6, layout.RKC_DAMPING_MAX, 60)]):
+        beta = np.array([real_axis_bound(s, eps) for s in range(2, layout.RKC_STAGES_MAX + 1)])
+        s = np.arange(2, layout.RKC_STAGES_MAX + 1)
+        assert np.all(beta <= 2.0 / 3.0 * (s * s - 1) * (1 + 1e-12)), eps
+        assert np.all(np.diff(beta) > 0.0), eps
+        for h_rho in np.geomspace(0.5, 0.999 * beta[-1], 40):
+            assert rkc.stages_for(h_rho, eps) == 2 + int(np.argmax(beta >= h_rho)), (eps, h_rho)
+
+
+@pytest.mark.parametrize("eps", DAMPINGS)
 @pytest.mark.parametrize("s", STAGES)
-def test_stable_up_to_the_stage_bound_and_unstable_beyond(s):
-    beta = rkc.stage_bound(s)
+def test_stable_up_to_the_stage_bound_and_unstable_beyond(s, eps):
+    beta = rkc.stage_bound(s, eps)
     x = np.linspace(0.0, beta, 2001)
-    R = np.array([rkc_step(lambda t, y, xi=xi: -xi * y, 0.0, 1.0, 1.0, s) for xi in x])
-    assert np.allclose(R, amplification(s, -x), rtol=1e-9, atol=1e-12)
+    R = np.array([rkc_step(lambda t, y, xi=xi: -xi * y, 0.0, 1.0, 1.0, s, eps) for xi in x])
+    assert np.allclose(R, amplification(s, -x, eps), rtol=1e-9, atol=1e-12)
     assert np.abs(R).max() <= 1.0 + 1e-12
     # beyond, w0 + w1 z < -1, where |T_s| grows like cosh: amplified, and a run blows up
-    assert abs(amplification(s, -1.25 * beta)) > 1.0
+    # (the polynomial's own boundary lies a little past beta: with few stages and strong
+    # damping most, 1.56 beta at s = 2, eps = 10; beta is the conservative end)
+    assert abs(amplification(s, -1.6 * beta, eps)) > 1.0
     y = 1.0
     for _ in range(200):
-        y = rkc_step(lambda t, y: -1.25 * beta * y, 0.0, y, 1.0, s)
+        y = rkc_step(lambda t, y: -1.6 * beta * y, 0.0, y, 1.0, s, eps)
         if abs(y) > 1e3:
             break
     assert abs(y) > 1e3
 
 
-def test_second_order_on_a_stiff_linear_problem():
+@pytest.mark.parametrize("s", (10, 20, layout.RKC_STAGES_MAX))
+def test_stronger_damping_damps_the_stiff_part_of_the_interval(s):
+    """On the stiff part [-beta, -0.1 beta] the default damping leaves |R| above 0.9, eps = 5
+    below 0.40 (the analytic polynomial; at 10 stages or more), on an interval 0.67 times as
+    long (beta(s) ~ 0.43 s^2 against 0.65 s^2)."""
+    def stiff_max(eps):
+        beta = rkc.stage_bound(s, eps)
+        return np.abs(amplification(s, np.linspace(-beta, -0.1 * beta, 20001), eps)).max()
+
+    assert stiff_max(layout.RKC_DAMPING) > 0.9
+    assert stiff_max(5.0) <= 0.40
+    ratio = rkc.stage_bound(s, 5.0) / rkc.stage_bound(s, layout.RKC_DAMPING)
+    assert 0.6 < ratio < 0.7
+
+
+@pytest.mark.parametrize("eps", DAMPINGS)
+def test_second_order_on_a_stiff_linear_problem(eps):
     """y' = -L (y - cos t) - sin t, L = diag(1, 30, 1000): y = cos t + (y0 - 1) e^(-L t);
     the stage count covers h 1000, and the error at t = 2 falls like h^2 (also through the
     stage times: the forcing depends on t). The stiff component starts on its slow solution
     (an initial transient at h lambda near beta(s), where |R| is close to 1, would decay
-    over many steps instead: damping, not order)."""
+    over many steps instead: damping, not order). The stage count falls as h does, and the
+    error constant moves with it, the more so the stronger the damping: the order is the
+    slope over the whole sequence, each halving's within 0.3 of it."""
     lam = np.array([1.0, 30.0, 1000.0])
     y0 = np.array([2.0, -1.0, 1.0])
 
@@ -91,14 +148,31 @@ def test_second_order_on_a_stiff_linear_problem():
     errs = []
     for n in (20, 40, 80, 160):
         h = T / n
-        s = rkc.stages_for(h * lam.max())
-        assert rkc.stage_bound(s) >= h * lam.max()
+        s = rkc.stages_for(h * lam.max(), eps)
+        assert rkc.stage_bound(s, eps) >= h * lam.max()
         y = y0.copy()
         for k in range(n):
-            y = rkc_step(f, k * h, y, h, s)
+            y = rkc_step(f, k * h, y, h, s, eps)
         errs.append(np.abs(y - exact).max())
     order = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
-    assert np.all(order > 1.8) and np.all(order < 2.3), (errs, order)
+    slope = np.log2(errs[0] / errs[-1]) / (len(errs) - 1)
+    assert 1.8 < slope < 2.3 and np.all(np.abs(order - slope) < 0.3), (errs, order)
+
+
+def test_a_simulation_takes_its_damping_from_the_allowed_range():
+    """None: the default; the range's ends are allowed; anything else a ValueError naming
+    the argument, its value and the range."""
+    from sheargear.model.shapes import rod
+    from sheargear.model.system import Species, System
+    system = System(rod(4.0), (Species(),), N=16, phi=0.3)
+    assert Simulation(system, gamma_dot=1e-3, dt=1.0, integrator="rkc").rkc_damping == \
+        layout.RKC_DAMPING
+    for eps in (0, 5, layout.RKC_DAMPING_MAX):
+        sim = Simulation(system, gamma_dot=1e-3, dt=1.0, integrator="rkc", rkc_damping=eps)
+        assert sim.rkc_damping == eps and isinstance(sim.rkc_damping, float)
+    for eps in (-0.5, 50.5, float("nan"), float("inf"), True, "5"):
+        with pytest.raises(ValueError, match=r"^rkc_damping = .*: must be a number in \[0, 50\]$"):
+            Simulation(system, gamma_dot=1e-3, dt=1.0, integrator="rkc", rkc_damping=eps)
 
 
 def test_the_controller_word_holds_its_fields():

@@ -46,8 +46,11 @@ TICKS = 4096               # ticks per largest step when the caller does not cho
 # (rkc's largest step is hundreds of t0, its shortest ones below 0.1 t0: a finer clock)
 TICKED = {"adaptive": TICKS, "rkc": 1 << 20}
 # the RKC scheme (kernels.rkc): damping and the most stages of a step
-RKC_DAMPING = 2.0 / 13.0
+RKC_DAMPING = 2.0 / 13.0   # the default eps of w0 = 1 + eps/s^2 (a run's rkc_damping)
+RKC_DAMPING_MAX = 50.0     # the largest a run may take: beta(s) ~ 0.18 s^2 there
 RKC_STAGES_MAX = 64
+# from this damping on, w1 in closed form; below, by recurrence (kernels.rkc.chebyshev_w)
+RKC_CLOSED_FORM = 0.1
 # norms over particles of the per-particle errors held at tol (kernels.norms): the root mean
 # square, the largest, or a percentile pQ: the smallest particle error that at least Q % of the
 # particles do not exceed (np.percentile's method "inverted_cdf": an order statistic, exact)

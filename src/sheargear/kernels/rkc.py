@@ -4,13 +4,17 @@ Why RKC2. The Jacobian of Eqs. (13)-(14) is -M H plus O(gamma_dot) flow terms, w
 similar to a positive semi-definite matrix (limits.stability_bound): its spectrum is real and
 dissipative, the case Chebyshev methods are built for. An s-stage RKC2 step (Sommeijer,
 Shampine and Verwer, J. Comput. Appl. Math. 88, 315 (1997); Verwer, Sommeijer and Hundsdorfer,
-J. Comput. Phys. 201, 61 (2004)) is stable for h rho <= beta(s) ~ 0.653 (s^2 - 1) with damping
-eps = 2/13, so the force evaluations per unit time fall like 1/s where the physics allows long
-steps. ROCK2 (Abdulle and Medovikov, Numer. Math. 90, 1 (2001)) reaches ~0.81 s^2, 20 % more
-per stage, but its coefficients are tabulated per stage count (orthogonal polynomials computed
-once, offline) and its embedded estimate needs one more evaluation per step; RKC2's three-term
-recurrence is closed-form at any s and its error estimate comes from the end values that the
-next step reuses. RKC2 is the simpler one to keep exact and reproducible.
+J. Comput. Phys. 201, 61 (2004)) is stable for h rho <= beta(s) ~ 0.653 (s^2 - 1) with the
+default damping eps = 2/13, so the force evaluations per unit time fall like 1/s where the
+physics allows long steps. The damping is the caller's (w0 = 1 + eps/s^2, passed down as eps):
+at 2/13 the stability polynomial keeps |R| near 0.95 on the stiff part [-beta, -0.1 beta] of
+the interval, so stiff contact modes are hardly damped from step to step; at eps = 5 |R| <=
+0.38 there (from 10 stages on) on an interval of beta(s) ~ 0.43 s^2. ROCK2 (Abdulle and
+Medovikov, Numer. Math. 90, 1 (2001)) reaches ~0.81 s^2, 20 % more per stage, but its
+coefficients are tabulated per stage count (orthogonal polynomials computed once, offline) and
+its embedded estimate needs one more evaluation per step; RKC2's three-term recurrence is
+closed-form at any s and its error estimate comes from the end values that the next step
+reuses. RKC2 is the simpler one to keep exact and reproducible.
 
 A step of h = k ticks from y_n (rkc.f's recurrence, F(Y) the velocities of Eqs. (13)-(14)):
     Y_0 = y_n, Y_1 = Y_0 + mu~_1 h F(Y_0),
@@ -24,8 +28,9 @@ a norm of kernels.norms at tol [D]; F(y_{n+1}) is the next step's F(y_n) when no
 wrapped and the neighbour list was not rebuilt (then the bits are the same: the forces depend
 only on the state), so a step costs s force evaluations.
 
-Stage count: the smallest s >= 2 with beta(s) = (1 + w_0)/w_1 >= h rho (the exact boundary of
-the stability polynomial), at most RKC_STAGES_MAX; the step is shortened where even that is
+Stage count: the smallest s >= 2 with beta(s) = (1 + w_0)/w_1 >= h rho (where the Chebyshev
+argument w0 + w1 h lambda reaches -1; the polynomial stays stable a little beyond, most with
+few stages and strong damping), at most RKC_STAGES_MAX; the step is shortened where even that is
 not enough. rho, the spectral radius, comes from a few nonlinear power iterations on force
 differences at the state (kernels.spectral: each iteration one force evaluation), times
 SAFETY_RHO, capped by the a-priori
@@ -73,7 +78,7 @@ from .layout import (
     OK,
     OVERFLOW,
     P_R,
-    RKC_DAMPING,
+    RKC_CLOSED_FORM,
     RKC_STAGES_MAX,
     UNSTABLE,
 )
@@ -140,11 +145,32 @@ def _m_of(err):
     return min(max(m, 0), (1 << E_BITS) - 1)
 
 
+@njit(inline="always", **JIT)
+def _chebyshev_derivatives(s, w0):
+    """(T_s'(w0), T_s''(w0)) by the three-term recurrence of coefficients: no cancellation at
+    w0 near 1, where w0^2 - 1 loses its digits."""
+    dzjm1, dzjm2, d2zjm1, d2zjm2 = 1.0, 0.0, 0.0, 0.0
+    zjm1, zjm2 = w0, 1.0
+    for _ in range(2, s + 1):
+        zj = 2.0 * w0 * zjm1 - zjm2
+        dzj = 2.0 * w0 * dzjm1 - dzjm2 + 2.0 * zjm1
+        d2zj = 2.0 * w0 * d2zjm1 - d2zjm2 + 4.0 * dzjm1
+        zjm2, zjm1 = zjm1, zj
+        dzjm2, dzjm1 = dzjm1, dzj
+        d2zjm2, d2zjm1 = d2zjm1, d2zj
+    return dzjm1, d2zjm1
+
+
 @njit(**JIT)
-def chebyshev_w(s):
-    """(w0, w1) of an s-stage RKC2 with damping RKC_DAMPING: w0 = 1 + eps/s^2, w1 =
-    T_s'(w0) / T_s''(w0)."""
-    w0 = 1.0 + RKC_DAMPING / (s * s)
+def chebyshev_w(s, eps):
+    """(w0, w1) of an s-stage RKC2 with damping eps >= 0 (a run's default: layout.RKC_DAMPING):
+    w0 = 1 + eps/s^2, w1 = T_s'(w0) / T_s''(w0). From eps >= RKC_CLOSED_FORM on in closed
+    form (rkc.f's), below by the recurrence (the closed form divides by sqrt(w0^2 - 1), 0 at
+    eps = 0); the two agree to 1e-13 where they meet."""
+    w0 = 1.0 + eps / (s * s)
+    if eps < RKC_CLOSED_FORM:
+        d1, d2 = _chebyshev_derivatives(s, w0)
+        return w0, d1 / d2
     t1 = w0 * w0 - 1.0
     t2 = np.sqrt(t1)
     arg = s * np.log(w0 + t2)
@@ -153,27 +179,31 @@ def chebyshev_w(s):
 
 
 @njit(**JIT)
-def stage_bound(s):
+def stage_bound(s, eps):
     """beta(s) = (1 + w0)/w1: the real-axis stability interval [-beta, 0] of h lambda for s
-    stages, where w0 + w1 h lambda reaches -1 (|T_s| <= 1 on [-1, 1])."""
-    w0, w1 = chebyshev_w(s)
+    stages at damping eps, where w0 + w1 h lambda reaches -1 (|T_s| <= 1 on [-1, 1])."""
+    w0, w1 = chebyshev_w(s, eps)
     return (1.0 + w0) / w1
 
 
 @njit(**JIT)
-def stages_for(h_rho):
-    """The smallest s in [2, RKC_STAGES_MAX] with stage_bound(s) >= h_rho (the largest if none)."""
-    s = max(2, int(np.sqrt(max(h_rho, 0.0) / 0.66)))
-    while s < RKC_STAGES_MAX and stage_bound(s) < h_rho:
+def stages_for(h_rho, eps):
+    """The smallest s in [2, RKC_STAGES_MAX] with stage_bound(s, eps) >= h_rho (the largest
+    if none). The search counts up from a lower bound that holds at any eps >= 0: beta(s) <=
+    (2/3)(s^2 - 1), its value at eps = 0 (tests/test_rkc.py), so no s below
+    sqrt(1.5 h_rho + 1) reaches h_rho."""
+    s = min(max(2, int(np.sqrt(1.5 * max(h_rho, 0.0) + 1.0))), RKC_STAGES_MAX)
+    while s < RKC_STAGES_MAX and stage_bound(s, eps) < h_rho:
         s += 1
     return s
 
 
 @njit(**JIT)
-def coefficients(s, coef):
-    """coef (>= s + 1, 5): per stage j = 1..s, mu_j, nu_j, mu~_j, gamma~_j and c_j (the stage
-    time in units of h) of the recurrence in the module docstring (rkc.f, subroutine step)."""
-    w0, w1 = chebyshev_w(s)
+def coefficients(s, coef, eps):
+    """coef (>= s + 1, 5): per stage j = 1..s at damping eps, mu_j, nu_j, mu~_j, gamma~_j and
+    c_j (the stage time in units of h) of the recurrence in the module docstring (rkc.f,
+    subroutine step)."""
+    w0, w1 = chebyshev_w(s, eps)
     bjm1 = 1.0 / (4.0 * w0 * w0)
     bjm2 = bjm1
     coef[1, 0] = 0.0
@@ -295,13 +325,13 @@ def _accept(pos, ys, pdata, body, n_arms, gamma_dot, L, dt, offset_new, world, u
 
 @njit(inline="always", **JIT)
 def _stages(pos, body, pdata, n_arms, lists, pslot, rw, world_s, trig, L, gamma_dot, h, s,
-            g0, dg, offset_new, kind):
-    """The s stages of one step from pos (velocities rw.f0), the last one's forces, F(Y_s)
-    into rw.fs and the error estimate into rw.err. g0 + c dg: the box strain at stage time c
-    (the last stage takes offset_new). Returns Y_s (rw.ya or rw.yb)."""
+            g0, dg, offset_new, kind, eps):
+    """The s stages of one step from pos (velocities rw.f0) at damping eps, the last one's
+    forces, F(Y_s) into rw.fs and the error estimate into rw.err. g0 + c dg: the box strain at
+    stage time c (the last stage takes offset_new). Returns Y_s (rw.ya or rw.yb)."""
     nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
     coef = rw.coef
-    coefficients(s, coef)
+    coefficients(s, coef, eps)
     shifted(pos, rw.f0, h * coef[1, 2], rw.ya, body, n_arms, world_s, trig)   # y_1
     prev, prev2 = rw.ya, pos
     for j in range(2, s + 1):
@@ -342,21 +372,21 @@ def _pi_step(k, e, m, max_ticks):
 @njit(inline="always", **JIT)
 def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl,
                  L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind, norm,
-                 rho_bound):
+                 rho_bound, eps):
     """Advance by RKC2 steps of at most max_ticks ticks (module docstring): by exactly n_ticks
     ticks (exact != 0), or by the controller's whole steps as far as they fit (exact == 0).
     One loop in the order of a step, kept whole: each of its branches sets the controller word.
 
     Arrays as in adaptive.advance_adaptive; rw an RkcWork; actl (4,) int64: [controller word,
     force evaluations, rejected steps, accepted steps]; rho_bound [1/t0] the a-priori spectral
-    bound. Returns (status, ticks done).
+    bound; eps the damping (chebyshev_w). Returns (status, ticks done).
     """
     pslot = slots.pslot
     u, motion, trig, turns, world_s = work.u, work.motion, work.trig, work.turns, work.world_pred
     R_max = pdata[:, P_R].max()
     spt = gamma_dot * tick
-    beta_max = stage_bound(RKC_STAGES_MAX)
-    beta_2 = stage_bound(2)
+    beta_max = stage_bound(RKC_STAGES_MAX, eps)
+    beta_2 = stage_bound(2, eps)
     done = 0
     k_last = unpack(actl[0])[0]
     fresh = True      # a state not yet prepared: neighbour list, then F(y_n) unless reused
@@ -397,9 +427,10 @@ def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, 
                 break
             k = n_ticks - done
         h = k * tick
-        s = stages_for(h * rho)
+        s = stages_for(h * rho, eps)
         ys = _stages(pos, body, pdata, n_arms, lists, pslot, rw, world_s, trig, L, gamma_dot,
-                     h, s, box_strain(now, spt), k * spt, box_strain(now + k, spt) * L, kind)
+                     h, s, box_strain(now, spt), k * spt, box_strain(now + k, spt) * L, kind,
+                     eps)
         actl[1] += s
         e = error_norm(rw.err, tol, norm)
         if not np.isfinite(e):
@@ -432,18 +463,18 @@ def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, 
 @njit(**JIT)
 def advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl, L,
                 gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind, norm,
-                rho_bound):
+                rho_bound, eps):
     """_advance_rkc with a branched pair kernel (kind: KIND_GENERAL or KIND_DISK)."""
     return _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl, L,
                         gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind, norm,
-                        rho_bound)
+                        rho_bound, eps)
 
 
 @njit(**JIT)
 def advance_rkc_large(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl, L,
                       gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, norm,
-                      rho_bound):
+                      rho_bound, eps):
     """_advance_rkc with the large-system kernel (KIND_LARGE; dynamics.advance_large)."""
     return _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, actl, L,
                         gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact,
-                        KIND_LARGE, norm, rho_bound)
+                        KIND_LARGE, norm, rho_bound, eps)

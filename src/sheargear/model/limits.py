@@ -10,9 +10,19 @@ import os
 
 import numpy as np
 
-from sheargear.kernels.layout import (DEFAULT_SKIN, INTEGRATORS, MOTION_BLOCK, N_EXT, N_MOTION,
-                                      N_PDATA, N_SLOT, RKC_DAMPING, RKC_STAGES_MAX,
-                                      block_capacity)
+from sheargear.kernels.layout import (
+    DEFAULT_SKIN,
+    INTEGRATORS,
+    MOTION_BLOCK,
+    N_EXT,
+    N_MOTION,
+    N_PDATA,
+    N_SLOT,
+    RKC_CLOSED_FORM,
+    RKC_DAMPING,
+    RKC_STAGES_MAX,
+    block_capacity,
+)
 
 from .shapes import Shape
 from .system import DEFAULT_MIXTURE, box_length, species_counts
@@ -35,9 +45,17 @@ Z_MAX = 6
 
 def rkc_stage_bound(s: int, eps: float = RKC_DAMPING) -> float:
     """β(s) = (1 + w₀)/w₁, the real-axis stability interval of an s-stage RKC2 step with
-    damping eps (w₀ = 1 + eps/s², w₁ = T_s'(w₀)/T_s''(w₀); ≈ (2/3)(s² − 1)(1 − 2 eps/15)):
-    the bound that kernels.rkc.stage_bound computes in compiled code."""
+    damping eps >= 0 (w₀ = 1 + eps/s², w₁ = T_s'(w₀)/T_s''(w₀); ≈ (2/3)(s² − 1)(1 − 2 eps/15)
+    for small eps, (2/3)(s² − 1) at eps = 0): the bound that kernels.rkc.stage_bound computes
+    in compiled code, with its arithmetic (w₁ in closed form from eps = RKC_CLOSED_FORM on,
+    below by the recurrence of T_j', T_j'')."""
     w0 = 1.0 + eps / (s * s)
+    if eps < RKC_CLOSED_FORM:
+        z1, z2, d1, d2, dd1, dd2 = w0, 1.0, 1.0, 0.0, 0.0, 0.0
+        for _ in range(2, s + 1):
+            z1, z2, d1, d2, dd1, dd2 = (2.0 * w0 * z1 - z2, z1, 2.0 * w0 * d1 - d2 + 2.0 * z1,
+                                        d1, 2.0 * w0 * dd1 - dd2 + 4.0 * d1, dd1)
+        return (1.0 + w0) / (d1 / dd1)
     t1 = w0 * w0 - 1.0
     t2 = math.sqrt(t1)
     arg = s * math.log(w0 + t2)
@@ -47,8 +65,9 @@ def rkc_stage_bound(s: int, eps: float = RKC_DAMPING) -> float:
 
 # Real-axis stability interval [-c, 0] of hλ for each integrator: |R(-x)| <= 1 for x in
 # [0, c], with R the amplification factor (Euler 1 + z, Heun 1 + z + z²/2: both c = 2; RKC2
-# with its largest stage count: its largest step stable at the a-priori λ_max, while its
-# steps are chosen per step from the measured spectral radius, kernels.rkc).
+# with its largest stage count at the default damping: its largest step stable at the
+# a-priori λ_max, while its steps are chosen per step from the measured spectral radius,
+# kernels.rkc; another damping's is rkc_stage_bound(RKC_STAGES_MAX, eps): stability_bound).
 REAL_AXIS_LIMIT = {"euler": 2.0, "heun": 2.0, "rkc": rkc_stage_bound(RKC_STAGES_MAX)}
 # An integrator added to INTEGRATORS without an entry above gets 2, the smallest
 # interval of the explicit Runge-Kutta methods of order <= 4 (2, 2, 2.51, 2.79), which is
@@ -56,14 +75,16 @@ REAL_AXIS_LIMIT = {"euler": 2.0, "heun": 2.0, "rkc": rkc_stage_bound(RKC_STAGES_
 DEFAULT_REAL_AXIS_LIMIT = 2.0
 
 
-def stability_bound(shape: Shape, mixture=DEFAULT_MIXTURE, integrator: str = "heun") -> float:
+def stability_bound(shape: Shape, mixture=DEFAULT_MIXTURE, integrator: str = "heun",
+                    rkc_damping: float | None = None) -> float:
     """Largest stable step dt_max [t0] of the explicit integrator for the stiffest contact.
 
     dt_max = c / λ_max,  λ_max = 2 Z_MAX λ₁,  λ₁ = (1 + ρ²/I) / (𝒜 D_min⁴),
 
     i.e. dt_max = c 𝒜 D_min⁴ / (2 Z_MAX (1 + ρ²/I)), with 𝒜, I [D²] and ρ = shape.radius [D]
     of the unit-width shape, D_min the smallest width of the mixture, and c the integrator's
-    real-axis stability interval (REAL_AXIS_LIMIT: 2 for Euler and Heun).
+    real-axis stability interval (REAL_AXIS_LIMIT: 2 for Euler and Heun; for RKC2 its
+    largest stage count's at the damping rkc_damping, None for RKC_DAMPING).
 
     Derivation. Linearise the elastic part of Eqs. (13)-(14), dq/dt = -M ∇U, about a state
     with small overlaps; q_i = (x_i, y_i, θ_i), M = diag(1/𝒜_i, 1/𝒜_i, 1/(𝒜_i I_i)) (k_d = 1).
@@ -95,13 +116,17 @@ def stability_bound(shape: Shape, mixture=DEFAULT_MIXTURE, integrator: str = "he
         shape: the unit-width particle (shapes.Shape).
         mixture: iterable of system.Species; only the smallest D matters (λ ∝ 1/D⁴).
         integrator: a key of INTEGRATORS.
+        rkc_damping: the RKC2 damping eps (rkc only; None: RKC_DAMPING).
     Returns:
         dt_max [t0].
     """
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator = {integrator!r}: must be one of "
                          + ", ".join(map(repr, INTEGRATORS)))
-    c = REAL_AXIS_LIMIT.get(integrator, DEFAULT_REAL_AXIS_LIMIT)
+    if integrator == "rkc" and rkc_damping is not None:
+        c = rkc_stage_bound(RKC_STAGES_MAX, float(rkc_damping))
+    else:
+        c = REAL_AXIS_LIMIT.get(integrator, DEFAULT_REAL_AXIS_LIMIT)
     return c / spectral_bound(shape, mixture)
 
 

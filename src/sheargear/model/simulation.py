@@ -12,23 +12,36 @@ This is the Python API for scripts:
 Units: D = 1, k_e = 1, t0 = D^2 k_d / k_e = 1 (k_d = 1).
 """
 
+import numbers
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from sheargear.kernels import adaptive, dynamics, rkc
-from sheargear.kernels.box import box_strain
+from sheargear.kernels import adaptive, dynamics, layout, rkc
 from sheargear.kernels.arms import update_world
+from sheargear.kernels.box import box_strain
 from sheargear.kernels.contacts import Slots, contact_list, pair_kind
-from sheargear.kernels.layout import DEFAULT_SKIN, KIND_LARGE, N_EXT, N_SLOT, P_D, P_R
+from sheargear.kernels.layout import (
+    DEFAULT_SKIN,
+    I_BAD,
+    I_BUILD_STEP,
+    I_NEED_ARMS,
+    I_NEED_PAIRS,
+    I_PAIRS,
+    I_REBUILDS,
+    KIND_LARGE,
+    N_EXT,
+    N_INTS,
+    N_SLOT,
+    P_D,
+    P_R,
+    RKC_DAMPING_MAX,
+)
+from sheargear.kernels.neighbours import build, make_lists
+
 from .initial import random_state
 from .limits import spectral_bound
-from sheargear.kernels.layout import (I_BAD, I_BUILD_STEP, I_NEED_ARMS, I_NEED_PAIRS, I_PAIRS,
-                                     I_REBUILDS, N_INTS)
-from sheargear.kernels.neighbours import build, make_lists
-from sheargear.kernels import layout
-
 
 
 class BoxTooSmall(ValueError):
@@ -107,6 +120,14 @@ class _Base:
     rebuilds: int
 
 
+def _damping(eps):
+    """The RKC2 damping, a float in [0, layout.RKC_DAMPING_MAX] (None: layout.RKC_DAMPING)."""
+    x = layout.RKC_DAMPING if eps is None else eps
+    if isinstance(x, bool) or not isinstance(x, numbers.Real) or not 0 <= x <= RKC_DAMPING_MAX:
+        raise ValueError(f"rkc_damping = {eps!r}: must be a number in [0, {RKC_DAMPING_MAX:g}]")
+    return float(x)
+
+
 def min_box_length(system):
     """Smallest L for which a particle cannot touch two images of another: 2 x 2 R_max."""
     return 4.0 * system.R_max
@@ -117,13 +138,15 @@ class Simulation:
 
     def __init__(self, system, gamma_dot, dt=0.02, integrator="heun", seed=None, pos=None,
                  step=0, skin=None, tol=None, error_norm=None, pair_kernel=None, tick=None,
-                 state=None):
+                 state=None, rkc_damping=None):
         """dt [t0] is the step, or for integrator="adaptive" or "rkc" the largest step, with
         time then counted in ticks (step counts and .dt are in ticks) of `tick` [t0] (default
         dt / layout.TICKED[integrator]); tol [D] is their local error tolerance (default
         layout.DEFAULT_TOL) and error_norm the norm over particles it applies to (a key of
         layout.NORMS: "rms", "max" (the default) or a percentile such as "p99"); pair_kernel
-        one of layout.PAIR_KERNELS (default "auto": by N).
+        one of layout.PAIR_KERNELS (default "auto": by N); rkc_damping the RKC2 damping eps
+        of w0 = 1 + eps/s^2 (kernels.rkc), in [0, layout.RKC_DAMPING_MAX] (default
+        layout.RKC_DAMPING), used by integrator="rkc" only.
         The state is a random placement from seed, or pos at clock `step`, or an
         IntegratorState (from .state(), e.g. a checkpoint) to continue exactly where it was."""
         if system.L <= min_box_length(system):
@@ -150,6 +173,7 @@ class Simulation:
         self.tol = float(layout.DEFAULT_TOL if tol is None else tol)
         self.error_norm = layout.DEFAULT_NORM if error_norm is None else error_norm
         self._norm = layout.norm_code(self.error_norm, system.N)
+        self.rkc_damping = _damping(rkc_damping)
         # controller state: the adaptive scheme's ticks per step (start at dt_max / 16) or the
         # RKC controller's word (first step dt_max / 1024), force evaluations, rejected steps,
         # accepted RKC steps; fixed-step schemes count their force evaluations in [1]
@@ -337,8 +361,9 @@ class Simulation:
                     self._slots, self._work, self._rw, self._ints, self._actl, s.L,
                     self.gamma_dot, self.dt, self.tol, self.skin, self.step_count, n_steps,
                     self.max_ticks, int(exact))
-            return (rkc.advance_rkc_large(*args, self._norm, self._rho_bound) if large else
-                    rkc.advance_rkc(*args, self._kind, self._norm, self._rho_bound))
+            eps = self.rkc_damping
+            return (rkc.advance_rkc_large(*args, self._norm, self._rho_bound, eps) if large else
+                    rkc.advance_rkc(*args, self._kind, self._norm, self._rho_bound, eps))
         if self.adaptive:
             args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
                     self._slots, self._work, self._err, self._ints, self._actl, s.L,
@@ -413,8 +438,8 @@ class Simulation:
             "energy": float(tot[0]),
             "stress": P,
             "pressure": 0.5 * (P[0, 0] + P[1, 1]),
-            "n_contacts": int(round(tot[5])),
-            "n_side": int(round(tot[6])),
+            "n_contacts": round(tot[5]),
+            "n_side": round(tot[6]),
             "Z": 2.0 * (tot[5] + tot[6]) / s.N,
         }
 
