@@ -166,6 +166,11 @@ CONFIG_CASES = [
     # a percentile that is not offered: the line lists the ones that are
     ("error-norm-unlisted-percentile", {"integrator": "rkc", "dt": None, "error_norm": "p98"},
      "error_norm", "'p98'", "one of 'rms', 'max', 'p90', 'p95', 'p99'"),
+    # a key of one scheme given to another, and beyond its range
+    ("rkc-damping-on-heun", {"rkc_damping": 5}, "rkc_damping", "5",
+     "only applies to integrator: rkc"),
+    ("rkc-damping-above-range", {"integrator": "rkc", "dt": None, "rkc_damping": 60},
+     "rkc_damping", "60", "a number in [0, 50]"),
     ("seed-negative", {"seed": -1}, "seed", "-1", "an integer in [0, 2^63)"),
     ("threads-negative", {"threads": -2}, "threads", "-2", "an integer >= 0"),
     ("checkpoint-minutes-zero", {"checkpoint": {"minutes": 0}}, "checkpoint.minutes", "0",
@@ -419,6 +424,16 @@ def test_resume_with_another_config(tmp_path, interrupted):
     cfg, path = interrupted
     refuse(tmp_path, [cfg, "--resume", "--phi", "0.51"], "output", str(path),
            ["another config", "phi: 0.5 there, 0.51 here"])
+
+
+def test_resume_with_another_rkc_damping(warm, tmp_path):
+    """The damping changes the trajectory: a checkpoint of the default one is not resumed
+    with another (nor one of 5 without it)."""
+    cfg = write_config(tmp_path, integrator="rkc", dt=None)
+    assert cli("run", cfg, "-q").exit_code == 0
+    output.set_status(tmp_path / "run.h5", "interrupted")
+    refuse(tmp_path, [cfg, "--resume", "--set", "rkc_damping=5"], "output",
+           str(tmp_path / "run.h5"), ["another config", "rkc_damping: None there, 5.0 here"])
 
 
 def _corrupt_bytes(path, where, data):

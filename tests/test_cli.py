@@ -225,6 +225,25 @@ def test_validate_prints_a_controllers_floor(tmp_path, integrator, gamma_dot):
     assert cost.floor and (cost.steps, cost.force_evaluations) == (steps, 2 * steps)
 
 
+def test_validate_shows_the_rkc_damping(tmp_path):
+    """The damping as given, or the default it stands for, and the stability bound it sets:
+    beta(RKC_STAGES_MAX) at that damping over the a-priori spectral bound."""
+    from sheargear.kernels.layout import RKC_DAMPING, RKC_STAGES_MAX
+    from sheargear.model.limits import rkc_stage_bound, spectral_bound
+    from sheargear.model.shapes import cross
+    from sheargear.model.system import Species
+    lam = spectral_bound(cross(4.0, beta=0.5), (Species(),))
+    for given, shown, source, eps in ((5.0, "5.0", "given", 5.0),
+                                      (None, "null: the default 2/13 = 0.153846", "default",
+                                       RKC_DAMPING)):
+        extra = {} if given is None else {"rkc_damping": given}
+        res = cli("validate", write_config(tmp_path, integrator="rkc", dt=None, **extra))
+        assert res.exit_code == 0, res.output
+        assert table(res.output, "config")["rkc_damping"][1:] == [shown, source]
+        dt_max = rkc_stage_bound(RKC_STAGES_MAX, eps) / lam
+        assert derived_table(res.output)["dt_max"][0] == f"{dt_max:.6g}"
+
+
 def test_validate_says_what_a_percentile_norm_means(tmp_path):
     """p99 at N = 512: ceil(512 x 0.99) = ceil(506.88) = 507, the value numpy.percentile(...,
     99, method="inverted_cdf") takes on the errors 1, ..., 512."""

@@ -270,6 +270,32 @@ def test_every_error_norm_is_accepted_by_both_controlled_schemes(integrator, nor
     assert load_config(with_(integrator=integrator, dt=None, error_norm=norm)).error_norm == norm
 
 
+def test_rkc_damping_resolves_and_sets_the_stability_bound():
+    """Absent or null: None in the config (the engine's layout.RKC_DAMPING), not written by
+    to_dict, so configs without the key read back equal. Given: kept, read back, part of the
+    result key (a resume or a sweep point compares it), and rkc's stability bound is its
+    largest stage count's interval at that damping over the a-priori spectral bound (the dt
+    default: below the strain-step bound at gamma_dot = 1e-4)."""
+    default = load_config(with_(integrator="rkc", dt=DROP))
+    assert default == load_config(with_(integrator="rkc", dt=DROP, rkc_damping=None))
+    assert default.rkc_damping is None and "rkc_damping" not in default.to_dict()
+    damped = load_config(with_(integrator="rkc", dt=DROP, rkc_damping=5))
+    assert damped.rkc_damping == 5.0 and isinstance(damped.rkc_damping, float)
+    assert load_config(yaml.safe_load(damped.to_yaml())) == damped
+    assert damped.result_key() == dict(default.result_key(), rkc_damping=5.0,
+                                       dt=damped.dt)
+    lam = limits.spectral_bound(damped.shape_obj(), damped.mixture)
+    strain_dt = limits.strain_step_bound(damped.shape_obj(), damped.mixture) / 1e-4
+    for cfg, eps in ((default, layout.RKC_DAMPING), (damped, 5.0)):
+        dt_max = limits.rkc_stage_bound(layout.RKC_STAGES_MAX, eps) / lam
+        assert cfg.derived()["dt_max"] == pytest.approx(dt_max, rel=1e-14)
+        assert cfg.dt == pytest.approx(min(dt_max, strain_dt), rel=1e-14)
+    assert damped.dt < default.dt   # a stronger damping, a shorter interval
+    for eps in (0, 0.0, layout.RKC_DAMPING_MAX):   # the range's closed ends
+        assert load_config(with_(integrator="rkc", dt=DROP, rkc_damping=eps)).rkc_damping \
+            == eps
+
+
 # ----------------------------------------------------------------------------------------------
 # One test per rejected input
 # ----------------------------------------------------------------------------------------------
@@ -346,6 +372,15 @@ BAD = [
      "error_norm", "'p98'"),
     ("error-norm-percentile-not-a-string", with_(integrator="rkc", dt=None, error_norm=99),
      "error_norm", "99"),
+    ("rkc-damping-on-heun", with_(rkc_damping=5.0), "rkc_damping", "5.0"),
+    ("rkc-damping-negative", with_(integrator="rkc", dt=DROP, rkc_damping=-0.1), "rkc_damping",
+     "-0.1"),
+    ("rkc-damping-above-range", with_(integrator="rkc", dt=DROP, rkc_damping=50.5),
+     "rkc_damping", "50.5"),
+    ("rkc-damping-nan", with_(integrator="rkc", dt=DROP, rkc_damping=math.nan), "rkc_damping",
+     "nan"),
+    ("rkc-damping-text", with_(integrator="rkc", dt=DROP, rkc_damping="strong"), "rkc_damping",
+     "'strong'"),
     ("pair-kernel-unknown", with_(pair_kernel="fast"), "pair_kernel", "'fast'"),
     ("pair-kernel-not-a-string", with_(pair_kernel=1), "pair_kernel", "1"),
     ("box-too-small", with_(N=5), "N", "5"),

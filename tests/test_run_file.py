@@ -81,6 +81,26 @@ def test_resolved_settings_are_the_engines(analysed):
     assert attrs["strain_per_tick"] == cfg.gamma_dot * sim.dt
 
 
+def test_the_resolved_rkc_damping_is_the_engines(warm):
+    """rkc: the damping the run's Simulation uses (driver._simulation), named among the
+    defaults when it was one; the other schemes: not used."""
+    from sheargear.kernels import layout
+    from sheargear.runs import driver
+    from sheargear.runs.metadata import resolved_settings
+    raw = {"shape": {"name": "rod", "alpha": 4.0}, "N": 16, "phi": 0.3, "gamma_dot": 0.01,
+           "integrator": "rkc", "strain": 0.2}
+    for given in (None, 5.0):
+        cfg = load_config(dict(raw, rkc_damping=given))
+        settings = resolved_settings(cfg, cfg.system())
+        sim = driver._simulation(cfg, cfg.system(), None, None)
+        assert settings["rkc_damping"] == sim.rkc_damping == \
+            (layout.RKC_DAMPING if given is None else given)
+        assert ("rkc_damping" in settings["defaults_resolved"]) == (given is None)
+    heun = load_config(dict(raw, integrator="heun", dt=0.02))
+    assert resolved_settings(heun, heun.system())["rkc_damping"] == \
+        "not used (integrator: heun)"
+
+
 def test_snapshot_clock(analysed):
     """Each snapshot's time is strain / gamma_dot; its box strain is the total strain mod 1 in
     [-1/2, 1/2) (strains 0 ... 0.3 here: the strain itself) and its offset box strain L."""

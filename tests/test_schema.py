@@ -61,9 +61,10 @@ def test_every_runconfig_field_is_one_schema_key():
     fields = [k.field for k in schema.KEYS if k.field]
     assert sorted(fields) == sorted(f.name for f in dataclasses.fields(RunConfig))
     assert len({k.name for k in schema.KEYS}) == len(schema.KEYS)
-    # to_dict writes every top-level key (time only for a relaxation; pair_kernel and
-    # snapshot_fields only when set)
-    chosen = load_config(BASE, [("pair_kernel", "branched"), ("snapshot_fields", ["forces"])])
+    # to_dict writes every top-level key (time only for a relaxation; pair_kernel,
+    # snapshot_fields and rkc_damping only when set)
+    chosen = load_config(BASE, [("pair_kernel", "branched"), ("snapshot_fields", ["forces"]),
+                                ("integrator", "rkc"), ("dt", None), ("rkc_damping", 5.0)])
     assert set(chosen.to_dict()) == set(schema.TOP_KEYS) - {"time"}
     # every key can be named on the command line as it is in the table
     assert all(split_key(k.name) is not None for k in schema.KEYS)

@@ -114,8 +114,8 @@ def test_net_rotation_drops_the_oscillations_that_theta_dot_carries():
 
 def test_run_columns_tell_mixtures_schemes_and_files_apart(tmp_path, monkeypatch):
     """mixture as D:fraction pairs, tol and error_norm as the adaptive scheme used them (the
-    values a Simulation built without them takes; none for a fixed-step scheme), the
-    version, and the run file's absolute path."""
+    values a Simulation built without them takes; none for a fixed-step scheme), rkc's
+    damping, the version, and the run file's absolute path."""
     import math
 
     import sheargear
@@ -141,6 +141,11 @@ def test_run_columns_tell_mixtures_schemes_and_files_apart(tmp_path, monkeypatch
                                                error_norm=None), 0.0)
     sim = Simulation(system, gamma_dot=1e-3, dt=1.0, integrator="rkc")
     assert rkc["tol"] == sim.tol and rkc["error_norm"] == sim.error_norm
+    # the RKC damping likewise: the engine's default, or as given; none for the other schemes
+    assert rkc["rkc_damping"] == sim.rkc_damping
+    damped = summarize(_series(200, 0.5, 1), dict(CFG, integrator="rkc", rkc_damping=5.0), 0.0)
+    assert damped["rkc_damping"] == 5.0
+    assert math.isnan(heun["rkc_damping"]) and math.isnan(adaptive["rkc_damping"])
 
 
 def test_rows_with_different_columns_concatenate(tmp_path):

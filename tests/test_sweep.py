@@ -671,6 +671,40 @@ def test_dry_run_without_calibration_prints_a_controllers_floor(tmp_path):
     assert ">=: the fewest" in res.output and "~" not in res.output
 
 
+def test_dry_run_over_an_rkc_damping_axis(tmp_path):
+    """rkc_damping is an axis like any key: a point per damping, each with its own stability
+    bound (beta(RKC_STAGES_MAX) at that damping over the a-priori spectral bound), which is
+    its largest step dt here and so sets its floor, strain / (gamma_dot dt), 3 digits rounded
+    down. A damping given to a heun base is refused before anything is written."""
+    from sheargear.kernels.layout import RKC_STAGES_MAX
+    from sheargear.model import shapes
+    from sheargear.model.limits import rkc_stage_bound, spectral_bound
+    from sheargear.model.system import DEFAULT_MIXTURE
+    strain, gamma_dot = 20.0, 5e-5
+    base = {"integrator": "rkc", "gamma_dot": gamma_dot, "strain": strain, "dt": None,
+            "transient": 2.0, "sample_interval": 0.1, "snapshot_interval": 1.0}
+    path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out",
+                       axes={"rkc_damping": [1.0, 5.0, 10.0]}, base=base)
+    res = invoke(path, "--dry-run", "--calibration-steps", "0")
+    assert res.exit_code == 0, res.output
+    table = _dry_table(res.output)
+    lam = spectral_bound(shapes.cross(alpha=4.0, beta=0.5), DEFAULT_MIXTURE)
+    floors = []
+    for eps in (1, 5, 10):
+        dt = rkc_stage_bound(RKC_STAGES_MAX, eps) / lam
+        assert gamma_dot * dt < 0.04   # below the strain-step bound: dt is the stability bound
+        floors.append(strain / (gamma_dot * dt))
+        steps, _ = table[f"rkc_damping={eps}.h5"]
+        assert steps.startswith(">=")
+        assert floors[-1] * 0.99 <= float(steps[2:]) <= floors[-1] * 1.002
+    assert floors[0] < floors[1] < floors[2]   # stronger damping, shorter largest steps
+    heun = write_sweep(tmp_path / "heun.yaml", tmp_path / "out2",
+                       axes={"rkc_damping": [1.0, 5.0]}, base={"integrator": "heun"})
+    res = invoke(heun, "--dry-run", "--calibration-steps", "0")
+    assert res.exit_code == 2 and "only applies to integrator: rkc" in res.output
+    assert not (tmp_path / "out2").exists()
+
+
 def test_dry_run_with_a_failed_calibration_totals_at_least_about(tmp_path, monkeypatch):
     """One system calibrated (its counts ~), the other's calibration failing (its counts
     floors, >=): the totals are their sums, marked at least about (>=~), and both marks

@@ -92,7 +92,8 @@ class RunConfig:
         N: particles. phi: packing fraction, Eq. (15). gamma_dot: [1/t0], >= 0.
         strain: total strain (None when gamma_dot = 0). time: total time [t0] (only when
             gamma_dot = 0, else None).
-        dt: [t0]. integrator: a key of INTEGRATORS.
+        dt: [t0]. integrator: a key of INTEGRATORS. rkc_damping: the RKC2 damping eps (rkc
+            only; None: layout.RKC_DAMPING).
         transient, sample_interval: [clock]. snapshot_interval: [clock] or None (none).
         snapshot_fields: tuple of schema.SNAPSHOT_FIELDS stored with each snapshot.
         seed: placement seed. output: HDF5 path. threads: 0 = all cores.
@@ -110,6 +111,7 @@ class RunConfig:
     time: float | None = None
     dt: float = DEFAULT_DT
     integrator: str = DEFAULT_INTEGRATOR
+    rkc_damping: float | None = None
     transient: float
     sample_interval: float
     snapshot_interval: float | None
@@ -243,6 +245,9 @@ class RunConfig:
         if self.snapshot_fields:
             # only when set, as pair_kernel
             d["snapshot_fields"] = list(self.snapshot_fields)
+        if self.rkc_damping is not None:
+            # only when set, as pair_kernel
+            d["rkc_damping"] = self.rkc_damping
         return d
 
     def to_yaml(self) -> str:

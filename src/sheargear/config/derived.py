@@ -173,7 +173,7 @@ def derived_values(cfg) -> dict:
         "n_snapshots": n_steps // snap if snap else 0,
         "isolated_rotation": float(shapes.isolated_rotation(C)),
         "isolated_S2": float(shapes.isolated_order(C)),
-        "dt_max": stability_bound(shape, cfg.mixture, cfg.integrator),
+        "dt_max": stability_bound(shape, cfg.mixture, cfg.integrator, cfg.rkc_damping),
         "strain_step_max": strain_step_bound(shape, cfg.mixture, cfg.skin),
         "min_N": min_particles(shape, cfg.mixture, cfg.phi),
         "norm_rank": norm_rank(cfg),

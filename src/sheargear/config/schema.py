@@ -211,7 +211,8 @@ class Context:
 
     @cached_property
     def dt_max(self) -> float:
-        return limits.stability_bound(self.shape, self["mixture"], self["integrator"])
+        return limits.stability_bound(self.shape, self["mixture"], self["integrator"],
+                                      self["rkc_damping"])
 
     @cached_property
     def strain_max(self) -> float:
@@ -271,6 +272,13 @@ KEYS = (
         "stabilised Runge-Kutta-Chebyshev scheme with error control",
         choices=layout.INTEGRATORS, default=DEFAULT_INTEGRATOR,
         rules=(rules.fits_in_memory,)),   # names N; the scheme's scratch counts
+    # before dt: its stability bound (dt's default and its rule) follows the damping
+    Key("rkc_damping", "number", "the damping eps of the RKC2 stability polynomial, w0 = 1 + "
+        "eps/s^2 (Verwer, Sommeijer and Hundsdorfer 2004): 2/13 keeps |R| up to 0.95 on the "
+        "stiff part of the stability interval, larger eps damps stiff modes more (|R| <= 0.38 "
+        "at eps = 5, from 10 stages on) at the cost of a shorter interval (beta(s) ~ 0.43 s^2 "
+        "at eps = 5 against 0.65 s^2)", range=Range(0, layout.RKC_DAMPING_MAX), default=None,
+        null=f"the default 2/13 = {layout.RKC_DAMPING:.6g}", only_for=("rkc",)),
     Key("skin", "number", "the neighbour-list skin", unit="D", range=POSITIVE, default=None,
         null=f"the engine default, {layout.DEFAULT_SKIN:g} D or less in small boxes"),
     Key("dt", "number", "the step; for adaptive and rkc the largest step", unit="t0",
