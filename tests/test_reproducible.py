@@ -32,6 +32,8 @@ CONTROLLED = ("adaptive", "rkc")   # steps chosen by a controller, the clock in 
 # the selection itself decides the steps
 NORMED = [f"{i}/p90" for i in CONTROLLED]
 CASES = INTEGRATORS + NORMED
+# rkc under a stronger damping (another stage count at every step, other coefficients)
+DAMPED = CASES + ["rkc/damping=5"]
 
 # Dense rods: the adaptive controller rejects steps here (one in five), the hardest case for a
 # trajectory that must not depend on where calls end.
@@ -41,9 +43,12 @@ ROD_DT = {"adaptive": stability_bound(rod(4.0), (Species(),), "adaptive"), "heun
 
 
 def _scheme(case):
-    """(integrator, settings) of a case "integrator" or "integrator/error_norm"."""
-    integrator, _, norm = case.partition("/")
-    return integrator, ({"error_norm": norm} if norm else {})
+    """(integrator, settings) of a case "integrator", "integrator/error_norm" or
+    "rkc/damping=eps"."""
+    integrator, _, setting = case.partition("/")
+    if setting.startswith("damping="):
+        return integrator, {"rkc_damping": float(setting.partition("=")[2])}
+    return integrator, ({"error_norm": setting} if setting else {})
 
 
 def _sim(case, **kw):
@@ -56,7 +61,7 @@ def _clock_span(sim, dt_max_units):
     return int(dt_max_units * sim.max_ticks) if sim.adaptive else int(dt_max_units)
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", DAMPED)
 def test_one_long_call_equals_many_short_ones(warm, case):
     integrator, _ = _scheme(case)
     one = _sim(case)
@@ -77,7 +82,7 @@ def test_one_long_call_equals_many_short_ones(warm, case):
     assert np.array_equal(many.forces(), one.forces())
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", DAMPED)
 def test_a_state_continues_exactly(warm, case):
     """Simulation(state=sim.state()) goes on bit for bit as sim does, also from a state that
     the adaptive scheme reached by a branch off its trajectory (what a checkpoint holds)."""
@@ -143,7 +148,7 @@ class _JitteryClock:
         return self.t
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", DAMPED)
 def test_wall_time_and_threads_do_not_change_a_run(warm, tmp_path, monkeypatch, case):
     """The same config at 1 thread and at 2 threads with a jittery wall clock (other chunk
     boundaries, wall-time checkpoints every few chunks): identical files."""

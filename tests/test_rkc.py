@@ -288,6 +288,27 @@ def test_loose_tolerance_runs_at_the_stability_limit_without_blowing_up(dense_st
     assert m["energy"] < 10.0 * Simulation(system, gamma_dot=1e-4, pos=pos).energy() + 1e-12
 
 
+def test_a_stronger_damping_takes_more_stages_at_the_stability_limit(dense_state):
+    """tol = 1e9, so stability alone sets the steps: where h rho is the same, the shorter
+    interval of eps = 5 (beta ~ 0.43 s^2 against 0.65 s^2) takes sqrt(0.65 / 0.43) = 1.23
+    times the stages; the power iterations and the evaluations at a step's start, alike for
+    both, bring the ratio of force evaluations per step below that, but above 1. The state
+    stays finite and the trajectory is another."""
+    system, pos = dense_state
+    runs = {}
+    for eps in (layout.RKC_DAMPING, 5.0):
+        sim = Simulation(system, gamma_dot=1e-4, dt=50.0, integrator="rkc", pos=pos, tol=1e9,
+                         rkc_damping=eps)
+        sim.run(4 * sim.max_ticks)
+        assert np.all(np.isfinite(sim.pos))
+        runs[eps] = sim
+    default, damped = runs[layout.RKC_DAMPING], runs[5.0]
+    ratio = ((damped.force_evaluations / damped.steps_taken)
+             / (default.force_evaluations / default.steps_taken))
+    assert 1.05 < ratio < 1.5, ratio
+    assert not np.array_equal(default.pos, damped.pos)
+
+
 # ----------------------------------------------------------------------------------------------
 # Cost accounting in the run file and the summary CSV
 # ----------------------------------------------------------------------------------------------
