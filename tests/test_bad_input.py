@@ -28,12 +28,11 @@ from sheargear.model.limits import min_particles, stability_bound
 from sheargear.model.system import Species
 from sheargear.runs import output
 
-TINY = dict(
-    shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,
-    dt=0.02, integrator="heun", strain=0.2, transient=0.05, sample_interval=0.002,
-    snapshot_interval=0.05,
-    seed=4,
-)
+TINY = {
+    "shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16, "phi": 0.5,
+    "gamma_dot": 0.01, "dt": 0.02, "integrator": "heun", "strain": 0.2, "transient": 0.05,
+    "sample_interval": 0.002, "snapshot_interval": 0.05, "seed": 4,
+}
 CROSS = shapes.cross(4.0, beta=0.5)
 
 
@@ -91,7 +90,7 @@ def refuse(tmp_path, args, key, value, allowed):
 def refuse_subprocess(tmp_path, args, key, value, allowed, **kw):
     before = snapshot(tmp_path)
     proc = subprocess.run([sys.executable, "-m", "sheargear.cli", "run", *map(str, args), "-q"],
-                          capture_output=True, text=True, timeout=120, **kw)
+                          capture_output=True, text=True, timeout=120, check=False, **kw)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert proc.stdout == ""
     line = assert_one_line(proc.stderr, key, value, allowed)
@@ -346,7 +345,8 @@ def _make_unwritable(d):
     if os.geteuid() != 0:
         return lambda: d.chmod(0o755)
     chattr = shutil.which("chattr")
-    if chattr and subprocess.run([chattr, "+i", str(d)], capture_output=True).returncode == 0:
+    if chattr and subprocess.run([chattr, "+i", str(d)], capture_output=True,
+                                 check=False).returncode == 0:
         def undo():
             subprocess.run([chattr, "-i", str(d)], check=True)
             d.chmod(0o755)

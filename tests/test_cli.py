@@ -24,12 +24,11 @@ from sheargear.runs import output
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-TINY = dict(
-    shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,
-    dt=0.02, integrator="heun", strain=0.2, transient=0.05, sample_interval=0.002,
-    snapshot_interval=0.05,
-    seed=4,
-)
+TINY = {
+    "shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16, "phi": 0.5,
+    "gamma_dot": 0.01, "dt": 0.02, "integrator": "heun", "strain": 0.2, "transient": 0.05,
+    "sample_interval": 0.002, "snapshot_interval": 0.05, "seed": 4,
+}
 
 
 def write_config(tmp_path, name="tiny.yaml", **changes):
@@ -69,7 +68,8 @@ def test_run_writes_documented_file_and_summary(warm, tmp_path):
         strain = f["timeseries/strain"][...]
         assert np.allclose(strain, np.arange(101) * 0.002)
         ts = {k: f[f"timeseries/{k}"][...] for k in f["timeseries"]}
-    rows = list(csv.DictReader(open(tmp_path / "run.h5.summary.csv")))
+    with open(tmp_path / "run.h5.summary.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
     assert len(rows) == 1
     row = rows[0]
     keep = ts["strain"] >= 0.05 - 1e-12
@@ -336,7 +336,8 @@ def test_validate_refuses_the_options_of_a_run(tmp_path, option):
 
 def test_demo_config_is_the_embedded_default():
     from importlib import resources
-    shipped = open(os.path.join(ROOT, "configs", "demo.yaml")).read()
+    with open(os.path.join(ROOT, "configs", "demo.yaml")) as fh:
+        shipped = fh.read()
     assert resources.files("sheargear").joinpath("data", "demo.yaml").read_text() == shipped
 
 
@@ -361,13 +362,13 @@ def _spawn(cfg, *extra):
 
 def _arrays(path):
     ts = output.read_timeseries(path)
-    pos, strain, step = output.read_snapshots(path)
+    pos, _strain, _step = output.read_snapshots(path)
     return ts, pos, output.read_checkpoint(path)
 
 
 # 25 000 steps of 64 crosses: a couple of seconds, long enough to be killed mid-run
-LONG = dict(strain=5.0, gamma_dot=0.01, sample_interval=0.02, snapshot_interval=1.0,
-            transient=1.0, checkpoint={"strain": 0.1, "minutes": 10.0}, N=64, phi=0.6)
+LONG = {"strain": 5.0, "gamma_dot": 0.01, "sample_interval": 0.02, "snapshot_interval": 1.0,
+        "transient": 1.0, "checkpoint": {"strain": 0.1, "minutes": 10.0}, "N": 64, "phi": 0.6}
 LONG_STEPS = 25000
 
 
@@ -379,7 +380,7 @@ def test_killed_run_resumes_bit_identically(warm, tmp_path, sig):
     proc = _spawn(cfg)
     wait_for_checkpoint(tmp_path / "run.h5", 3000, proc)
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=120)
+    _out, err = proc.communicate(timeout=120)
     if sig == signal.SIGTERM:
         assert proc.returncode == 0, err
         assert "checkpoint" in err and "--resume" in err
@@ -511,7 +512,7 @@ def test_ctrl_c_during_a_first_compile_stops_at_once(tmp_path):
     assert "compiling the kernels" in line, line
     proc.send_signal(signal.SIGINT)
     t0 = time.monotonic()
-    out, err = proc.communicate(timeout=60)
+    _out, err = proc.communicate(timeout=60)
     assert time.monotonic() - t0 < 10.0
     assert proc.returncode == 130, err
     assert "stopped before the first step" in err and "Traceback" not in err
@@ -529,7 +530,8 @@ def test_analyze_writes_group_and_summary_columns(warm, tmp_path):
             assert k in g
         assert g.attrs["n_frames"] == 4  # snapshots at strain 0.05 ... 0.2
         assert "analysis_contact_z" in f["summary"].attrs
-    row = list(csv.DictReader(open(tmp_path / "run.h5.summary.csv")))[0]
+    with open(tmp_path / "run.h5.summary.csv", newline="") as fh:
+        row = next(iter(csv.DictReader(fh)))
     assert "analysis_contact_z" in row and float(row["analysis_n_frames"]) == 4
     # analysing twice replaces the group rather than failing
     assert cli("analyze", tmp_path / "run.h5").exit_code == 0
@@ -541,9 +543,9 @@ def test_jamming_command_on_a_synthetic_table(tmp_path):
     for gd in (1e-6, 1e-5):
         for phi in (0.66, 0.69, 0.72, 0.75, 0.78):
             p = 10.0 / (0.8 - phi) if phi <= 0.72 or gd == 1e-5 else 30.0 / (0.8 - phi)
-            rows.append(dict(shape="cross(alpha=4,beta=0.5)", phi=phi, gamma_dot=gd,
-                             p_over_gamma_dot=p, p_over_gamma_dot_err=0.01 * p,
-                             Z=6 + 20 * (phi - 0.75), Z_err=0.01))
+            rows.append({"shape": "cross(alpha=4,beta=0.5)", "phi": phi, "gamma_dot": gd,
+                         "p_over_gamma_dot": p, "p_over_gamma_dot_err": 0.01 * p,
+                         "Z": 6 + 20 * (phi - 0.75), "Z_err": 0.01})
     path = tmp_path / "s.csv"
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -551,7 +553,8 @@ def test_jamming_command_on_a_synthetic_table(tmp_path):
         w.writerows(rows)
     res = cli("jamming", path, "-o", tmp_path / "j.csv")
     assert res.exit_code == 0, res.output
-    est = list(csv.DictReader(open(tmp_path / "j.csv")))[0]
+    with open(tmp_path / "j.csv", newline="") as fh:
+        est = next(iter(csv.DictReader(fh)))
     assert float(est["phi_1"]) == pytest.approx(0.72)
     assert float(est["phi_2"]) == pytest.approx(0.75)
     assert float(est["phi_J"]) == pytest.approx(0.735)

@@ -37,7 +37,7 @@ DAMPED = CASES + ["rkc/damping=5"]
 
 # Dense rods: the adaptive controller rejects steps here (one in five), the hardest case for a
 # trajectory that must not depend on where calls end.
-RODS = dict(shape_key="rod", N=48, phi=0.8, gamma_dot=1e-2, seed=7)
+RODS = {"shape_key": "rod", "N": 48, "phi": 0.8, "gamma_dot": 1e-2, "seed": 7}
 ROD_DT = {"adaptive": stability_bound(rod(4.0), (Species(),), "adaptive"), "heun": 0.02,
           "euler": 0.02, "rkc": 1.0}
 
@@ -197,8 +197,8 @@ def _write(tmp_path, cfg, name):
 
 
 # Long enough to be stopped several times (1-2 s per run on one thread), checkpoints often.
-STOPPED = dict(strain=3.0, transient=1.0, sample_interval=0.01, snapshot_interval=0.5,
-               checkpoint={"strain": 0.05})
+STOPPED = {"strain": 3.0, "transient": 1.0, "sample_interval": 0.01, "snapshot_interval": 0.5,
+           "checkpoint": {"strain": 0.05}}
 
 
 @pytest.fixture(scope="module")
@@ -249,7 +249,7 @@ def test_killed_at_random_moments_resumes_bit_identically(uninterrupted, tmp_pat
         assert last >= ck["step"]
     if not complete():
         res = _spawn(path, "--resume")
-        out, err = res.communicate(timeout=300)
+        _out, err = res.communicate(timeout=300)
         assert res.returncode == 0, err
     assert_same_run(tmp_path / "run.h5", uninterrupted(case))
 
@@ -266,12 +266,12 @@ def test_stopped_by_a_signal_resumes_bit_identically(uninterrupted, tmp_path, in
     wait_for_checkpoint(tmp_path / "run.h5", 1, proc)
     time.sleep(0.2)
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=60)
+    _out, err = proc.communicate(timeout=60)
     assert proc.returncode == (0 if sig == signal.SIGTERM else 130), err
     assert output.read_attrs(tmp_path / "run.h5")["status"] == "interrupted"
     assert "--resume" in err
     res = _spawn(path, "--resume", threads=2)
-    out, err = res.communicate(timeout=300)
+    _out, err = res.communicate(timeout=300)
     assert res.returncode == 0, err
     assert_same_run(tmp_path / "run.h5", uninterrupted(integrator))
 
