@@ -170,6 +170,10 @@ CONFIG_CASES = [
      "only applies to integrator: rkc"),
     ("rkc-damping-above-range", {"integrator": "rkc", "dt": None, "rkc_damping": 60},
      "rkc_damping", "60", "a number in [0, 50]"),
+    # the damping sets rkc's bound: beta(RKC_STAGES_MAX) at eps = 5 over the spectral bound
+    ("dt-above-the-damped-rkc-bound", {"integrator": "rkc", "dt": 300.0, "rkc_damping": 5},
+     "dt", "300.0", [f"<= {stability_bound(CROSS, (Species(),), 'rkc', 5.0):.4g}",
+                     "rkc stability bound for this shape and mixture at rkc_damping = 5 "]),
     ("seed-negative", {"seed": -1}, "seed", "-1", "an integer in [0, 2^63)"),
     ("threads-negative", {"threads": -2}, "threads", "-2", "an integer >= 0"),
     ("checkpoint-minutes-zero", {"checkpoint": {"minutes": 0}}, "checkpoint.minutes", "0",

@@ -108,9 +108,11 @@ def dt_within_stability_bound(raw, ctx) -> None:
     """dt is at most the explicit scheme's stability bound for the stiffest contact
     (limits.stability_bound)."""
     if ctx["dt"] > ctx.dt_max:
+        eps = ctx["rkc_damping"]
+        damping = f" at rkc_damping = {eps:g}" if eps is not None else ""
         raise ConfigError("dt", _dt_given(raw, ctx),
                           f"must be <= {ctx.dt_max:.4g} [t0], the {ctx['integrator']} "
-                          f"stability bound for this shape and mixture "
+                          f"stability bound for this shape and mixture{damping} "
                           f"(limits.stability_bound)")
 
 
