@@ -28,12 +28,11 @@ from sheargear.model.limits import min_particles, stability_bound
 from sheargear.model.system import Species
 from sheargear.runs import output
 
-TINY = dict(
-    shape={"name": "cross", "alpha": 4.0, "beta": 0.5}, N=16, phi=0.5, gamma_dot=0.01,
-    dt=0.02, integrator="heun", strain=0.2, transient=0.05, sample_interval=0.002,
-    snapshot_interval=0.05,
-    seed=4,
-)
+TINY = {
+    "shape": {"name": "cross", "alpha": 4.0, "beta": 0.5}, "N": 16, "phi": 0.5,
+    "gamma_dot": 0.01, "dt": 0.02, "integrator": "heun", "strain": 0.2, "transient": 0.05,
+    "sample_interval": 0.002, "snapshot_interval": 0.05, "seed": 4,
+}
 CROSS = shapes.cross(4.0, beta=0.5)
 
 
@@ -91,7 +90,7 @@ def refuse(tmp_path, args, key, value, allowed):
 def refuse_subprocess(tmp_path, args, key, value, allowed, **kw):
     before = snapshot(tmp_path)
     proc = subprocess.run([sys.executable, "-m", "sheargear.cli", "run", *map(str, args), "-q"],
-                          capture_output=True, text=True, timeout=120, **kw)
+                          capture_output=True, text=True, timeout=120, check=False, **kw)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert proc.stdout == ""
     line = assert_one_line(proc.stderr, key, value, allowed)
@@ -166,6 +165,15 @@ CONFIG_CASES = [
     # a percentile that is not offered: the line lists the ones that are
     ("error-norm-unlisted-percentile", {"integrator": "rkc", "dt": None, "error_norm": "p98"},
      "error_norm", "'p98'", "one of 'rms', 'max', 'p90', 'p95', 'p99'"),
+    # a key of one scheme given to another, and beyond its range
+    ("rkc-damping-on-heun", {"rkc_damping": 5}, "rkc_damping", "5",
+     "only applies to integrator: rkc"),
+    ("rkc-damping-above-range", {"integrator": "rkc", "dt": None, "rkc_damping": 60},
+     "rkc_damping", "60", "a number in [0, 50]"),
+    # the damping sets rkc's bound: beta(RKC_STAGES_MAX) at eps = 5 over the spectral bound
+    ("dt-above-the-damped-rkc-bound", {"integrator": "rkc", "dt": 300.0, "rkc_damping": 5},
+     "dt", "300.0", [f"<= {stability_bound(CROSS, (Species(),), 'rkc', 5.0):.4g}",
+                     "rkc stability bound for this shape and mixture at rkc_damping = 5 "]),
     ("seed-negative", {"seed": -1}, "seed", "-1", "an integer in [0, 2^63)"),
     ("threads-negative", {"threads": -2}, "threads", "-2", "an integer >= 0"),
     ("checkpoint-minutes-zero", {"checkpoint": {"minutes": 0}}, "checkpoint.minutes", "0",
@@ -341,7 +349,8 @@ def _make_unwritable(d):
     if os.geteuid() != 0:
         return lambda: d.chmod(0o755)
     chattr = shutil.which("chattr")
-    if chattr and subprocess.run([chattr, "+i", str(d)], capture_output=True).returncode == 0:
+    if chattr and subprocess.run([chattr, "+i", str(d)], capture_output=True,
+                                 check=False).returncode == 0:
         def undo():
             subprocess.run([chattr, "-i", str(d)], check=True)
             d.chmod(0o755)
@@ -419,6 +428,16 @@ def test_resume_with_another_config(tmp_path, interrupted):
     cfg, path = interrupted
     refuse(tmp_path, [cfg, "--resume", "--phi", "0.51"], "output", str(path),
            ["another config", "phi: 0.5 there, 0.51 here"])
+
+
+def test_resume_with_another_rkc_damping(warm, tmp_path):
+    """The damping changes the trajectory: a checkpoint of the default one is not resumed
+    with another (nor one of 5 without it)."""
+    cfg = write_config(tmp_path, integrator="rkc", dt=None)
+    assert cli("run", cfg, "-q").exit_code == 0
+    output.set_status(tmp_path / "run.h5", "interrupted")
+    refuse(tmp_path, [cfg, "--resume", "--set", "rkc_damping=5"], "output",
+           str(tmp_path / "run.h5"), ["another config", "rkc_damping: None there, 5.0 here"])
 
 
 def _corrupt_bytes(path, where, data):
