@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 from sheargear.cli import plot as plot_cli
 from sheargear.config import load_config
-from sheargear.model.simulation import forces_at
+from sheargear.model.probe import forces_at
 from sheargear.runs import output, reader
 from sheargear.runs.driver import run
 

@@ -81,8 +81,8 @@ def simulation(system, gamma_dot, spec, pos, t):
         extra["rkc_damping"] = kw["damping"]
     dt = kw.get("dt")
     if dt is None:
-        dt = stability_bound(system.shape, system.mixture, name, **(
-            {"eps": kw["damping"]} if "damping" in kw else {})) if name in TICKED else 0.02
+        dt = (stability_bound(system.shape, system.mixture, name, rkc_damping=kw.get("damping"))
+              if name in TICKED else 0.02)
     tick = float(clock_quantum(gamma_dot, dt, name)) / gamma_dot
     step = round(t / tick)
     if abs(step * tick - t) > 1e-6 * tick * max(1, step):

@@ -101,7 +101,7 @@ def frame_contacts(system, pos, box_strain):
         Lees-Edwards box strain of the frame (only its value mod 1 matters).
     """
     # the kernels only for this helper
-    from sheargear.model.simulation import contacts_at
+    from sheargear.model.probe import contacts_at
     return contacts_at(system, pos, box_strain)
 
 

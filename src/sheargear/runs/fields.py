@@ -30,7 +30,7 @@ and with "contacts" the contact list, every contacting arm pair, as flat dataset
 indexed per snapshot by /snapshots/contact_start and /snapshots/contact_count
 (n_snapshots,) int64: snapshot k's contacts are rows start[k] : start[k] + count[k], in the
 order of simulation.Contacts. A snapshot's fields are the force evaluation at its positions,
-box strain and gamma_dot, computed on neighbour lists of their own (simulation.forces_at,
+box strain and gamma_dot, computed on neighbour lists of their own (probe.forces_at,
 contacts_at), bit for bit what Simulation.forces() gives there; measuring never changes the
 simulation. The datasets are created with the file and appended by the checkpoint
 transaction that appends the positions, so a checkpoint holds both or neither.
@@ -39,7 +39,7 @@ transaction that appends the positions, so a checkpoint holds both or neither.
 import numpy as np
 
 from sheargear.analysis.particle_fields import contact_numbers
-from sheargear.model.simulation import Contacts, contacts_at, forces_at
+from sheargear.model.probe import Contacts, contacts_at, forces_at
 
 __all__ = ["CONTACT_COLUMNS", "UNITS", "append", "create", "measure", "nbytes", "read",
            "read_contacts", "stored"]
