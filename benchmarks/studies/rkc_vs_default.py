@@ -13,7 +13,7 @@ counts the CSVs lack. Writes benchmarks/results/rkc_vs_default.json and .md.
 
     python benchmarks/studies/rkc_vs_default.py \\
         --default results/reproduction/cross_beta0.5_1e-5.csv results/studies/default_seed2_1e-5_cross_beta0.5.csv \\
-        --rkc results/studies/rkc_1e-5_cross_beta0.5.csv results/studies/rkc_tol_1e-5_cross_beta0.5.csv results/studies/rkc_seed2_1e-5_cross_beta0.5.csv results/studies/rkc_seed3_1e-5_cross_beta0.5.csv results/studies/norm_*1e-5_cross_beta0.5.csv \\
+        --rkc results/studies/rkc_1e-5_cross_beta0.5.csv results/studies/rkc_tol_1e-5_cross_beta0.5.csv results/studies/rkc_seed2_1e-5_cross_beta0.5.csv results/studies/rkc_seed3_1e-5_cross_beta0.5.csv results/studies/rkc_damping*_1e-5_cross_beta0.5.csv results/studies/norm_*1e-5_cross_beta0.5.csv \\
         [--default-runs RUNS/cross_beta0.5_1e-5] [--rkc-runs RUNS/rkc_1e-5_cross_beta0.5]
 """
 
@@ -28,6 +28,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 from common import sci, write_result
+
+from sheargear.kernels.layout import RKC_DAMPING
 
 ROOT = os.path.dirname(os.path.dirname(HERE))
 OBSERVABLES = (("p_over_gamma_dot", "p/γ̇"), ("Z", "Z"), ("rotation_net", "−⟨θ̇⟩/γ̇"),
@@ -55,15 +57,20 @@ def read_tables(paths):
 
 
 def setting(row):
-    """The scheme's setting of a row: its tolerance [D] and norm, the defaults (0.03 D, max)
+    """The scheme's setting of a row: its tolerance [D] and norm (with rkc's damping where the
+    row sets it: rkc_damping), the defaults (0.03 D, max)
     where a controlled scheme's row does not say (rkc rows written before the summary
     recorded rkc's tolerance), '' for a fixed-step scheme."""
     tol, norm = row.get("tol") or "nan", row.get("error_norm") or ""
     named = re.search(r"(?:^|_)tol=([^_]+)", row.get("point", ""))   # sweep.spec.point_name
     if tol == "nan" and named:
         tol = named.group(1)
+    damping = row.get("rkc_damping") or ""
     if row["integrator"] in ("adaptive", "rkc"):
-        return (tol if tol != "nan" else "0.03"), (norm or "max")
+        norm = norm or "max"
+        if damping and damping != "nan" and float(damping) != RKC_DAMPING:
+            norm += f", damping {float(damping):g}"
+        return (tol if tol != "nan" else "0.03"), norm
     return "", ""
 
 
@@ -131,7 +138,8 @@ def markdown(res):
                   "the inputs); the rkc points come from "
                   "`configs/sweeps/studies/rkc_1e-5_cross_beta0.5.yaml` (the default tolerance), "
                   "`rkc_tol_1e-5_cross_beta0.5.yaml` (tighter ones) and other seeds "
-                  "`rkc_seed2_…`, `rkc_seed3_…` against `default_seed2_…`; other error "
+                  "`rkc_seed2_…`, `rkc_seed3_…` against `default_seed2_…`; the damping eps = 5 from "
+                  "`rkc_damping_…` and `rkc_damping_seeds_…`; other error "
                   "norms from `norm_1e-5_cross_beta0.5.yaml`, `norm_max_…`, `norm_jammed_…` "
                   "and `norm_seeds_…`.")
     lines += [about, "", regenerate, ""]
@@ -203,7 +211,7 @@ def main():
                     help="the default scheme's summary CSVs")
     ap.add_argument("--rkc", nargs="+", default=[os.path.join(
         ROOT, "results", "studies", f"rkc_{name}1e-5_cross_beta0.5.csv")
-        for name in ("", "tol_", "seed2_", "seed3_")] + [os.path.join(
+        for name in ("", "tol_", "seed2_", "seed3_", "damping_", "damping_seeds_")] + [os.path.join(
         ROOT, "results", "studies", f"norm_{name}1e-5_cross_beta0.5.csv")
         for name in ("", "max_", "jammed_", "seeds_")],
         help="the rkc sweeps' summary CSVs (those that exist)")
