@@ -214,7 +214,9 @@ def markdown(result):
               "(the accuracy the slow-rate studies ask of a scheme): *meets* where every |bias| "
               "+ 2 errors is below its target, *fails* where some |bias| − 2 errors is above, "
               "*unresolved* otherwise. Over the span only: a bias that builds up beyond it (the steady "
-              "state) can be larger, never smaller."), ""]
+              "state) can be larger, never smaller. The orientations turn little over a span "
+              "this short (S₂ and the rotation follow the strain, here a few hundredths): "
+              "their steady states are compared in rkc_vs_default."), ""]
     return "\n".join(lines) + "\n"
 
 
