@@ -91,6 +91,19 @@ def test_extend_to_must_be_longer_and_the_same_run(warm, tmp_path):
     assert "--resume" not in res.output
 
 
+def test_extend_names_the_default_of_a_key_the_run_left_out(warm, tmp_path):
+    """A run with the default rkc_damping (left out of its stored config) extended with
+    another: the refusal gives back the default as --set rkc_damping=null, and with it the
+    extension runs."""
+    cfg = write_config(tmp_path, integrator="rkc", dt=None)
+    assert cli("run", cfg, "-q").exit_code == 0
+    res = cli("run", cfg, "-q", "--extend-to", 0.4, "--set", "rkc_damping=5")
+    assert res.exit_code == 2 and "rkc_damping: None there, 5.0 here" in res.output
+    assert res.output.rstrip().endswith("to extend it, give its values: --set rkc_damping=null")
+    res = cli("run", cfg, "-q", "--extend-to", 0.4, "--set", "rkc_damping=null")
+    assert res.exit_code == 0, res.output
+
+
 def test_a_total_shorter_than_the_transient_says_how_to_fix_it(tmp_path):
     res = cli("run", write_config(tmp_path), "-q", "--strain", 0.04)
     assert res.exit_code == 2

@@ -163,11 +163,13 @@ def _check_same_config(config, attrs, path, ignore=()):
     new = {k: v for k, v in config.result_key().items() if k not in ignore}
     diff = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
     if diff and ignore:
-        sets = " ".join(f"--set {k}={_as_yaml(old[k])}" for k in diff if k in old)
+        # a key the stored config leaves out (to_dict: pair_kernel, snapshot_fields,
+        # rkc_damping) had its default there: null gives it back
+        sets = " ".join(f"--set {k}={_as_yaml(old.get(k))}" for k in diff)
         raise ConfigError("output", path, "holds a run of another config ("
                           + ", ".join(f"{k}: {old.get(k)!r} there, {new.get(k)!r} here"
                                       for k in diff)
-                          + f"); to extend it, give its values{': ' + sets if sets else ''}")
+                          + f"); to extend it, give its values: {sets}")
     if diff:
         what = ", ".join(f"{k}: {old.get(k)!r} there, {new.get(k)!r} here" for k in diff)
         raise ConfigError("output", path, f"its checkpoint is from another config ({what}); "
