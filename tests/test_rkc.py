@@ -366,3 +366,18 @@ def test_a_run_in_chunks_costs_what_its_landings_cost(warm, tmp_path):
     evals = int(result.summary["force_evaluations"])
     assert ref.force_evaluations <= evals <= 1.1 * ref.force_evaluations
     np.testing.assert_array_equal(RunFile(tmp_path / "run.h5").last_state[0], ref.pos)
+
+
+def test_a_chunk_is_a_quarter_second_within_its_floor_and_cap():
+    """_chunk_after scales the last chunk to 0.25 s of work; never below 16 ticks; never above
+    CHUNK_STEPS largest steps, nor, for the one-tick steps of heun and euler, below CHUNK_TICKS
+    as a cap: a fast rkc run (2^20 ticks a step) may take 1024 whole steps in one chunk, where
+    a cap of CHUNK_TICKS would end every chunk inside a step."""
+    from sheargear.runs import driver
+    rkc_step = layout.TICKED["rkc"]
+    assert driver._chunk_after(1000, 0.5, 1) == 500                     # 0.25 s of 0.5 s
+    assert driver._chunk_after(1000, 0.0, 1) == 1000                    # no time: unchanged
+    assert driver._chunk_after(20, 10.0, 1) == 16                       # the floor
+    assert driver._chunk_after(1 << 40, 1e-3, 1) == driver.CHUNK_TICKS  # heun: 2^20 steps
+    assert driver._chunk_after(1 << 40, 1e-3, rkc_step) == driver.CHUNK_STEPS * rkc_step
+    assert driver.CHUNK_STEPS * rkc_step > driver.CHUNK_TICKS

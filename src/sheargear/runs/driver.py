@@ -51,8 +51,10 @@ from .output import COMPLETE, FAILED, INTERRUPTED
 COMPILE_NOTE_S = 2.0
 # Wall seconds between progress lines of a run whose stderr is not a terminal (batch jobs).
 LOG_EVERY_S = 600.0
-# The longest chunk of the step loop, in the scheme's largest steps (_chunk_after).
+# The longest chunk of the step loop: CHUNK_STEPS of the scheme's largest steps, or
+# CHUNK_TICKS ticks where that is more (the fixed-step schemes, one tick a step) (_chunk_after).
 CHUNK_STEPS = 1024
+CHUNK_TICKS = 1 << 20
 
 
 class RunError(RuntimeError):
@@ -362,13 +364,14 @@ def _record(sim, when, writer, shown=None):
 
 def _chunk_after(chunk, elapsed, step_ticks):
     """The next chunk's ticks: ~0.25 s of work, from the last chunk's elapsed seconds
-    (responsive to signals and the progress bar, negligible call overhead), at most
-    CHUNK_STEPS of the scheme's largest steps (step_ticks). Where chunks end never changes the
-    trajectory (Simulation.run), so wall time may decide it; but a chunk that ends inside a
-    step of a scheme with a step controller is reached by a branch of extra steps, so a chunk
-    must span many of its steps."""
+    (responsive to signals and the progress bar, negligible call overhead), at least 16
+    ticks, at most CHUNK_STEPS of the scheme's largest steps (step_ticks) or CHUNK_TICKS,
+    whichever is more. Where chunks end never changes the trajectory (Simulation.run), so wall
+    time may decide it; but a chunk that ends inside a step of a scheme with a step controller
+    is reached by a branch of extra steps, so the cap lets a chunk span many of its steps."""
     if elapsed > 0:
-        return int(min(max(16, chunk * 0.25 / elapsed), max(1 << 20, CHUNK_STEPS * step_ticks)))
+        cap = max(CHUNK_TICKS, CHUNK_STEPS * step_ticks)
+        return int(min(max(16, chunk * 0.25 / elapsed), cap))
     return chunk
 
 
