@@ -62,7 +62,7 @@ class ContactMap:
         Parameters
         ----------
         frames_contacts : sequence of F contact records
-            Each a ``simulation.Contacts`` or a tuple (i (M,), j (M,), separation (M, 2) [D]
+            Each a ``probe.Contacts`` or a tuple (i (M,), j (M,), separation (M, 2) [D]
             r_j - r_i [, side (M,) bool]); side is needed for weight="contacts".
         thetas : (F, N) array_like [rad]
             Orientations of each frame.

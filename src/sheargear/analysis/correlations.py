@@ -7,7 +7,7 @@ properties (freud-like). Inputs are snapshots (snapshots.py):
     frames:   a sequence of (pos, box_strain), pos (N, 3) [D, D, rad] = x, y, theta, in the
               Lees-Edwards box of side L whose image above is displaced by +box_strain L in x;
     contacts: per frame, a record with i (M,), j (M,), separation (M, 2) [D] = r_j - r_i
-              (minimum image), side (M,) bool (a ``simulation.Contacts``, or a tuple
+              (minimum image), side (M,) bool (a ``probe.Contacts``, or a tuple
               (i, j, separation[, side])); :func:`frame_contacts` builds one from a frame.
 
     >>> pc = PairCorrelation(r_max=10.0, dr=0.05, width=0.5).compute(frames, L, theta_2)

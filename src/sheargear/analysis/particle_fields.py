@@ -16,7 +16,7 @@ def virial_pressure(contacts, N):
     Eq. (24) gives the pressure p = (P_xx + P_yy)/2 with L^2 P_ab = -sum_c s_c,a f_c,b, so
     L^2 p = -(1/2) sum_c s_c . f_c: each contact's share split equally between its two
     particles, sum_i p_i = L^2 p (a pressure times the box's area, positive = compressive).
-    contacts: a simulation.Contacts (or anything with i, j, separation (M, 2), force (M, 2)).
+    contacts: a probe.Contacts (or anything with i, j, separation (M, 2), force (M, 2)).
     """
     w = -0.25 * np.einsum("ck,ck->c", np.asarray(contacts.separation, dtype=np.float64),
                           np.asarray(contacts.force, dtype=np.float64))

@@ -3,7 +3,7 @@
     frames:   a sequence of (pos, box_strain), pos (N, 3) [D, D, rad] = x, y, theta, in the
               Lees-Edwards box of side L whose image above is displaced by +box_strain L in x;
     contacts: per frame, a record with i (M,), j (M,), separation (M, 2) [D] = r_j - r_i
-              (minimum image), side (M,) bool (a ``simulation.Contacts``, or a tuple
+              (minimum image), side (M,) bool (a ``probe.Contacts``, or a tuple
               (i, j, separation[, side])); :func:`frame_contacts` builds one from a frame.
 """
 
@@ -91,7 +91,7 @@ def contact_arrays(record, f, need_side):
 # ----------------------------------------------------------------------------------------------
 
 def frame_contacts(system, pos, box_strain):
-    """Every contacting arm pair of one snapshot, as a ``simulation.Contacts`` record.
+    """Every contacting arm pair of one snapshot, as a ``probe.Contacts`` record.
 
     Parameters
     ----------

@@ -29,7 +29,7 @@ and with "contacts" the contact list, every contacting arm pair, as flat dataset
 
 indexed per snapshot by /snapshots/contact_start and /snapshots/contact_count
 (n_snapshots,) int64: snapshot k's contacts are rows start[k] : start[k] + count[k], in the
-order of simulation.Contacts. A snapshot's fields are the force evaluation at its positions,
+order of probe.Contacts. A snapshot's fields are the force evaluation at its positions,
 box strain and gamma_dot, computed on neighbour lists of their own (probe.forces_at,
 contacts_at), bit for bit what Simulation.forces() gives there; measuring never changes the
 simulation. The datasets are created with the file and appended by the checkpoint
@@ -73,7 +73,7 @@ ROW_BYTES = 97
 def measure(sim, fields):
     """The fields (a tuple of config.schema.SNAPSHOT_FIELDS) at sim's state, as a dict:
     force (N, 2) [k_e/D], torque (N,) [k_e], z (N,) int32 with "forces"; contacts (a
-    simulation.Contacts) with "contacts". Reads sim, never changes it."""
+    probe.Contacts) with "contacts". Reads sim, never changes it."""
     system = sim.system
     contacts = contacts_at(system, sim.pos, sim.box_strain)
     out = {}
@@ -213,7 +213,7 @@ def read(f, n):
 
 def read_contacts(f, k, n):
     """The contact list of snapshot k (0 <= k < n, the committed snapshots) of the open run
-    file f as a simulation.Contacts, or None without "contacts"."""
+    file f as a probe.Contacts, or None without "contacts"."""
     sn = f["snapshots"]
     if "contact_start" not in sn:
         return None

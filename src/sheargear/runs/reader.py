@@ -192,7 +192,7 @@ class RunFile:
             return fields.stored(f)
 
     def contacts(self, frame=-1):
-        """The contact list of snapshot `frame` (Python indexing) as a simulation.Contacts
+        """The contact list of snapshot `frame` (Python indexing) as a probe.Contacts
         (point relative to particle i's centre, force on i); None for a file without
         snapshot_fields "contacts"."""
         n = len(self.snapshots)
