@@ -26,7 +26,16 @@ from numba.extending import overload
 from .box import minimum_image
 from .geometry import arm_pair
 from .jit import JIT, PJIT
-from .layout import KIND_DISK, KIND_GENERAL, KIND_LARGE, LARGE_N, N_EXT, P_D, P_R, PAIR_KERNELS
+from .layout import (
+    KIND_DISK,
+    KIND_GENERAL,
+    KIND_LARGE,
+    LARGE_N,
+    N_EXT,
+    P_D,
+    P_R,
+    PAIR_KERNELS,
+)
 from .neighbours import n_blocks
 from .pair import contact_normal, disk_interaction, pair_interaction, side_to_side
 from .unbranched import pair_forces_unbranched
@@ -67,7 +76,7 @@ def pair_kind(body, n_arms, choice="auto"):
 # 3-5 % of a force evaluation at N = 512 (1 thread, three alternated pairs), a call per
 # ITEMS_PER_CALL items nothing measurable, while N = 512 still has ~10 calls to share
 # between threads. The same for pair_extras' loop gained nothing clear (four pairs), so that
-# loop stays as it was.
+# loop keeps pair_interaction inlined in its body.
 ITEMS_PER_CALL = 4
 
 
@@ -115,7 +124,7 @@ def pair_forces(pos, world, pdata, lists, L, offset, pslot, kind):
     KIND_* flag from pair_kind; the branched kernels (general, disk) call theirs with literal
     flags, so no flag is tested inside the arm loop (measured 1.12x on the general kernel
     against testing a run-time extras flag there); the unbranched kernel has a parallel loop
-    of its own, so that the general kernel's code stays as it was.
+    of its own, so that no test of the kind enters the general kernel's loop.
 
     Called from Python, kind selects at run time. In compiled code (the overload below) the
     large-system kernel is chosen when the caller is compiled, and only if kind is the
@@ -225,7 +234,7 @@ def contact_list(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset):
                     by = dy + world[j, b, 1]
                     hbx = world[j, b, 2]
                     hby = world[j, b, 3]
-                    pix, piy, qjx, qjy, s, t, br = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
+                    pix, piy, qjx, qjy, _, _, _ = arm_pair(ax, ay, hax, hay, bx, by, hbx, hby)
                     ex = pix - qjx
                     ey = piy - qjy
                     r = np.sqrt(ex * ex + ey * ey)
