@@ -11,7 +11,7 @@ from conftest import BIDISPERSE
 from sheargear.kernels import contacts, disks, layout
 from sheargear.model import shapes
 from sheargear.model.simulation import Simulation
-from sheargear.model.system import System
+from sheargear.model.system import Species, System
 
 
 def test_point_arms_at_the_centre_have_no_anisotropy():
@@ -222,3 +222,30 @@ def test_disk_state_continues_exactly(warm, integrator):
         np.testing.assert_array_equal(again.forces(), sim.forces())
     finally:
         numba.set_num_threads(before)
+
+
+@pytest.mark.parametrize("threads", sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}))
+@pytest.mark.parametrize("integrator", ["euler", "heun", "adaptive", "rkc"])
+def test_one_disk_rides_the_host_flow(warm, integrator, threads):
+    # N = 1: the disk path with an empty neighbour list (the one-thread fused pass and the
+    # parallel passes alike). No contact, so Eqs. (13)-(14) are the host flow alone: y fixed
+    # exactly, x advanced by strain (y - L/2) (mod L), theta by -strain / 2, to round-off.
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        system = System(shapes.disk(), (Species(),), N=1, phi=0.1)
+        kw = {"dt": 0.05} if integrator in ("euler", "heun") else {"dt": 5.0}
+        sim = Simulation(system, gamma_dot=1e-2, integrator=integrator, seed=2, **kw)
+        assert sim._kind == layout.KIND_DISK
+        x0, y0 = sim.pos[0, :2].copy()
+        theta0 = sim.theta_unwrapped.copy()
+        sim.run(400 if integrator in ("euler", "heun") else 400 * sim.max_ticks // 7)
+    finally:
+        numba.set_num_threads(before)
+    L, strain = system.L, sim.strain
+    assert strain > 0.1 and sim.measure()["n_contacts"] == 0
+    assert np.all(sim.forces() == 0.0)
+    assert sim.pos[0, 1] == y0
+    drift = x0 + strain * (y0 - 0.5 * L) - sim.pos[0, 0]
+    assert abs(drift - L * np.round(drift / L)) < 1e-12 * L
+    np.testing.assert_allclose(sim.theta_unwrapped - theta0, -0.5 * strain, rtol=0, atol=1e-12)
