@@ -262,6 +262,26 @@ def test_accuracy_falls_with_tolerance_against_fine_heun(dense_state):
     assert evals[0] < evals[1] < evals[2]
 
 
+@pytest.mark.parametrize("eps", [0.0, layout.RKC_DAMPING_MAX])
+def test_the_ends_of_the_damping_range_converge_against_fine_heun(dense_state, eps):
+    """Undamped (eps = 0: the recurrence's w1, no closed form) and at RKC_DAMPING_MAX, as the
+    default above: the error against a fine Heun falls with tol, to within ten times it at
+    tol = 1e-4 (local errors held at tol, summed over a few steps), the cost rises."""
+    system, pos = dense_state
+    T = 2.0
+    ref = Simulation(system, gamma_dot=1e-2, dt=0.0005, pos=pos)
+    ref.run(round(T / 0.0005))
+    errs, evals = [], []
+    for tol in (1e-2, 1e-4):
+        sim = Simulation(system, gamma_dot=1e-2, dt=2.0, integrator="rkc", pos=pos, tol=tol,
+                         rkc_damping=eps)
+        sim.run(round(T / sim.dt))
+        errs.append(np.abs(sim.pos - ref.pos).max())
+        evals.append(sim.force_evaluations)
+    assert errs[0] > errs[1] and errs[1] < 10 * 1e-4
+    assert evals[0] < evals[1]
+
+
 def test_clock_is_exact_integer_ticks(dense_state):
     system, pos = dense_state
     sim = Simulation(system, gamma_dot=1e-3, dt=4.0, integrator="rkc", pos=pos)
