@@ -262,6 +262,26 @@ def test_accuracy_falls_with_tolerance_against_fine_heun(dense_state):
     assert evals[0] < evals[1] < evals[2]
 
 
+@pytest.mark.parametrize("eps", [0.0, layout.RKC_DAMPING_MAX])
+def test_the_ends_of_the_damping_range_converge_against_fine_heun(dense_state, eps):
+    """Undamped (eps = 0: the recurrence's w1, no closed form) and at RKC_DAMPING_MAX, as the
+    default above: the error against a fine Heun falls with tol, to within ten times it at
+    tol = 1e-4 (local errors held at tol, summed over a few steps), the cost rises."""
+    system, pos = dense_state
+    T = 2.0
+    ref = Simulation(system, gamma_dot=1e-2, dt=0.0005, pos=pos)
+    ref.run(round(T / 0.0005))
+    errs, evals = [], []
+    for tol in (1e-2, 1e-4):
+        sim = Simulation(system, gamma_dot=1e-2, dt=2.0, integrator="rkc", pos=pos, tol=tol,
+                         rkc_damping=eps)
+        sim.run(round(T / sim.dt))
+        errs.append(np.abs(sim.pos - ref.pos).max())
+        evals.append(sim.force_evaluations)
+    assert errs[0] > errs[1] and errs[1] < 10 * 1e-4
+    assert evals[0] < evals[1]
+
+
 def test_clock_is_exact_integer_ticks(dense_state):
     system, pos = dense_state
     sim = Simulation(system, gamma_dot=1e-3, dt=4.0, integrator="rkc", pos=pos)
@@ -366,3 +386,18 @@ def test_a_run_in_chunks_costs_what_its_landings_cost(warm, tmp_path):
     evals = int(result.summary["force_evaluations"])
     assert ref.force_evaluations <= evals <= 1.1 * ref.force_evaluations
     np.testing.assert_array_equal(RunFile(tmp_path / "run.h5").last_state[0], ref.pos)
+
+
+def test_a_chunk_is_a_quarter_second_within_its_floor_and_cap():
+    """_chunk_after scales the last chunk to 0.25 s of work; never below 16 ticks; never above
+    CHUNK_STEPS largest steps, nor, for the one-tick steps of heun and euler, below CHUNK_TICKS
+    as a cap: a fast rkc run (2^20 ticks a step) may take 1024 whole steps in one chunk, where
+    a cap of CHUNK_TICKS would end every chunk inside a step."""
+    from sheargear.runs import driver
+    rkc_step = layout.TICKED["rkc"]
+    assert driver._chunk_after(1000, 0.5, 1) == 500                     # 0.25 s of 0.5 s
+    assert driver._chunk_after(1000, 0.0, 1) == 1000                    # no time: unchanged
+    assert driver._chunk_after(20, 10.0, 1) == 16                       # the floor
+    assert driver._chunk_after(1 << 40, 1e-3, 1) == driver.CHUNK_TICKS  # heun: 2^20 steps
+    assert driver._chunk_after(1 << 40, 1e-3, rkc_step) == driver.CHUNK_STEPS * rkc_step
+    assert driver.CHUNK_STEPS * rkc_step > driver.CHUNK_TICKS
