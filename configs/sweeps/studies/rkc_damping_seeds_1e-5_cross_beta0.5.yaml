@@ -1,4 +1,4 @@
-# Seeds 2 and 3 of rkc_damping_1e-5_cross_beta0.5.yaml below jamming: the reproduction's
+# Seeds 2 to 5 of rkc_damping_1e-5_cross_beta0.5.yaml below jamming: the reproduction's
 # beta = 0.5 cross point at phi = 0.55, gamma_dot = 1e-5, with rkc at tol 0.03 D and damping
 # eps = 5; default_seed2_1e-5_cross_beta0.5.yaml holds the same points with the default scheme.
 # Compared by
@@ -9,7 +9,7 @@ base: {shape: {name: cross, alpha: 4.0, beta: 0.5},
        N: 512, phi: 0.55, gamma_dot: 1.0e-05, strain: 30.0, transient: 5.0,
        sample_interval: 0.01, snapshot_interval: 1.0, checkpoint: {strain: 1.0},
        integrator: rkc, tol: 0.03, rkc_damping: 5.0}
-axes: {seed: [2, 3]}
+axes: {seed: [2, 3, 4, 5]}
 combine: grid
 threads_per_worker: 1
 retries: 1
