@@ -139,7 +139,8 @@ def markdown(res):
                   "`configs/sweeps/studies/rkc_1e-5_cross_beta0.5.yaml` (the default tolerance), "
                   "`rkc_tol_1e-5_cross_beta0.5.yaml` (tighter ones) and other seeds "
                   "`rkc_seed2_…`, `rkc_seed3_…` against `default_seed2_…`; the damping eps = 5 from "
-                  "`rkc_damping_…` and `rkc_damping_seeds_…`; other error "
+                  "`rkc_damping_…`, `rkc_damping_seeds_…` and `rkc_damping_tol_…` (tol 0.01 D); "
+                  "other error "
                   "norms from `norm_1e-5_cross_beta0.5.yaml`, `norm_max_…`, `norm_jammed_…` "
                   "and `norm_seeds_…`.")
     lines += [about, "", regenerate, ""]
@@ -211,7 +212,7 @@ def main():
                     help="the default scheme's summary CSVs")
     ap.add_argument("--rkc", nargs="+", default=[os.path.join(
         ROOT, "results", "studies", f"rkc_{name}1e-5_cross_beta0.5.csv")
-        for name in ("", "tol_", "seed2_", "seed3_", "damping_", "damping_seeds_")] + [os.path.join(
+        for name in ("", "tol_", "seed2_", "seed3_", "damping_", "damping_seeds_", "damping_tol_")] + [os.path.join(
         ROOT, "results", "studies", f"norm_{name}1e-5_cross_beta0.5.csv")
         for name in ("", "max_", "jammed_", "seeds_")],
         help="the rkc sweeps' summary CSVs (those that exist)")
