@@ -35,6 +35,17 @@ def make_sim(shape_key="cross0.5", N=40, phi=0.6, mixture=MONO, seed=3, gamma_do
     return Simulation(system, gamma_dot=gamma_dot, dt=dt, integrator=integrator, seed=seed, **kw)
 
 
+
+def load_benchmark(script):
+    """The module of benchmarks/<script>, imported the way benchmarks/report.py imports it."""
+    import importlib.util
+    import pathlib
+    root = pathlib.Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("report", root / "benchmarks" / "report.py")
+    report = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(report)
+    return report.load(script)
+
 @pytest.fixture(scope="session")
 def warm():
     """Compile the kernels once per test run (cache=True makes later runs fast)."""

@@ -1,25 +1,14 @@
 """benchmarks/studies/coupled_bias.py: each scheme starts from the snapshot's own state and box,
 the reference against itself has no bias, and the verdict against the targets."""
 
-import importlib.util
-import pathlib
-
 import numpy as np
 import pytest
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-def load(script):
-    spec = importlib.util.spec_from_file_location("report", ROOT / "benchmarks" / "report.py")
-    report = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(report)
-    return report.load(script)
+from conftest import load_benchmark
 
 
 @pytest.fixture(scope="module")
 def study():
-    return load("studies/coupled_bias.py")
+    return load_benchmark("studies/coupled_bias.py")
 
 
 @pytest.fixture(scope="module")

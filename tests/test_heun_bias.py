@@ -1,30 +1,19 @@
 """benchmarks/studies/heun_bias.py and power_fit.py: the paired differences, their errors and
 the power-law fit, on hand-made numbers whose answers are known."""
 
-import importlib.util
-import pathlib
-
 import numpy as np
 import pytest
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-def load(script):
-    spec = importlib.util.spec_from_file_location("report", ROOT / "benchmarks" / "report.py")
-    report = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(report)
-    return report.load(script)
+from conftest import load_benchmark
 
 
 @pytest.fixture(scope="module")
 def study():
-    return load("studies/heun_bias.py")
+    return load_benchmark("studies/heun_bias.py")
 
 
 @pytest.fixture(scope="module")
 def fit():
-    return load("studies/power_fit.py")
+    return load_benchmark("studies/power_fit.py")
 
 
 DTS = np.array([0.02, 0.04, 0.08, 0.16, 0.32])
@@ -112,7 +101,7 @@ def test_the_short_check_takes_the_dyadic_steps(study):
 
 
 def test_the_tables_name_the_ends_of_the_exponent_grid(fit):
-    render = load("studies/heun_bias_render.py")
+    render = load_benchmark("studies/heun_bias_render.py")
     assert render.EXPONENT_RANGE == pytest.approx((fit.EXPONENTS[0], fit.EXPONENTS[-1]))
     assert "grid's end" in render.exponent(fit.EXPONENTS[-1], 0.0)
     assert render.exponent(2.0, 0.25) == "2.00 ± 0.25"
