@@ -35,6 +35,28 @@ def make_sim(shape_key="cross0.5", N=40, phi=0.6, mixture=MONO, seed=3, gamma_do
     return Simulation(system, gamma_dot=gamma_dot, dt=dt, integrator=integrator, seed=seed, **kw)
 
 
+def jacobian_eigenvalues(sim, pos, h=1e-6):
+    """The eigenvalues of the central-difference Jacobian of Eqs. (13)-(14) at pos (sim's
+    positions are left at pos)."""
+    def velocities(q):
+        sim.set_positions(q)
+        m = sim.measure()
+        pd = sim.system.pdata
+        v = np.empty((sim.system.N, 3))
+        v[:, 0] = sim.gamma_dot * (q[:, 1] - 0.5 * sim.system.L) + m["forces"][:, 0] * pd[:, 2]
+        v[:, 1] = m["forces"][:, 1] * pd[:, 2]
+        v[:, 2] = m["theta_dot"]
+        return v.ravel()
+    n = pos.size
+    J = np.empty((n, n))
+    for c in range(n):
+        d = np.zeros(n)
+        d[c] = h
+        J[:, c] = (velocities(pos + d.reshape(pos.shape))
+                   - velocities(pos - d.reshape(pos.shape))) / (2 * h)
+    sim.set_positions(pos)
+    return np.linalg.eigvals(J)
+
 
 def load_benchmark(script):
     """The module of benchmarks/<script>, imported the way benchmarks/report.py imports it."""

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
-from conftest import make_sim
+from conftest import jacobian_eigenvalues, make_sim
 
-from sheargear.kernels import layout
+from sheargear.kernels import adaptive, layout, rkc
+from sheargear.model.limits import stability_bound
 from sheargear.model.simulation import Simulation
 
 
@@ -106,3 +107,70 @@ def test_rms_norm_takes_longer_steps_than_max_at_the_same_tol(dense_state):
         sim.run(int(round(2.0 / sim.dt)))
         evals[norm] = sim.force_evaluations
     assert evals["rms"] < evals["max"]
+
+
+# ----------------------------------------------------------------------------------------------
+# stability: measured, steps limited by the spectral radius measured along the run
+# ----------------------------------------------------------------------------------------------
+
+def test_measured_steps_stay_within_heuns_interval_of_the_true_jacobian(dense_state):
+    """tol = 1e9, so only the stability limit shortens steps, with dt at 4x the a-priori
+    bound: the steps go well beyond that bound, the radius the controller holds (the
+    estimate times SAFETY_RHO, rounded up) covers the largest |eigenvalue| of the
+    finite-difference Jacobian at the state, so every step keeps h rho <= 2 (Heun's
+    interval), and the relaxed energy is the one a fine Heun run reaches."""
+    system, pos = dense_state
+    bound = stability_bound(system.shape, system.mixture, "adaptive")
+    sim = Simulation(system, gamma_dot=1e-4, dt=4 * bound, integrator="adaptive", pos=pos,
+                     tol=1e9, stability="measured")
+    T = 200 * sim.dt_max
+    sim.run(200 * sim.max_ticks)
+    assert np.all(np.isfinite(sim.pos))
+    assert T / sim.steps_taken > 2 * bound      # the mean step
+    _, n, since, _ = rkc.unpack(sim.state().controller)
+    assert n > 0 and since < adaptive.REFRESH    # estimated, below the a-priori bound
+    rho_held = sim._rho_bound * 2.0 ** (-n / rkc.RHO_GRID)
+    end = sim.pos.copy()
+    rho_true = np.abs(jacobian_eigenvalues(sim, end)).max()
+    assert rho_held >= rho_true
+    assert 2.0 / rho_held > 2 * bound             # the limit itself is above the bound
+    heun = Simulation(system, gamma_dot=1e-4, dt=0.02, pos=pos)
+    heun.run(round(T / 0.02))
+    assert sim.measure()["energy"] == pytest.approx(heun.measure()["energy"], rel=0.05)
+
+
+def test_measured_stability_converges_against_fine_heun(dense_state):
+    """With the measured limit and dt = 4x the bound the error against a fine Heun still
+    falls with tol (the limit only shortens steps)."""
+    system, pos = dense_state
+    bound = stability_bound(system.shape, system.mixture, "adaptive")
+    T = 2.0
+    ref = Simulation(system, gamma_dot=1e-2, dt=0.0005, pos=pos)
+    ref.run(round(T / 0.0005))
+    errs = []
+    for tol in (1e-2, 1e-4):
+        sim = Simulation(system, gamma_dot=1e-2, dt=4 * bound, integrator="adaptive", pos=pos,
+                         tol=tol, stability="measured")
+        sim.run(round(T / sim.dt))
+        errs.append(np.abs(sim.pos - ref.pos).max())
+    assert errs[0] > errs[1] and errs[1] < 1e-3
+
+
+def test_the_bound_and_the_measured_limit_agree_where_steps_are_short(dense_state):
+    """Where the steps stay below the a-priori bound (tight tol), no estimate is made and the
+    measured run is the bound run, bit for bit."""
+    system, pos = dense_state
+    bound = stability_bound(system.shape, system.mixture, "adaptive")
+    runs = [Simulation(system, gamma_dot=1e-2, dt=bound, integrator="adaptive", pos=pos,
+                       tol=1e-4, stability=s) for s in layout.STABILITY]
+    for sim in runs:
+        sim.run(50 * sim.max_ticks)
+    assert np.array_equal(runs[0].pos, runs[1].pos)
+    assert runs[0].force_evaluations == runs[1].force_evaluations
+
+
+def test_stability_takes_its_values_from_the_allowed_ones(dense_state):
+    system, pos = dense_state
+    with pytest.raises(ValueError, match="stability = 'spectral'"):
+        Simulation(system, gamma_dot=1e-2, dt=0.3, integrator="adaptive", pos=pos,
+                   stability="spectral")

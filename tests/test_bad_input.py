@@ -174,6 +174,12 @@ CONFIG_CASES = [
     ("dt-above-the-damped-rkc-bound", {"integrator": "rkc", "dt": 300.0, "rkc_damping": 5},
      "dt", "300.0", [f"<= {stability_bound(CROSS, (Species(),), 'rkc', 5.0):.4g}",
                      "rkc stability bound for this shape and mixture at rkc_damping = 5 "]),
+    # beyond the adaptive bound: the line says what stability: measured allows
+    ("dt-above-the-adaptive-bound", {"integrator": "adaptive", "dt": 0.5}, "dt", "0.5",
+     [f"<= {stability_bound(CROSS, (Species(),), 'adaptive'):.4g}",
+      "stability: measured lets the measured spectral radius limit the steps"]),
+    ("stability-on-heun", {"stability": "measured"}, "stability", "'measured'",
+     "only applies to integrator: adaptive"),
     ("seed-negative", {"seed": -1}, "seed", "-1", "an integer in [0, 2^63)"),
     ("threads-negative", {"threads": -2}, "threads", "-2", "an integer >= 0"),
     ("checkpoint-minutes-zero", {"checkpoint": {"minutes": 0}}, "checkpoint.minutes", "0",
@@ -438,6 +444,16 @@ def test_resume_with_another_rkc_damping(warm, tmp_path):
     output.set_status(tmp_path / "run.h5", "interrupted")
     refuse(tmp_path, [cfg, "--resume", "--set", "rkc_damping=5"], "output",
            str(tmp_path / "run.h5"), ["another config", "rkc_damping: None there, 5.0 here"])
+
+
+def test_resume_with_another_stability(warm, tmp_path):
+    """The measured limit changes the steps: a checkpoint of the bound's run is not resumed
+    with it."""
+    cfg = write_config(tmp_path, integrator="adaptive", dt=None)
+    assert cli("run", cfg, "-q").exit_code == 0
+    output.set_status(tmp_path / "run.h5", "interrupted")
+    refuse(tmp_path, [cfg, "--resume", "--set", "stability=measured"], "output",
+           str(tmp_path / "run.h5"), ["another config", "stability: None there, 'measured' here"])
 
 
 def _corrupt_bytes(path, where, data):

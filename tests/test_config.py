@@ -296,6 +296,36 @@ def test_rkc_damping_resolves_and_sets_the_stability_bound():
             == eps
 
 
+def test_measured_stability_resolves_and_sets_the_step_cap():
+    """stability: absent or null is None (the engine's "bound"), not written by to_dict; given,
+    kept and part of the result key. With measured the default dt is MEASURED_DT x the
+    a-priori bound and dt may reach MEASURED_DT_MAX x it; the derived dt_max stays the
+    a-priori bound."""
+    base = load_config(with_(integrator="adaptive", dt=DROP, gamma_dot=1e-5))
+    assert base.stability is None and "stability" not in base.to_dict()
+    assert base == load_config(with_(integrator="adaptive", dt=DROP, gamma_dot=1e-5,
+                                     stability=None))
+    bound = limits.stability_bound(base.shape_obj(), base.mixture, "adaptive")
+    assert base.dt == pytest.approx(bound, rel=1e-14)
+    m = load_config(with_(integrator="adaptive", dt=DROP, gamma_dot=1e-5, stability="measured"))
+    assert m.stability == "measured" and load_config(yaml.safe_load(m.to_yaml())) == m
+    assert m.dt == pytest.approx(limits.MEASURED_DT * bound, rel=1e-14)
+    assert m.derived()["dt_max"] == pytest.approx(bound, rel=1e-14)
+    assert m.result_key() == dict(base.result_key(), stability="measured", dt=m.dt)
+    top = limits.MEASURED_DT_MAX * bound
+    assert load_config(with_(integrator="adaptive", dt=top, gamma_dot=1e-5,
+                             stability="measured")).dt == top
+    with pytest.raises(ConfigError) as e:
+        load_config(with_(integrator="adaptive", dt=1.01 * top, gamma_dot=1e-5,
+                          stability="measured"))
+    assert e.value.key == "dt" and "with stability: measured" in str(e.value)
+    # at a fast rate the strain-step bound lowers the default, as for the bound
+    fast = load_config(with_(integrator="adaptive", dt=DROP, gamma_dot=0.1,
+                             stability="measured"))
+    assert fast.dt == pytest.approx(limits.strain_step_bound(fast.shape_obj(), fast.mixture)
+                                    / 0.1, rel=1e-14)
+
+
 # ----------------------------------------------------------------------------------------------
 # One test per rejected input
 # ----------------------------------------------------------------------------------------------
@@ -373,6 +403,10 @@ BAD = [
     ("error-norm-percentile-not-a-string", with_(integrator="rkc", dt=None, error_norm=99),
      "error_norm", "99"),
     ("rkc-damping-on-heun", with_(rkc_damping=5.0), "rkc_damping", "5.0"),
+    ("stability-on-rkc", with_(integrator="rkc", dt=DROP, stability="measured"), "stability",
+     "'measured'"),
+    ("stability-unknown", with_(integrator="adaptive", dt=DROP, stability="spectral"),
+     "stability", "'spectral'"),
     ("rkc-damping-negative", with_(integrator="rkc", dt=DROP, rkc_damping=-0.1), "rkc_damping",
      "-0.1"),
     ("rkc-damping-above-range", with_(integrator="rkc", dt=DROP, rkc_damping=50.5),

@@ -19,6 +19,7 @@ import pytest
 from conftest import assert_same_run, make_sim, wait_for_checkpoint
 
 from sheargear.config import load_config
+from sheargear.kernels import rkc
 from sheargear.model.limits import stability_bound
 from sheargear.model.shapes import rod
 from sheargear.model.simulation import Simulation
@@ -31,7 +32,11 @@ CONTROLLED = ("adaptive", "rkc")   # steps chosen by a controller, the clock in 
 # order statistic over these 48 rods is not the largest (p99 of 48 would be the max), so that
 # the selection itself decides the steps
 NORMED = [f"{i}/p90" for i in CONTROLLED]
-CASES = INTEGRATORS + NORMED
+# the adaptive scheme with its steps limited by the measured spectral radius: at dt = 4x the
+# a-priori bound and tol = 0.3 the radius is estimated, sets most steps' length, and the
+# controller still rejects some
+MEASURED = "adaptive/measured"
+CASES = INTEGRATORS + NORMED + [MEASURED]
 # rkc under a stronger damping (another stage count at every step, other coefficients)
 DAMPED = CASES + ["rkc/damping=5"]
 
@@ -40,12 +45,15 @@ DAMPED = CASES + ["rkc/damping=5"]
 RODS = {"shape_key": "rod", "N": 48, "phi": 0.8, "gamma_dot": 1e-2, "seed": 7}
 ROD_DT = {"adaptive": stability_bound(rod(4.0), (Species(),), "adaptive"), "heun": 0.02,
           "euler": 0.02, "rkc": 1.0}
+MEASURED_SETTINGS = {"stability": "measured", "tol": 0.3, "dt": 4.0 * ROD_DT["adaptive"]}
 
 
 def _scheme(case):
     """(integrator, settings) of a case "integrator", "integrator/error_norm" or
-    "rkc/damping=eps"."""
+    "rkc/damping=eps" or MEASURED (settings with dt)."""
     integrator, _, setting = case.partition("/")
+    if case == MEASURED:
+        return integrator, dict(MEASURED_SETTINGS)
     if setting.startswith("damping="):
         return integrator, {"rkc_damping": float(setting.partition("=")[2])}
     return integrator, ({"error_norm": setting} if setting else {})
@@ -53,7 +61,8 @@ def _scheme(case):
 
 def _sim(case, **kw):
     integrator, norm = _scheme(case)
-    return make_sim(integrator=integrator, dt=ROD_DT[integrator], **dict(RODS, **norm, **kw))
+    norm.setdefault("dt", ROD_DT[integrator])
+    return make_sim(integrator=integrator, **dict(RODS, **norm, **kw))
 
 
 def _clock_span(sim, dt_max_units):
@@ -75,6 +84,10 @@ def test_one_long_call_equals_many_short_ones(warm, case):
     assert np.array_equal(many.pos, one.pos) and np.array_equal(many.turns, one.turns)
     if integrator in CONTROLLED:
         assert one.rejected_steps > 0   # the controller was at work
+    if case == MEASURED:
+        # the radius was measured, below the a-priori bound, and steps went beyond that bound
+        assert rkc.unpack(one.state().controller)[1] > 0
+        assert one.steps_taken * ROD_DT["adaptive"] < n * one.dt
     # and they go on together: the trajectory, the controller and the lists all agree
     one.run(n // 3)
     many.run(n // 3)
@@ -96,6 +109,7 @@ def test_a_state_continues_exactly(warm, case):
         assert state.step < n and state.controller >= 1
     else:
         assert state.step == n and state.controller == 0
+    norm.pop("dt", None)
     again = Simulation(sim.system, gamma_dot=sim.gamma_dot, dt=sim.dt_max,
                        integrator=integrator, state=state, **norm)
     assert np.array_equal(again.pos, sim.pos) and again.step_count == sim.step_count
@@ -127,8 +141,9 @@ def test_a_branch_finds_every_contact(warm, integrator):
 
 def _config(tmp_path, case, name, **changes):
     integrator, norm = _scheme(case)
+    norm.setdefault("dt", None if integrator in CONTROLLED else ROD_DT[integrator])
     raw = dict(shape={"name": "rod", "alpha": 4.0}, N=48, phi=0.8, gamma_dot=0.01,
-               integrator=integrator, dt=None if integrator in CONTROLLED else ROD_DT[integrator],
+               integrator=integrator,
                strain=0.6, transient=0.1, sample_interval=0.01, snapshot_interval=0.1,
                checkpoint={"strain": 0.2}, seed=3, output=str(tmp_path / f"{name}.h5"), **norm)
     raw.update(changes)
@@ -255,7 +270,7 @@ def test_killed_at_random_moments_resumes_bit_identically(uninterrupted, tmp_pat
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-@pytest.mark.parametrize("integrator", INTEGRATORS)
+@pytest.mark.parametrize("integrator", INTEGRATORS + [MEASURED])
 def test_stopped_by_a_signal_resumes_bit_identically(uninterrupted, tmp_path, integrator, sig):
     """SIGTERM (exit 0) or SIGINT (exit 130) stop the run with a checkpoint at the tick it
     reached, between two adaptive steps as likely as not; resumed on 2 threads, the file

@@ -3,7 +3,7 @@ and the integrator on a sheared packing (accuracy, clock, stability at loose tol
 
 import numpy as np
 import pytest
-from conftest import make_sim
+from conftest import jacobian_eigenvalues, make_sim
 from numpy.polynomial import chebyshev
 
 from sheargear.kernels import layout, rkc, spectral
@@ -192,18 +192,6 @@ def dense_state(warm):
     return base.system, base.pos.copy()
 
 
-def _velocities(sim, pos):
-    """(3N,) Eqs. (13)-(14) at pos: host flow plus mobility times the elastic forces."""
-    sim.set_positions(pos)
-    m = sim.measure()
-    pd = sim.system.pdata
-    v = np.empty((sim.system.N, 3))
-    v[:, 0] = sim.gamma_dot * (pos[:, 1] - 0.5 * sim.system.L) + m["forces"][:, 0] * pd[:, 2]
-    v[:, 1] = m["forces"][:, 1] * pd[:, 2]
-    v[:, 2] = m["theta_dot"]
-    return v.ravel()
-
-
 def test_spectral_radius_against_the_eigenvalues_of_a_finite_difference_jacobian(warm):
     """24 sheared crosses in contact: the power-iteration estimate (times SAFETY_RHO, what
     the stage count uses) covers the largest |eigenvalue| of the central-difference Jacobian
@@ -212,15 +200,7 @@ def test_spectral_radius_against_the_eigenvalues_of_a_finite_difference_jacobian
     sim.run(800)
     pos = sim.pos.copy()
     assert sim.measure()["n_contacts"] >= 24
-    h = 1e-6
-    n = pos.size
-    J = np.empty((n, n))
-    for c in range(n):
-        d = np.zeros(n)
-        d[c] = h
-        J[:, c] = (_velocities(sim, pos + d.reshape(pos.shape))
-                   - _velocities(sim, pos - d.reshape(pos.shape))) / (2 * h)
-    lam = np.linalg.eigvals(J)
+    lam = jacobian_eigenvalues(sim, pos)
     rho_true = np.abs(lam).max()
     assert np.abs(lam.imag).max() < 1e-3 * rho_true   # real spectrum (limits.stability_bound)
     assert rho_true < spectral_bound(sim.system.shape, sim.system.mixture)

@@ -73,10 +73,12 @@ def test_resolved_settings_are_the_engines(analysed):
     if cfg.integrator == "adaptive":
         assert attrs["config.tol"] == sim.tol and attrs["config.error_norm"] == sim.error_norm
         assert attrs["tick"] == sim.dt   # the adaptive clock's tick [t0]
+        assert attrs["config.stability"] == sim.stability == "bound"
         assert set(attrs["config.defaults_resolved"].split(", ")) == {
-            "skin", "pair_kernel", "tol", "error_norm"}
+            "skin", "pair_kernel", "tol", "error_norm", "stability"}
     else:
         assert attrs["config.tol"].startswith("not used")
+        assert attrs["config.stability"].startswith("not used")
         assert attrs["tick"] == cfg.dt == sim.dt
     assert attrs["strain_per_tick"] == cfg.gamma_dot * sim.dt
 

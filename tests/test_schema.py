@@ -62,10 +62,14 @@ def test_every_runconfig_field_is_one_schema_key():
     assert sorted(fields) == sorted(f.name for f in dataclasses.fields(RunConfig))
     assert len({k.name for k in schema.KEYS}) == len(schema.KEYS)
     # to_dict writes every top-level key (time only for a relaxation; pair_kernel,
-    # snapshot_fields and rkc_damping only when set)
+    # snapshot_fields, rkc_damping and stability only when set; the last two belong to two
+    # schemes)
     chosen = load_config(BASE, [("pair_kernel", "branched"), ("snapshot_fields", ["forces"]),
                                 ("integrator", "rkc"), ("dt", None), ("rkc_damping", 5.0)])
-    assert set(chosen.to_dict()) == set(schema.TOP_KEYS) - {"time"}
+    assert set(chosen.to_dict()) == set(schema.TOP_KEYS) - {"time", "stability"}
+    measured = load_config(BASE, [("integrator", "adaptive"), ("dt", None),
+                                  ("stability", "measured")])
+    assert "stability" in measured.to_dict()
     # every key can be named on the command line as it is in the table
     assert all(split_key(k.name) is not None for k in schema.KEYS)
 

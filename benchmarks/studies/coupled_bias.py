@@ -20,7 +20,8 @@ over the particles. Force evaluations per t0 are each scheme's own count (the re
 Inputs: run files of one shape at one rate with snapshots (the reproduction's sweeps write
 one per strain: configs/sweeps/reproduction/*.yaml), given as --run PHI=PATH; the last K
 snapshots of each are the states. Schemes are specs `integrator[:key=value...]` with keys dt
-[t0], tol [D], norm (max, rms, pQ) and damping (rkc's eps); `heun:dt=0.02` is the reference.
+[t0], tol [D], norm (max, rms, pQ), damping (rkc's eps) and stability (adaptive's: bound or
+measured); `heun:dt=0.02` is the reference.
 Every (run, state, scheme) is cached as a small JSON file under --work, so a stopped study
 resumes where it was. One thread. Writes benchmarks/results/coupled_bias.json and .md.
 
@@ -63,9 +64,10 @@ def parse_scheme(spec):
     kw = {}
     for item in rest:
         key, _, value = item.partition("=")
-        if key not in ("dt", "tol", "norm", "damping"):
-            raise SystemExit(f"scheme {spec!r}: unknown key {key!r} (dt, tol, norm, damping)")
-        kw[key] = value if key == "norm" else float(value)
+        if key not in ("dt", "tol", "norm", "damping", "stability"):
+            raise SystemExit(f"scheme {spec!r}: unknown key {key!r} "
+                             "(dt, tol, norm, damping, stability)")
+        kw[key] = value if key in ("norm", "stability") else float(value)
     return name, kw
 
 
@@ -73,16 +75,20 @@ def simulation(system, gamma_dot, spec, pos, t):
     """The scheme of spec at state pos, time t [t0], on its own exact clock."""
     from sheargear.config.clock import clock_quantum
     from sheargear.kernels.layout import TICKED
-    from sheargear.model.limits import stability_bound
+    from sheargear.model.limits import MEASURED_DT, stability_bound
     from sheargear.model.simulation import Simulation
     name, kw = parse_scheme(spec)
     extra = {}
     if "damping" in kw:
         extra["rkc_damping"] = kw["damping"]
+    if "stability" in kw:
+        extra["stability"] = kw["stability"]
     dt = kw.get("dt")
     if dt is None:
         dt = (stability_bound(system.shape, system.mixture, name, rkc_damping=kw.get("damping"))
               if name in TICKED else 0.02)
+        if kw.get("stability") == "measured":
+            dt *= MEASURED_DT
     tick = float(clock_quantum(gamma_dot, dt, name)) / gamma_dot
     step = round(t / tick)
     if abs(step * tick - t) > 1e-6 * tick * max(1, step):
@@ -188,7 +194,8 @@ def markdown(result):
              "that difference over the states, and its multiple of that error. Scheme specs: "
              "integrator, then dt [t0] (adaptive, rkc: the largest step; default the stability "
              "bound), tol [D] (default 0.03), norm (default max), damping (rkc's eps, default "
-             "2/13)."), "",
+             "2/13), stability (adaptive's: measured limits each step by the spectral radius "
+             "measured along the run, with dt 2x the bound by default)."), "",
              ("Regenerate: `python benchmarks/studies/coupled_bias.py --work DIR --run PHI=RUN.h5 "
              "...` (its docstring says which runs)."), ""]
     for phi, r in result["runs"].items():

@@ -13,7 +13,7 @@ counts the CSVs lack. Writes benchmarks/results/rkc_vs_default.json and .md.
 
     python benchmarks/studies/rkc_vs_default.py \\
         --default results/reproduction/cross_beta0.5_1e-5.csv results/studies/default_seed2_1e-5_cross_beta0.5.csv \\
-        --rkc results/studies/rkc_1e-5_cross_beta0.5.csv results/studies/rkc_tol_1e-5_cross_beta0.5.csv results/studies/rkc_seed2_1e-5_cross_beta0.5.csv results/studies/rkc_seed3_1e-5_cross_beta0.5.csv results/studies/rkc_damping*_1e-5_cross_beta0.5.csv results/studies/norm_*1e-5_cross_beta0.5.csv \\
+        --rkc results/studies/rkc_1e-5_cross_beta0.5.csv results/studies/rkc_tol_1e-5_cross_beta0.5.csv results/studies/rkc_seed2_1e-5_cross_beta0.5.csv results/studies/rkc_seed3_1e-5_cross_beta0.5.csv results/studies/rkc_damping*_1e-5_cross_beta0.5.csv results/studies/norm_*1e-5_cross_beta0.5.csv results/studies/measured_1e-5_cross_beta0.5.csv \\
         [--default-runs RUNS/cross_beta0.5_1e-5] [--rkc-runs RUNS/rkc_1e-5_cross_beta0.5]
 """
 
@@ -70,6 +70,8 @@ def setting(row):
         norm = norm or "max"
         if damping and damping != "nan" and float(damping) != RKC_DAMPING:
             norm += f", damping {float(damping):g}"
+        if row.get("stability") == "measured":
+            norm += ", adaptive with stability: measured"
         return (tol if tol != "nan" else "0.03"), norm
     return "", ""
 
@@ -140,6 +142,8 @@ def markdown(res):
                   "`rkc_tol_1e-5_cross_beta0.5.yaml` (tighter ones) and other seeds "
                   "`rkc_seed2_…`, `rkc_seed3_…` against `default_seed2_…`; the damping eps = 5 from "
                   "`rkc_damping_…`, `rkc_damping_seeds_…` and `rkc_damping_tol_…` (tol 0.01 D); "
+                  "the adaptive scheme with stability: measured in the rkc columns, from "
+                  "`measured_1e-5_cross_beta0.5.yaml`; "
                   "other error "
                   "norms from `norm_1e-5_cross_beta0.5.yaml`, `norm_max_…`, `norm_jammed_…` "
                   "and `norm_seeds_…`.")
@@ -214,7 +218,8 @@ def main():
         ROOT, "results", "studies", f"rkc_{name}1e-5_cross_beta0.5.csv")
         for name in ("", "tol_", "seed2_", "seed3_", "damping_", "damping_seeds_", "damping_tol_")] + [os.path.join(
         ROOT, "results", "studies", f"norm_{name}1e-5_cross_beta0.5.csv")
-        for name in ("", "max_", "jammed_", "seeds_")],
+        for name in ("", "max_", "jammed_", "seeds_")] + [os.path.join(
+        ROOT, "results", "studies", "measured_1e-5_cross_beta0.5.csv")],
         help="the rkc sweeps' summary CSVs (those that exist)")
     ap.add_argument("--default-runs", default=None,
                     help="the default sweep's directory (counts for rows without them)")

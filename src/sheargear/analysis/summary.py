@@ -16,7 +16,13 @@ import os
 import numpy as np
 
 from sheargear._version import __version__
-from sheargear.kernels.layout import DEFAULT_NORM, DEFAULT_TOL, RKC_DAMPING, TICKED
+from sheargear.kernels.layout import (
+    DEFAULT_NORM,
+    DEFAULT_STABILITY,
+    DEFAULT_TOL,
+    RKC_DAMPING,
+    TICKED,
+)
 
 from .order import macroscopic_friction_error, order_parameter_error
 from .statistics import BLOCK_OVER_TAU, MIN_BLOCKS, block_average, jackknife_blocks
@@ -62,6 +68,8 @@ def run_columns(config):
     mixture (mixture_label), tol [D] and error_norm as the step controller (adaptive, rkc)
     used them (its defaults resolved; NaN and "" for the fixed-step schemes, which have neither),
     rkc_damping, the RKC2 damping eps (its default resolved; NaN for the other schemes),
+    stability, what limits the adaptive scheme's steps ("bound" or "measured"; "" for the
+    other schemes),
     sheargear_version, and output_path, the run file's absolute path when the row was
     written (rows copied along with their files keep it; output is the file's name)."""
     adaptive = config["integrator"] in TICKED   # the schemes with a step controller
@@ -73,6 +81,8 @@ def run_columns(config):
         "error_norm": (norm or DEFAULT_NORM) if adaptive else "",
         "rkc_damping": (float(RKC_DAMPING if damping is None else damping)
                         if config["integrator"] == "rkc" else float("nan")),
+        "stability": ((config.get("stability") or DEFAULT_STABILITY)
+                      if config["integrator"] == "adaptive" else ""),
         "sheargear_version": __version__,
         "output_path": os.path.abspath(str(config["output"])),
     }

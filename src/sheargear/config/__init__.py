@@ -93,7 +93,8 @@ class RunConfig:
         strain: total strain (None when gamma_dot = 0). time: total time [t0] (only when
             gamma_dot = 0, else None).
         dt: [t0]. integrator: a key of INTEGRATORS. rkc_damping: the RKC2 damping eps (rkc
-            only; None: layout.RKC_DAMPING).
+            only; None: layout.RKC_DAMPING). stability: "bound" or "measured" (adaptive
+            only; None: layout.DEFAULT_STABILITY).
         transient, sample_interval: [clock]. snapshot_interval: [clock] or None (none).
         snapshot_fields: tuple of schema.SNAPSHOT_FIELDS stored with each snapshot.
         seed: placement seed. output: HDF5 path. threads: 0 = all cores.
@@ -112,6 +113,7 @@ class RunConfig:
     dt: float = DEFAULT_DT
     integrator: str = DEFAULT_INTEGRATOR
     rkc_damping: float | None = None
+    stability: str | None = None
     transient: float
     sample_interval: float
     snapshot_interval: float | None
@@ -248,6 +250,9 @@ class RunConfig:
         if self.rkc_damping is not None:
             # only when set, as pair_kernel
             d["rkc_damping"] = self.rkc_damping
+        if self.stability is not None:
+            # only when set, as pair_kernel
+            d["stability"] = self.stability
         return d
 
     def to_yaml(self) -> str:

@@ -81,7 +81,8 @@ QUANTITIES = (
     Quantity("isolated_S2", "1", "the nematic order S2 of an isolated particle, "
              "(1 - sqrt(1 - C^2))/C, Eq. (22)"),
     Quantity("dt_max", "t0", "the integrator's stability bound for the stiffest contact, with "
-             "6 contacts a particle: dt may not exceed it"),
+             "6 contacts a particle: dt may not exceed it (with stability: measured, "
+             "4 x it)"),
     Quantity("strain_step_max", "strain", "the largest strain per step gamma_dot dt allowed, "
              "min(0.05, skin / min_L): the accuracy of the rotation rate, and no arm pair "
              "carried across the neighbour-list skin in one step"),

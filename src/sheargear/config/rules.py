@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from sheargear.model.limits import (
+    MEASURED_DT_MAX,
     box_fits,
     bytes_text,
     memory_estimate,
@@ -110,10 +111,19 @@ def dt_within_stability_bound(raw, ctx) -> None:
     if ctx["dt"] > ctx.dt_max:
         eps = ctx["rkc_damping"]
         damping = f" at rkc_damping = {eps:g}" if eps is not None else ""
+        if ctx.measured:
+            raise ConfigError("dt", _dt_given(raw, ctx),
+                              f"must be <= {ctx.dt_max:.4g} [t0] with stability: measured, "
+                              f"{MEASURED_DT_MAX:g} x the adaptive stability bound "
+                              f"{ctx.dt_bound:.4g} for this shape and mixture "
+                              f"(limits.stability_bound)")
+        hint = ("; stability: measured lets the measured spectral radius limit the steps "
+                f"(dt up to {MEASURED_DT_MAX * ctx.dt_bound:.4g})"
+                if ctx["integrator"] == "adaptive" else "")
         raise ConfigError("dt", _dt_given(raw, ctx),
                           f"must be <= {ctx.dt_max:.4g} [t0], the {ctx['integrator']} "
                           f"stability bound for this shape and mixture{damping} "
-                          f"(limits.stability_bound)")
+                          f"(limits.stability_bound){hint}")
 
 
 def strain_per_step_within_bound(raw, ctx) -> None:

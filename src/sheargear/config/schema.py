@@ -210,9 +210,24 @@ class Context:
         return self["strain"] if self.shearing else self["time"]
 
     @cached_property
-    def dt_max(self) -> float:
+    def dt_bound(self) -> float:
+        """The a-priori stability bound (limits.stability_bound)."""
         return limits.stability_bound(self.shape, self["mixture"], self["integrator"],
                                       self["rkc_damping"])
+
+    @property
+    def measured(self) -> bool:
+        return self["integrator"] == "adaptive" and self["stability"] == "measured"
+
+    @property
+    def dt_max(self) -> float:
+        """The largest dt allowed: the bound, or with stability: measured MEASURED_DT_MAX x it."""
+        return limits.MEASURED_DT_MAX * self.dt_bound if self.measured else self.dt_bound
+
+    @property
+    def dt_cap(self) -> float:
+        """The scheme's own largest step: the bound, or MEASURED_DT x it (measured)."""
+        return limits.MEASURED_DT * self.dt_bound if self.measured else self.dt_bound
 
     @cached_property
     def strain_max(self) -> float:
@@ -224,8 +239,9 @@ class Context:
 
     @property
     def scheme_dt(self) -> float:
-        """The scheme's own step: DEFAULT_DT, for adaptive and rkc the stability bound."""
-        return self.dt_max if self["integrator"] in layout.TICKED else DEFAULT_DT
+        """The scheme's own step: DEFAULT_DT, for adaptive and rkc the stability bound (with
+        stability: measured MEASURED_DT x it)."""
+        return self.dt_cap if self["integrator"] in layout.TICKED else DEFAULT_DT
 
     @property
     def step_name(self) -> str:
@@ -246,7 +262,7 @@ INTERVAL = Range(STEP, TOTAL, tol=clock.STEP_TOL)
 def _default_dt(c):
     if c["integrator"] not in layout.TICKED:
         return DEFAULT_DT
-    return min(c.dt_max, c.strain_max / c["gamma_dot"]) if c.shearing else c.dt_max
+    return min(c.dt_cap, c.strain_max / c["gamma_dot"]) if c.shearing else c.dt_cap
 
 
 # ----------------------------------------------------------------------------------------------
@@ -279,12 +295,19 @@ KEYS = (
         "at eps = 5, from 10 stages on) at the cost of a shorter interval (beta(s) ~ 0.43 s^2 "
         "at eps = 5 against 0.65 s^2)", range=Range(0, layout.RKC_DAMPING_MAX), default=None,
         null=f"the default 2/13 = {layout.RKC_DAMPING:.6g}", only_for=("rkc",)),
+    Key("stability", "choice", "what keeps the adaptive scheme's steps stable: bound, dt at "
+        "most the a-priori stability bound (limits.stability_bound); measured, the spectral "
+        "radius measured along the run (power iteration on force differences every 200 "
+        "steps), each step at most 2 / (1.2 rho), with dt a cap up to "
+        f"{limits.MEASURED_DT_MAX:g} x the bound (default {limits.MEASURED_DT:g} x)",
+        choices=layout.STABILITY, default=None, null=f"{layout.DEFAULT_STABILITY!r}",
+        only_for=("adaptive",)),
     Key("skin", "number", "the neighbour-list skin", unit="D", range=POSITIVE, default=None,
         null=f"the engine default, {layout.DEFAULT_SKIN:g} D or less in small boxes"),
     Key("dt", "number", "the step; for adaptive and rkc the largest step", unit="t0",
         range=POSITIVE,
         default=Derived(f"{DEFAULT_DT:g} for heun and euler; for adaptive and rkc the stability "
-                        "bound, "
+                        f"bound ({limits.MEASURED_DT:g} x it with stability: measured), "
                         "lowered to strain_step_bound / gamma_dot if above it", _default_dt),
         null="the default",
         rules=(rules.dt_within_stability_bound, rules.strain_per_step_within_bound,

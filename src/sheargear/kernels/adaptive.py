@@ -12,6 +12,18 @@ Time is counted in integer ticks, so that strain = ticks x gamma_dot x tick exac
 Lees-Edwards offset comes from an integer counter as in the fixed-step schemes; steps are whole
 numbers of ticks, at most max_ticks (dt_max / tick; TICKS when the tick is dt_max / TICKS).
 
+The stability limit (`measured`). With measured == 0 every step is at most max_ticks, set by
+the caller from the a-priori bound dt_max (limits.stability_bound). With measured == 1 the
+spectral radius rho of the velocity Jacobian is measured along the run (kernels.spectral: a few
+nonlinear power iterations on force differences at the state) and each step is at most
+HEUN_SPAN / rho, with rho the estimate times SAFETY_RHO (kernels.rkc's rule, kept on its grid
+and capped by the a-priori rho_bound): Heun's amplification 1 - z + z^2/2 has modulus <= 1 for
+0 <= z <= 2. rho is refreshed every REFRESH accepted steps and after a rejected step whose
+length that limit set (once per state), and not estimated while steps are short enough for
+the a-priori bound. The
+controller's state is then the RKC controller's word (kernels.rkc.pack: next step, rho's grid
+point, steps since the estimate), so a checkpoint continues bit for bit.
+
 Two ways to advance (`exact`): exactly by n ticks, the last step clipped to land on the end
 (what a state at a requested time needs), or only by whole steps of the controller's own
 choosing, stopping before the step that would pass the end. The second leaves the sequence of
@@ -44,6 +56,8 @@ from .dynamics import (
 from .jit import JIT, PJIT
 from .layout import ADAPTIVE, I_BAD, KIND_DISK, KIND_LARGE, OK, OVERFLOW, P_R, UNSTABLE
 from .norms import error_norm, euler_heun_error
+from .rkc import SAFETY_RHO, n_of, pack, rho_of, unpack
+from .spectral import spectral_radius
 
 # The norm of the per-particle errors that the controller holds at tol (kernels.norms): the
 # largest (every particle's local error below tol; the default, the one
@@ -58,6 +72,26 @@ SHRINK_MIN = 0.2
 # actl (3,) int64 carried between calls: [ticks per step now, force evaluations, rejected steps];
 # actl[0] is the controller's state, part of the integrator's state (checkpointed with it)
 ERR = 3               # column of the error in the (N, 4) scratch of _stage_error
+HEUN_SPAN = 2.0       # Heun's real-axis stability interval, |1 - z + z^2/2| <= 1 for 0 <= z <= 2
+# accepted steps between two estimates of rho (at most 255, the word's field): an estimate
+# costs 4-12 force evaluations, 1-3 % of 200 steps (docs/performance.md)
+REFRESH = 200
+
+
+@njit(inline="always", **JIT)
+def _controller(word, measured):
+    """(next step [ticks], rho's grid point, accepted steps since rho was estimated) from the
+    controller state: ticks alone, or with measured the RKC word."""
+    if measured:
+        k, n, since, _ = unpack(word)
+        return k, n, since
+    return word, 0, 0
+
+
+@njit(inline="always", **JIT)
+def _stable_ticks(rho, tick):
+    """The longest step [ticks] that keeps h rho within HEUN_SPAN (at least one tick)."""
+    return max(1, int(HEUN_SPAN / (rho * tick)))
 
 
 @njit(**PJIT)
@@ -78,14 +112,16 @@ def _stage_error(pred, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, 
 @njit(inline="always", **JIT)
 def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
                       L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind,
-                      norm, threads):
+                      norm, threads, rw, measured, rho_bound):
     """Advance by adaptive Heun-Euler steps of at most max_ticks ticks (module docstring):
     by exactly n_ticks ticks (exact != 0), or by the controller's whole steps as far as they
     fit in n_ticks (exact == 0).
 
     Arrays as in dynamics.advance; err (N, 4) scratch (_stage_error); actl (3,) the controller
     state; norm: layout.norm_code of the error norm (err's column ERR is reordered by a
-    percentile); threads: as in dynamics.advance.
+    percentile); threads: as in dynamics.advance; measured: 1 to limit steps by the measured
+    spectral radius (module docstring), with rw a kernels.rkc.RkcWork of N rows for its
+    scratch and rho_bound [1/t0] the a-priori bound; 0 (rw may be empty): max_ticks only.
     Returns (status, ticks done).
     """
     nbr_start, rev_start, rev_k = lists.nbr_start, lists.rev_start, lists.rev_k
@@ -95,16 +131,21 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
     # disks: no angles' cos and sin, no arms, no torques, stages of their own (kernels.disks);
     # on one thread, each stage in one pass with its forces
     disk = kind == KIND_DISK
-    serial = disk and threads == 1
+    serial = disk and threads == 1 and measured == 0
     if serial:
         force[:] = 0.0   # (sweep_disks leaves it zero; this call does not rely on others)
     spt = gamma_dot * tick
     done = 0
-    k_last = actl[0]
+    k_last = _controller(actl[0], measured)[0]
     have_v1 = False
     while done < n_ticks:
         now = step + done
-        k = min(actl[0], max_ticks)
+        k_ctl, n, since = _controller(actl[0], measured)
+        k = min(k_ctl, max_ticks)
+        capped = False    # the measured limit set this step's length
+        if measured and since < REFRESH and k > _stable_ticks(rho_of(n, rho_bound), tick):
+            k = _stable_ticks(rho_of(n, rho_bound), tick)
+            capped = True
         if k > n_ticks - done:
             if exact == 0:
                 break
@@ -136,6 +177,24 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             repredict_disks(pos, dt, vel, pred)
         else:
             _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
+        # an estimate is due; a step that the a-priori bound keeps stable needs none (it stays
+        # due). vel is F(pos); the iteration overwrites the forces and world_pred: predict again
+        if measured and since >= REFRESH and k * tick * rho_bound > HEUN_SPAN:
+            rho, evals = spectral_radius(pos, world_pred, body, pdata, n_arms, lists, pslot, L,
+                                         gamma_dot, offset, trig, vel, rw.ev, rw.fs, rw.yb,
+                                         kind)
+            actl[1] += evals
+            n, since = n_of(SAFETY_RHO * rho, rho_bound), 0
+            actl[0] = pack(k_ctl, n, since, 0)
+            if k > _stable_ticks(rho_of(n, rho_bound), tick):
+                k = _stable_ticks(rho_of(n, rho_bound), tick)
+                capped = True
+            dt = k * tick
+            offset_new = box_strain(now + k, spt) * L
+            if disk:
+                repredict_disks(pos, dt, vel, pred)
+            else:
+                _repredict(pos, body, n_arms, dt, vel, pred, world_pred, trig)
         actl[1] += 1
         if serial:
             sweep_disks(np.int64(SWEEP_ERROR), pred, pdata, lists, L, offset_new, force,
@@ -155,7 +214,11 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
         if e > 1.0 and k > 1:
             actl[2] += 1
             fac = max(SHRINK_MIN, SAFETY / np.sqrt(e))
-            actl[0] = max(1, int(k * fac))
+            if measured:   # rho again if it set the step, unless it was estimated at this state
+                actl[0] = pack(max(1, int(k * fac)), n, REFRESH if capped and since > 0
+                               else since, 0)
+            else:
+                actl[0] = max(1, int(k * fac))
             continue
         if disk:
             correct_disks(pos, pdata, pslot, nbr_start, rev_start, rev_k, gamma_dot, L, dt,
@@ -168,9 +231,11 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
         have_v1 = False
         k_last = k
         fac = GROW_MAX if e == 0.0 else min(GROW_MAX, max(SHRINK_MIN, SAFETY / np.sqrt(e)))
-        # a step clipped to land on an event does not shrink the controller's step
-        if k == actl[0]:
-            actl[0] = min(max_ticks, max(1, int(k * fac)))
+        # a step clipped to land on an event or to the measured bound does not steer the
+        # controller's step
+        if k == k_ctl:
+            k_ctl = min(max_ticks, max(1, int(k * fac)))
+        actl[0] = pack(k_ctl, n, min(since + 1, REFRESH), 0) if measured else k_ctl
     bad = first_non_finite(pos)
     if bad >= 0:
         ints[I_BAD] = bad
@@ -181,21 +246,21 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
 @njit(**JIT)
 def advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints, actl,
                      L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact, kind,
-                     norm=0, threads=0):
+                     norm, threads, rw, measured, rho_bound):
     """_advance_adaptive with a branched pair kernel (kind: KIND_GENERAL or KIND_DISK)."""
     return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
                              actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks,
-                             exact, kind, norm, threads)
+                             exact, kind, norm, threads, rw, measured, rho_bound)
 
 
 @njit(**JIT)
 def advance_adaptive_large(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
                            actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks, exact,
-                           norm=0):
+                           norm, rw, measured, rho_bound):
     """_advance_adaptive with the large-system kernel (KIND_LARGE; dynamics.advance_large)."""
     return _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, ints,
                              actl, L, gamma_dot, tick, tol, skin, step, n_ticks, max_ticks,
-                             exact, KIND_LARGE, norm, 0)
+                             exact, KIND_LARGE, norm, 0, rw, measured, rho_bound)
 
 
 @njit(**PJIT)

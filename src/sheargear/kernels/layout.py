@@ -47,6 +47,10 @@ TICKS = 4096               # ticks per largest step when the caller does not cho
 TICKED = {"adaptive": TICKS, "rkc": 1 << 20}
 # the RKC scheme (kernels.rkc): damping and the most stages of a step
 RKC_DAMPING = 2.0 / 13.0   # the default eps of w0 = 1 + eps/s^2 (a run's rkc_damping)
+# how the adaptive scheme keeps its steps stable: dt (at most the a-priori bound) caps them, or
+# also the spectral radius measured along the run (kernels.adaptive), with dt a cap above it
+STABILITY = ("bound", "measured")
+DEFAULT_STABILITY = "bound"
 RKC_DAMPING_MAX = 50.0     # the largest a run may take: beta(s) ~ 0.18 s^2 there
 RKC_STAGES_MAX = 64
 # from this damping on, w1 in closed form; below, by recurrence (kernels.rkc.chebyshev_w)

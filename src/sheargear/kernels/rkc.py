@@ -126,12 +126,12 @@ def initial_word(k):
 
 
 @njit(inline="always", **JIT)
-def _rho_of(n, rho_bound):
+def rho_of(n, rho_bound):
     return rho_bound * 2.0 ** (-n / RHO_GRID)
 
 
 @njit(inline="always", **JIT)
-def _n_of(rho, rho_bound):
+def n_of(rho, rho_bound):
     """The grid point at or above rho (<= rho_bound)."""
     if not rho > 0.0:
         return (1 << N_BITS) - 1
@@ -417,9 +417,9 @@ def _advance_rkc(pos, world, body, pdata, n_arms, lists, slots, work, rw, ints, 
                                          gamma_dot, offset, trig, rw.f0, rw.ev, rw.fs, rw.yb,
                                          kind)
             actl[1] += evals
-            n, since = _n_of(SAFETY_RHO * rho, rho_bound), 0
+            n, since = n_of(SAFETY_RHO * rho, rho_bound), 0
             actl[0] = pack(k_ctl, n, since, m)
-        rho = rho_bound if since >= REFRESH else _rho_of(n, rho_bound)
+        rho = rho_bound if since >= REFRESH else rho_of(n, rho_bound)
         if rho * k * tick > beta_max:
             k = max(1, int(beta_max / (rho * tick)))
         if k > n_ticks - done:

@@ -73,6 +73,13 @@ REAL_AXIS_LIMIT = {"euler": 2.0, "heun": 2.0, "rkc": rkc_stage_bound(RKC_STAGES_
 # interval of the explicit Runge-Kutta methods of order <= 4 (2, 2, 2.51, 2.79), which is
 # conservative for any of them.
 DEFAULT_REAL_AXIS_LIMIT = 2.0
+# With stability: measured (the adaptive scheme) the spectral radius measured along the run
+# keeps each step stable (kernels.adaptive) and dt is a cap above the a-priori bound: by
+# default MEASURED_DT times it, the longest steps whose observables are checked against the
+# paper's scheme (docs/performance.md), at most MEASURED_DT_MAX times (the measured radii of
+# the paper's scenes lie 2.5-3x below the bound).
+MEASURED_DT = 2.0
+MEASURED_DT_MAX = 4.0
 
 
 def stability_bound(shape: Shape, mixture=DEFAULT_MIXTURE, integrator: str = "heun",

@@ -112,7 +112,7 @@ class Simulation:
 
     def __init__(self, system, gamma_dot, dt=0.02, integrator="heun", seed=None, pos=None,
                  step=0, skin=None, tol=None, error_norm=None, pair_kernel=None, tick=None,
-                 state=None, rkc_damping=None):
+                 state=None, rkc_damping=None, stability=None):
         """dt [t0] is the step, or for integrator="adaptive" or "rkc" the largest step, with
         time then counted in ticks (step counts and .dt are in ticks) of `tick` [t0] (default
         dt / layout.TICKED[integrator]); tol [D] is their local error tolerance (default
@@ -120,7 +120,10 @@ class Simulation:
         layout.NORMS: "rms", "max" (the default) or a percentile such as "p99"); pair_kernel
         one of layout.PAIR_KERNELS (default "auto": by N); rkc_damping the RKC2 damping eps
         of w0 = 1 + eps/s^2 (kernels.rkc), in [0, layout.RKC_DAMPING_MAX] (default
-        layout.RKC_DAMPING), used by integrator="rkc" only.
+        layout.RKC_DAMPING), used by integrator="rkc" only; stability (adaptive only) "bound"
+        (the default: dt caps every step, as it should be at most the a-priori stability bound)
+        or "measured" (each step is also capped by the spectral radius measured along the run,
+        kernels.adaptive, so dt may exceed the a-priori bound).
         The state is a random placement from seed, or pos at clock `step`, or an
         IntegratorState (from .state(), e.g. a checkpoint) to continue exactly where it was."""
         if system.L <= min_box_length(system):
@@ -148,11 +151,20 @@ class Simulation:
         self.error_norm = layout.DEFAULT_NORM if error_norm is None else error_norm
         self._norm = layout.norm_code(self.error_norm, system.N)
         self.rkc_damping = _damping(rkc_damping)
+        self.stability = layout.DEFAULT_STABILITY if stability is None else stability
+        if self.stability not in layout.STABILITY:
+            raise ValueError(f"stability = {stability!r}: must be one of "
+                             + ", ".join(map(repr, layout.STABILITY)))
+        self._measured = int(self._code == layout.ADAPTIVE and self.stability == "measured")
+        if self._measured and self.max_ticks >= 1 << rkc.K_BITS:
+            raise ValueError(f"dt / tick = {self.max_ticks}: the measured stability limit keeps "
+                             f"steps below {1 << rkc.K_BITS} ticks")
         # controller state: the adaptive scheme's ticks per step (start at dt_max / 16) or the
         # RKC controller's word (first step dt_max / 1024), force evaluations, rejected steps,
         # accepted RKC steps; fixed-step schemes count their force evaluations in [1]
         first = (rkc.initial_word(self.max_ticks >> 10) if self._code == layout.RKC
-                 else max(1, self.max_ticks // 16))
+                 else int(rkc.pack(max(1, self.max_ticks // 16), 0, adaptive.REFRESH, 0))
+                 if self._measured else max(1, self.max_ticks // 16))
         self._actl = np.array([first, 0, 0, 0], dtype=np.int64)
         # the a-priori spectral bound [1/t0], the cap of the RKC scheme's estimate
         self._rho_bound = spectral_bound(system.shape, system.mixture)
@@ -179,7 +191,7 @@ class Simulation:
         self._ints = np.zeros(N_INTS, dtype=np.int64)   # kernels.layout I_*
         self._ints[I_PAIRS] = -1
         self._err = np.zeros((N, 4))  # adaptive._stage_error
-        self._rw = rkc.make_rkc_work(N if self._code == layout.RKC else 0)
+        self._rw = rkc.make_rkc_work(N if self._code == layout.RKC or self._measured else 0)
         # the pair kernel: disks get a specialised path (same results), large systems the
         # unbranched one (same to round-off; layout.KIND_LARGE)
         self._kind = pair_kind(system.body, system.n_arms, pair_kernel or "auto")
@@ -343,9 +355,10 @@ class Simulation:
                     self._slots, self._work, self._err, self._ints, self._actl, s.L,
                     self.gamma_dot, self.dt, self.tol, self.skin, self.step_count, n_steps,
                     self.max_ticks, int(exact))
-            return (adaptive.advance_adaptive_large(*args, self._norm) if large else
+            spectral = (self._rw, self._measured, self._rho_bound)
+            return (adaptive.advance_adaptive_large(*args, self._norm, *spectral) if large else
                     adaptive.advance_adaptive(*args, self._kind, self._norm,
-                                              numba.get_num_threads()))
+                                              numba.get_num_threads(), *spectral))
         args = (self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists, self._slots,
                 self._work, self._ints, s.L, self.gamma_dot, self.dt, self.skin, self._code,
                 self.step_count, n_steps, check_every)

@@ -180,6 +180,7 @@ def _simulation(config, system, ck, initial_pos):
     kw = {"gamma_dot": config.gamma_dot, "dt": config.dt, "integrator": config.integrator,
           "skin": config.skin, "tol": config.tol, "error_norm": config.error_norm,
           "pair_kernel": config.pair_kernel, "rkc_damping": config.rkc_damping,
+          "stability": config.stability,
           "tick": config.tick if config.integrator in TICKED else None}
     if ck is not None:
         return Simulation(system, state=ck["state"], **kw)

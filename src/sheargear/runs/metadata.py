@@ -33,7 +33,8 @@ def resolved_settings(config, system):
     skin [D] (Simulation: DEFAULT_SKIN, at most 0.999 (L/2 - 2 R_max)), pair_kernel (the
     kernel the engine picks: "branched", or "unbranched" for large N), tol [D] and
     error_norm (adaptive and rkc only; "not used (...)" otherwise), rkc_damping (rkc only:
-    layout.RKC_DAMPING by default), snapshot_interval ("none" when
+    layout.RKC_DAMPING by default), stability (adaptive only: layout.DEFAULT_STABILITY by
+    default), snapshot_interval ("none" when
     the run takes no snapshots), and defaults_resolved, the keys whose value was a default."""
     from sheargear.kernels import layout
     from sheargear.kernels.contacts import pair_kind
@@ -50,9 +51,13 @@ def resolved_settings(config, system):
     out["rkc_damping"] = (float(layout.RKC_DAMPING if config.rkc_damping is None
                                 else config.rkc_damping) if config.integrator == "rkc"
                           else f"not used (integrator: {config.integrator})")
+    out["stability"] = ((config.stability or layout.DEFAULT_STABILITY)
+                        if config.integrator == "adaptive"
+                        else f"not used (integrator: {config.integrator})")
     if config.snapshot_interval is None:
         out["snapshot_interval"] = "none (no snapshots)"
-    defaults = [k for k in ("skin", "pair_kernel", "tol", "error_norm", "rkc_damping")
+    defaults = [k for k in ("skin", "pair_kernel", "tol", "error_norm", "rkc_damping",
+                          "stability")
                 if getattr(config, k) is None and not str(out[k]).startswith("not used")]
     out["defaults_resolved"] = ", ".join(defaults) or "none"
     return out

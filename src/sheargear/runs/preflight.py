@@ -164,7 +164,7 @@ def _check_same_config(config, attrs, path, ignore=()):
     diff = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
     if diff and ignore:
         # a key the stored config leaves out (to_dict: pair_kernel, snapshot_fields,
-        # rkc_damping) had its default there: null gives it back
+        # rkc_damping, stability) had its default there: null gives it back
         sets = " ".join(f"--set {k}={_as_yaml(old.get(k))}" for k in diff)
         raise ConfigError("output", path, "holds a run of another config ("
                           + ", ".join(f"{k}: {old.get(k)!r} there, {new.get(k)!r} here"
@@ -199,8 +199,8 @@ def checkpoint_to_resume(config, system, path):
         raise corrupted(f"step {step} is beyond the run's {config.n_steps} steps")
     largest = int(config.dt // config.tick)   # Simulation.max_ticks
     k = ck["state"].controller
-    if config.integrator == "rkc":   # the step is one field of the RKC controller's word
-        k = int(rkc.unpack(k)[0])
+    if config.integrator == "rkc" or config.stability == "measured":
+        k = int(rkc.unpack(k)[0])   # the step is one field of the RKC controller's word
     if config.integrator in TICKED and not 1 <= k <= largest:
         raise corrupted(f"an adaptive step of {k} ticks, outside [1, {largest}]")
     # a checkpoint at step s holds every sample and snapshot of the steps 0..s

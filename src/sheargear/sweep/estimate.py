@@ -86,6 +86,7 @@ def calibrate(cfg, steps=300, threads=1) -> Calibration:
                          integrator=cfg.integrator, pos=prepare_state(system, cfg.seed),
                          skin=cfg.skin, tol=cfg.tol, error_norm=cfg.error_norm,
                          pair_kernel=cfg.pair_kernel, rkc_damping=cfg.rkc_damping,
+                         stability=cfg.stability,
                          tick=cfg.tick if cfg.integrator in TICKED else None)
         sim.run(5)
         clock0, steps0, evals0 = sim.step_count, sim.steps_taken, sim.force_evaluations
