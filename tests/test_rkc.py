@@ -173,6 +173,12 @@ def test_a_simulation_takes_its_damping_from_the_allowed_range():
     for eps in (-0.5, 50.5, float("nan"), float("inf"), True, "5"):
         with pytest.raises(ValueError, match=r"^rkc_damping = .*: must be a number in \[0, 50\]$"):
             Simulation(system, gamma_dot=1e-3, dt=1.0, integrator="rkc", rkc_damping=eps)
+    # another scheme's setting is refused, not ignored
+    for integrator in ("heun", "adaptive"):
+        with pytest.raises(ValueError, match="rkc_damping = 5: only applies to integrator='rkc'"):
+            Simulation(system, gamma_dot=1e-3, dt=0.02, integrator=integrator, rkc_damping=5)
+    with pytest.raises(ValueError, match="stability = 'measured': only applies to integrator="):
+        Simulation(system, gamma_dot=1e-3, dt=1.0, integrator="rkc", stability="measured")
 
 
 def test_the_controller_word_holds_its_fields():

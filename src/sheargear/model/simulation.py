@@ -155,6 +155,12 @@ class Simulation:
         if self.stability not in layout.STABILITY:
             raise ValueError(f"stability = {stability!r}: must be one of "
                              + ", ".join(map(repr, layout.STABILITY)))
+        # a setting of another scheme is refused, not ignored
+        for name, value, only in (("rkc_damping", rkc_damping, "rkc"),
+                                  ("stability", stability, "adaptive")):
+            if value is not None and integrator != only:
+                raise ValueError(f"{name} = {value!r}: only applies to integrator={only!r}, "
+                                 f"not {integrator!r}")
         self._measured = int(self._code == layout.ADAPTIVE and self.stability == "measured")
         if self._measured and self.max_ticks >= 1 << rkc.K_BITS:
             raise ValueError(f"dt / tick = {self.max_ticks}: the measured stability limit keeps "
