@@ -74,7 +74,8 @@ SHRINK_MIN = 0.2
 ERR = 3               # column of the error in the (N, 4) scratch of _stage_error
 HEUN_SPAN = 2.0       # Heun's real-axis stability interval, |1 - z + z^2/2| <= 1 for 0 <= z <= 2
 # accepted steps between two estimates of rho (at most 255, the word's field): an estimate
-# costs 4-12 force evaluations, 1-3 % of 200 steps (docs/performance.md)
+# costs 4-12 force evaluations, 1-5 % of 200 steps (docs/performance.md, "Each scheme's bias":
+# adaptive:stability=measured against adaptive:dt=0.66, the same cap unmeasured)
 REFRESH = 200
 
 
