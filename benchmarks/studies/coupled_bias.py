@@ -17,13 +17,18 @@ p/gamma_dot and mu = sigma_xy/p at the end of the span, S2 (the nematic order of
 orientations at the end), and the net rotation -(Theta(T) - Theta(0))/(gamma_dot T) averaged
 over the particles. Force evaluations per t0 are each scheme's own count (the reference: 100).
 
-Inputs: run files of one shape at one rate with snapshots (the reproduction's sweeps write
+Inputs: run files with snapshots (the reproduction's sweeps write
 one per strain: configs/sweeps/reproduction/*.yaml), given as --run PHI=PATH; the last K
 snapshots of each are the states. Schemes are specs `integrator[:key=value...]` with keys dt
 [t0], tol [D], norm (max, rms, pQ), damping (rkc's eps) and stability (adaptive's: bound or
 measured); `heun:dt=0.02` is the reference.
 Every (run, state, scheme) is cached as a small JSON file under --work, so a stopped study
-resumes where it was. One thread. Writes benchmarks/results/coupled_bias.json and .md.
+resumes where it was. One thread. Writes benchmarks/results/NAME.json and .md (--name):
+coupled_bias, the beta = 0.5 crosses at gamma_dot = 1e-5 over every scheme (the command below);
+coupled_bias_shapes, the default and the measured stability limit on the other shapes' runs at
+1e-5 (beta = 1 crosses at phi = 0.645, staples at 0.52); coupled_bias_1e-6, the beta = 0.5
+crosses at 1e-6 (phi = 0.70, the states of configs/sweeps/studies/rkc_1e-6_cross_beta0.5.yaml,
+--span 30000, strain 0.03 as at 1e-5).
 
     python benchmarks/studies/coupled_bias.py --work DIR \\
         --run 0.55=RUNS/cross_beta0.5_1e-5/phi=0.55.h5 --run 0.7=... --run 0.78=...
@@ -55,6 +60,7 @@ OBSERVABLES = (("Z", "Z"), ("p_over_gamma_dot", "p/γ̇"), ("mu", "μ"), ("S2", 
 TARGETS = {"Z": ("relative", 0.01), "p_over_gamma_dot": ("relative", 0.01),
            "mu": ("relative", 0.01), "S2": ("absolute", 0.01), "rotation_net": ("absolute", 0.01)}
 SPAN = 3000.0      # [t0]: strain 0.03 at 1e-5
+TITLE = "Each scheme's bias against the paper's Heun, from the same steady states"
 STATES = 16
 
 
@@ -186,7 +192,7 @@ def verdict(s, ref):
 
 def markdown(result):
     ref = result["reference"]
-    lines = ["# Each scheme's bias against the paper's Heun, from the same steady states", "",
+    lines = [f"# {result.get('title', TITLE)}", "",
              (f"From {result['states']} states of each steady state (its last snapshots, one "
              f"strain apart) every scheme advances {result['span']:g} t0 from the same "
              f"positions; each cell is the scheme's mean over the states and, in brackets, its "
@@ -236,10 +242,14 @@ def main():
                     help="comma-separated scheme specs, the reference first")
     ap.add_argument("--span", type=float, default=SPAN, help="the span of each coupled run [t0]")
     ap.add_argument("--states", type=int, default=STATES, help="states per run")
+    ap.add_argument("--name", default="coupled_bias",
+                    help="the result's name (out/NAME.json and .md)")
+    ap.add_argument("--title", default=TITLE, help="the result's heading")
     args = ap.parse_args()
     runs = [tuple(r.split("=", 1)) for r in args.run]
     result = study(runs, args.schemes.split(","), args.span, args.states, args.work)
-    write_result("coupled_bias", result, markdown(result), args.out)
+    result["title"] = args.title
+    write_result(args.name, result, markdown(result), args.out)
 
 
 if __name__ == "__main__":
