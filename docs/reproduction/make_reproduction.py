@@ -70,10 +70,19 @@ def fmt(x, digits=3):
     return "–" if not (isinstance(x, float) and math.isfinite(x)) else f"{x:.{digits}f}"
 
 
+def scheme(path):
+    """The integration scheme of a sweep's rows, as its summary CSV records it."""
+    import csv
+    with open(path, newline="") as fh:
+        seen = {(r["integrator"], r.get("stability") or "") for r in csv.DictReader(fh)}
+    return ", ".join(f"{i}{' (stability: measured)' if st == 'measured' else ''}"
+                     for i, st in sorted(seen))
+
+
 def inventory(rows):
     """Which points each shape has: rate -> (n phi, phi range, N, strain)."""
-    lines = ["| sweep | γ̇ | φ points | φ range | N | strain (transient) | finished |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| sweep | γ̇ | φ points | φ range | N | strain (transient) | scheme | finished |",
+             "|---|---|---|---|---|---|---|---|"]
     for path in csvs(every=True):
         from sheargear.viz.data import read_summaries
         sub = read_summaries([path])
@@ -83,7 +92,8 @@ def inventory(rows):
         r0 = sub[0]
         lines.append(f"| {Path(path).stem} | {r0['gamma_dot']:g} | {len(sub)} | "
                      f"{phis[0]:g}–{phis[-1]:g} | {r0['N']:g} | {r0['strain']:g} "
-                     f"({r0['transient']:g}) | {'yes' if finished(path) else 'running'} |")
+                     f"({r0['transient']:g}) | {scheme(path)} | "
+                     f"{'yes' if finished(path) else 'running'} |")
     return lines
 
 
