@@ -1,6 +1,6 @@
 # Reproduction, stage 1: cross_beta1 at gamma_dot = 1e-3, the paper's N, strain 30
 # (transient 5), 9 packing fractions around the paper's phi_J ~ 0.67, denser near it;
-# the default scheme. Run from the repository root (see README.md in this folder):
+# the default scheme. Run from the repository root (see results/reproduction/README.md):
 #   sheargear sweep configs/sweeps/reproduction/cross_beta1_1e-3.yaml -o RUNS/cross_beta1_1e-3
 base: {shape: {name: cross, alpha: 4.0, beta: 1.0},
        N: 512, phi: 0.5, gamma_dot: 1.0e-03, strain: 30.0, transient: 5.0,

@@ -1,6 +1,6 @@
 # Reproduction, stage 1: rods at gamma_dot = 1e-4, the paper's N, strain 30
 # (transient 5), 9 packing fractions around the paper's phi_J ~ 0.906 (bidisperse rods, alpha = 4), denser near it;
-# the default scheme. Run from the repository root (see README.md in this folder):
+# the default scheme. Run from the repository root (see results/reproduction/README.md):
 #   sheargear sweep configs/sweeps/reproduction/rods_1e-4.yaml -o RUNS/rods_1e-4
 base: {shape: {name: rod, alpha: 4.0},
        mixture: [{D: 1.0, fraction: 0.5}, {D: 1.4, fraction: 0.5}],

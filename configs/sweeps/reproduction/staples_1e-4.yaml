@@ -1,6 +1,6 @@
 # Reproduction, stage 1: staples at gamma_dot = 1e-4, the paper's N, strain 30
 # (transient 5), 9 packing fractions around the paper's phi_J ~ 0.60 (Fig. 5's line), denser near it;
-# the default scheme. Run from the repository root (see README.md in this folder):
+# the default scheme. Run from the repository root (see results/reproduction/README.md):
 #   sheargear sweep configs/sweeps/reproduction/staples_1e-4.yaml -o RUNS/staples_1e-4
 base: {shape: {name: staple, alpha: 4.0},
        N: 1024, phi: 0.45, gamma_dot: 1.0e-04, strain: 30.0, transient: 5.0,
