@@ -34,6 +34,7 @@ STUDIES = [("speed_vs_error", "studies/speed_vs_error.py", "summary"),
            ("error_norms", "studies/error_norms.py", "markdown"),
            ("heun_bias", "studies/heun_bias.py", "markdown"),
            ("coupled_bias", "studies/coupled_bias.py", "markdown"),
+           ("coupled_bias_shapes", "studies/coupled_bias.py", "markdown"),
            ("slow_rate_point", "studies/slow_rate_point.py", "markdown")]
 
 INTRO = """\
