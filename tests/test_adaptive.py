@@ -140,20 +140,39 @@ def test_measured_steps_stay_within_heuns_interval_of_the_true_jacobian(dense_st
 
 
 def test_measured_stability_converges_against_fine_heun(dense_state):
-    """With the measured limit and dt = 4x the bound the error against a fine Heun still
-    falls with tol (the limit only shortens steps)."""
+    """With the measured limit and dt = 4x the bound, over 20 t0 at gamma_dot = 1e-3, the
+    radius is estimated at every tolerance (steps grow beyond the bound at first) and the
+    error against a fine Heun falls with tol, to below tol at 1e-3 (the limit only shortens
+    steps)."""
     system, pos = dense_state
     bound = stability_bound(system.shape, system.mixture, "adaptive")
-    T = 2.0
-    ref = Simulation(system, gamma_dot=1e-2, dt=0.0005, pos=pos)
+    T = 20.0
+    ref = Simulation(system, gamma_dot=1e-3, dt=0.0005, pos=pos)
     ref.run(round(T / 0.0005))
     errs = []
-    for tol in (1e-2, 1e-4):
-        sim = Simulation(system, gamma_dot=1e-2, dt=4 * bound, integrator="adaptive", pos=pos,
+    for tol in (1e-1, 1e-2, 1e-3):
+        sim = Simulation(system, gamma_dot=1e-3, dt=4 * bound, integrator="adaptive", pos=pos,
                          tol=tol, stability="measured")
         sim.run(round(T / sim.dt))
+        assert rkc.unpack(sim.state().controller)[1] > 0   # estimated
         errs.append(np.abs(sim.pos - ref.pos).max())
-    assert errs[0] > errs[1] and errs[1] < 1e-3
+    assert errs[0] > errs[1] > errs[2] and errs[2] < 1e-3
+
+
+def test_measured_stability_without_contacts_runs_at_its_cap(warm):
+    """A relaxation (gamma_dot = 0) of particles that do not touch: the estimated radius is 0,
+    which must leave the steps at dt (the cap), not shorten them to a tick."""
+    from sheargear.model import shapes
+    from sheargear.model.system import Species, System
+    system = System(shapes.rod(4.0), (Species(),), N=16, phi=0.02)
+    bound = stability_bound(system.shape, system.mixture, "adaptive")
+    sim = Simulation(system, gamma_dot=0.0, dt=4 * bound, integrator="adaptive", seed=2,
+                     stability="measured")
+    assert sim.measure()["n_contacts"] == 0
+    sim.run(100 * sim.max_ticks)
+    # from dt / 16, doubling: four steps to reach dt, then one per dt
+    assert sim.steps_taken <= 100 + 4 and sim.rejected_steps == 0
+    assert rkc.unpack(sim.state().controller)[0] == sim.max_ticks
 
 
 def test_the_bound_and_the_measured_limit_agree_where_steps_are_short(dense_state):
@@ -174,3 +193,29 @@ def test_stability_takes_its_values_from_the_allowed_ones(dense_state):
     with pytest.raises(ValueError, match="stability = 'spectral'"):
         Simulation(system, gamma_dot=1e-2, dt=0.3, integrator="adaptive", pos=pos,
                    stability="spectral")
+
+
+def test_a_rejected_step_at_the_measured_limit_estimates_again(dense_state):
+    """A controller that holds half the radius takes steps beyond Heun's interval at its
+    limit (dt 8x the bound here, so that the limit, not dt, sets them); the first such step to
+    be rejected makes it estimate again (not REFRESH steps later), after which it holds the
+    radius it had before and the run stays finite."""
+    import dataclasses
+    system, pos = dense_state
+    bound = stability_bound(system.shape, system.mixture, "adaptive")
+    kw = dict(gamma_dot=1e-4, dt=8 * bound, integrator="adaptive", tol=0.3,
+              stability="measured")
+    sim = Simulation(system, pos=pos, **kw)
+    sim.run(10 * sim.max_ticks)
+    k, n, since, _ = rkc.unpack(sim.state().controller)
+    assert n > 0 and since < adaptive.REFRESH
+    low = n + int(rkc.RHO_GRID)    # rho / 2
+    # held since one step (an estimate at this very state is not repeated)
+    state = dataclasses.replace(sim.state(), controller=int(rkc.pack(k, low, 1, 0)))
+    wrong = Simulation(system, state=state, **kw)
+    wrong.run(10 * wrong.max_ticks)
+    k2, n2, since2, _ = rkc.unpack(wrong.state().controller)
+    assert wrong.rejected_steps > sim.rejected_steps
+    # estimated again, early: within 10 % of the radius held before, far from the half
+    assert n2 <= n + 8 and since2 < 100
+    assert np.all(np.isfinite(wrong.pos))

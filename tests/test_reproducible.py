@@ -19,7 +19,7 @@ import pytest
 from conftest import assert_same_run, make_sim, wait_for_checkpoint
 
 from sheargear.config import load_config
-from sheargear.kernels import rkc
+from sheargear.kernels import adaptive, rkc
 from sheargear.model.limits import stability_bound
 from sheargear.model.shapes import rod
 from sheargear.model.simulation import Simulation
@@ -74,7 +74,8 @@ def _clock_span(sim, dt_max_units):
 def test_one_long_call_equals_many_short_ones(warm, case):
     integrator, _ = _scheme(case)
     one = _sim(case)
-    n = _clock_span(one, 120)
+    # measured: long enough for the cut-up stretch to hold estimates after the first one
+    n = _clock_span(one, 400 if case == MEASURED else 120)
     one.run(n)
     many = _sim(case)
     cuts = np.sort(np.random.default_rng(5).choice(np.arange(1, n), 40, replace=False))
@@ -85,9 +86,11 @@ def test_one_long_call_equals_many_short_ones(warm, case):
     if integrator in CONTROLLED:
         assert one.rejected_steps > 0   # the controller was at work
     if case == MEASURED:
-        # the radius was measured, below the a-priori bound, and steps went beyond that bound
+        # the radius was measured, below the a-priori bound, and steps went beyond that bound;
+        # more than REFRESH steps, so estimates came after the first one
         assert rkc.unpack(one.state().controller)[1] > 0
         assert one.steps_taken * ROD_DT["adaptive"] < n * one.dt
+        assert one.steps_taken > 2 * adaptive.REFRESH
     # and they go on together: the trajectory, the controller and the lists all agree
     one.run(n // 3)
     many.run(n // 3)

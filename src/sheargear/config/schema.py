@@ -297,8 +297,9 @@ KEYS = (
         null=f"the default 2/13 = {layout.RKC_DAMPING:.6g}", only_for=("rkc",)),
     Key("stability", "choice", "what keeps the adaptive scheme's steps stable: bound, dt at "
         "most the a-priori stability bound (limits.stability_bound); measured, the spectral "
-        "radius measured along the run (power iteration on force differences every 200 "
-        "steps), each step at most 2 / (1.2 rho), with dt a cap up to "
+        "radius measured along the run (power iteration on force differences, every 200 "
+        "accepted steps while steps exceed the bound), each step at most 2 / (1.2 rho), "
+        "with dt a cap up to "
         f"{limits.MEASURED_DT_MAX:g} x the bound (default {limits.MEASURED_DT:g} x)",
         choices=layout.STABILITY, default=None, null=f"{layout.DEFAULT_STABILITY!r}",
         only_for=("adaptive",)),

@@ -69,8 +69,9 @@ from .spectral import spectral_radius
 SAFETY = 0.9
 GROW_MAX = 2.0
 SHRINK_MIN = 0.2
-# actl (3,) int64 carried between calls: [ticks per step now, force evaluations, rejected steps];
-# actl[0] is the controller's state, part of the integrator's state (checkpointed with it)
+# actl (4,) int64 carried between calls: [ticks per step now (with measured: the RKC word),
+# force evaluations, rejected steps, accepted steps]; actl[0] is the controller's state, part
+# of the integrator's state (checkpointed with it)
 ERR = 3               # column of the error in the (N, 4) scratch of _stage_error
 HEUN_SPAN = 2.0       # Heun's real-axis stability interval, |1 - z + z^2/2| <= 1 for 0 <= z <= 2
 # accepted steps between two estimates of rho (at most 255, the word's field): an estimate
@@ -90,9 +91,11 @@ def _controller(word, measured):
 
 
 @njit(inline="always", **JIT)
-def _stable_ticks(rho, tick):
-    """The longest step [ticks] that keeps h rho within HEUN_SPAN (at least one tick)."""
-    return max(1, int(HEUN_SPAN / (rho * tick)))
+def _stable_ticks(rho, tick, max_ticks):
+    """The longest step [ticks] that keeps h rho within HEUN_SPAN, in [1, max_ticks]: a
+    radius of 0 (no contact, no shear) or too small to matter gives max_ticks."""
+    x = HEUN_SPAN / (rho * tick) if rho > 0.0 else np.inf
+    return max(1, int(x)) if x < max_ticks else max_ticks
 
 
 @njit(**PJIT)
@@ -118,7 +121,7 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
     by exactly n_ticks ticks (exact != 0), or by the controller's whole steps as far as they
     fit in n_ticks (exact == 0).
 
-    Arrays as in dynamics.advance; err (N, 4) scratch (_stage_error); actl (3,) the controller
+    Arrays as in dynamics.advance; err (N, 4) scratch (_stage_error); actl (4,) the controller
     state; norm: layout.norm_code of the error norm (err's column ERR is reordered by a
     percentile); threads: as in dynamics.advance; measured: 1 to limit steps by the measured
     spectral radius (module docstring), with rw a kernels.rkc.RkcWork of N rows for its
@@ -137,20 +140,26 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
         force[:] = 0.0   # (sweep_disks leaves it zero; this call does not rely on others)
     spt = gamma_dot * tick
     done = 0
-    k_last = _controller(actl[0], measured)[0]
+    # the last step as the controller would take it again (the list's look-ahead scales by it)
+    k_ctl, n, since = _controller(actl[0], measured)
+    k_last = min(k_ctl, max_ticks)
+    if measured and since < REFRESH:
+        k_last = min(k_last, _stable_ticks(rho_of(n, rho_bound), tick, max_ticks))
     have_v1 = False
     while done < n_ticks:
         now = step + done
         k_ctl, n, since = _controller(actl[0], measured)
         k = min(k_ctl, max_ticks)
         capped = False    # the measured limit set this step's length
-        if measured and since < REFRESH and k > _stable_ticks(rho_of(n, rho_bound), tick):
-            k = _stable_ticks(rho_of(n, rho_bound), tick)
+        if measured and since < REFRESH and k > _stable_ticks(rho_of(n, rho_bound), tick,
+                                                              max_ticks):
+            k = _stable_ticks(rho_of(n, rho_bound), tick, max_ticks)
             capped = True
         if k > n_ticks - done:
             if exact == 0:
                 break
             k = n_ticks - done
+            capped = False
         k = max(k, 1)
         offset = box_strain(now, spt) * L
         if not have_v1:
@@ -187,8 +196,8 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             actl[1] += evals
             n, since = n_of(SAFETY_RHO * rho, rho_bound), 0
             actl[0] = pack(k_ctl, n, since, 0)
-            if k > _stable_ticks(rho_of(n, rho_bound), tick):
-                k = _stable_ticks(rho_of(n, rho_bound), tick)
+            if k > _stable_ticks(rho_of(n, rho_bound), tick, max_ticks):
+                k = _stable_ticks(rho_of(n, rho_bound), tick, max_ticks)
                 capped = True
             dt = k * tick
             offset_new = box_strain(now + k, spt) * L
@@ -229,6 +238,7 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
                           gamma_dot, L, dt, offset_new, vel, pred, world, u, motion, trig,
                           turns, np.int64(ADAPTIVE), err)
         done += k
+        actl[3] += 1
         have_v1 = False
         k_last = k
         fac = GROW_MAX if e == 0.0 else min(GROW_MAX, max(SHRINK_MIN, SAFETY / np.sqrt(e)))

@@ -207,7 +207,7 @@ class Simulation:
                 self.run(state.shown_step - state.step)
             self._actl[1] = state.force_evaluations
             self._actl[2] = state.rejected_steps
-            if self._code == layout.RKC and state.integration_steps >= 0:
+            if (self._code == layout.RKC or self._measured) and state.integration_steps >= 0:
                 self._actl[3] = state.integration_steps
 
     # -- buffers ---------------------------------------------------------------------------
@@ -391,9 +391,10 @@ class Simulation:
         """Integration steps so far in this object: accepted adaptive steps (each costs two force
         evaluations, a rejected try one: force_evaluations = 2 steps + rejected_steps), or the
         fixed-step scheme's steps; accepted RKC steps (its stage counts vary, so they are
-        counted, not derived, and a checkpoint carries the count). For adaptive runs step_count is the clock, in
-        ticks."""
-        if self._code == layout.RKC:
+        counted, not derived, and a checkpoint carries the count; so are the adaptive scheme's
+        under stability="measured", whose estimates cost force evaluations too). For adaptive
+        runs step_count is the clock, in ticks."""
+        if self._code == layout.RKC or self._measured:
             return int(self._actl[3])
         if self.adaptive:
             return (self.force_evaluations - self.rejected_steps) // 2
