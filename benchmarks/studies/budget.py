@@ -4,6 +4,8 @@ For each shipped paper config (configs/*.yaml but the demo) at gamma_dot = 1e-5 
 random state is sheared to strain 1 at gamma_dot = 1e-2, brought to the rate by the default
 (adaptive) scheme over strain 0.05, then timed on all threads over a further stretch with
   - the recommended default (integrator adaptive, dt_max = the stability bound, default tol),
+  - the same with its steps limited by the measured spectral radius (stability: measured, dt
+    twice the bound),
   - the paper's Heun, dt = 0.02,
 from the same state. Reports wall seconds and force evaluations per strain unit and strain
 units per hour. Accuracy is not measured here: that is speed_vs_error.py.
@@ -33,7 +35,7 @@ from common import (  # noqa: E402
 )
 
 from sheargear.config import load_config  # noqa: E402
-from sheargear.model.limits import stability_bound  # noqa: E402
+from sheargear.model.limits import MEASURED_DT, stability_bound  # noqa: E402
 from sheargear.model.simulation import Simulation  # noqa: E402
 
 
@@ -69,9 +71,11 @@ def main():
                              integrator="adaptive")
             pos = settle.pos.copy()
             rec = cost(system, pos, gd, args.strain, dt=bound, integrator="adaptive")
+            measured = cost(system, pos, gd, args.strain, dt=MEASURED_DT * bound,
+                            integrator="adaptive", stability="measured")
             paper = cost(system, pos, gd, args.strain / 10, dt=0.02, integrator="heun")
             row = {"scene": name, "N": system.N, "phi": system.phi, "gamma_dot": gd,
-                   "dt_max": bound, "recommended": rec, "paper": paper,
+                   "dt_max": bound, "recommended": rec, "measured": measured, "paper": paper,
                    "speedup": rec["strain_per_hour"] / paper["strain_per_hour"],
                    "eval_ratio": paper["evals_per_strain"] / rec["evals_per_strain"]}
             rows.append(row)
@@ -90,19 +94,29 @@ def markdown(res):
              machine_line(res["machine"]) + f" {res['threads']} threads. Timed over strain "
              f"{strain:g} (adaptive) and {strain / 10:g} (Heun) from the same state, after "
              "strain 1 at gamma_dot = 1e-2 and 0.05 at the rate. Default: integrator adaptive "
-             "with dt_max the stability bound and the default tol; paper: Heun dt = 0.02.", "",
+             "with dt_max the stability bound and the default tol; measured: the same with "
+             "stability: measured (dt twice the bound; where its accuracy is checked: the "
+             "coupled bias sections); paper: Heun dt = 0.02.", "",
              f"Regenerate: `python benchmarks/studies/budget.py --strain {strain:g} --gamma-dot "
              + " ".join(sci(g) for g in gds) + "`.", ""]
+    def hours(r, key):
+        return f"{110 / r[key]['strain_per_hour']:.2g} h" if key in r else "–"
+
+    def evals(r, key):
+        return f"{r[key]['evals_per_strain']:.3g}" if key in r else "–"
+
     rows = [[r["scene"], r["N"], f"{r['phi']:.2f}", sci(r["gamma_dot"]), f"{r['dt_max']:.3f}",
              f"{r['paper']['strain_per_hour']:.3g}",
-             f"{r['recommended']['strain_per_hour']:.3g}", f"{r['speedup']:.1f}",
-             f"{110 / r['paper']['strain_per_hour']:.2g} h -> "
-             f"{110 / r['recommended']['strain_per_hour']:.2g} h",
-             f"{r['paper']['evals_per_strain']:.3g} / "
-             f"{r['recommended']['evals_per_strain']:.3g}"] for r in res["rows"]]
+             f"{r['recommended']['strain_per_hour']:.3g}",
+             f"{r['measured']['strain_per_hour']:.3g}" if "measured" in r else "–",
+             f"{r['speedup']:.1f}",
+             f"{hours(r, 'paper')} -> {hours(r, 'recommended')}, {hours(r, 'measured')}",
+             f"{evals(r, 'paper')} / {evals(r, 'recommended')} / {evals(r, 'measured')}"]
+            for r in res["rows"]]
     lines += table(["config", "N", "phi", "gamma_dot", "dt_max", "strain/hour, paper",
-                    "strain/hour, default", "wall gain", "strain 110, paper -> default",
-                    "force evaluations per strain, paper / default"], rows)
+                    "strain/hour, default", "strain/hour, measured", "wall gain (default)",
+                    "strain 110: paper -> default, measured",
+                    "force evaluations per strain: paper / default / measured"], rows)
     return "\n".join(lines) + "\n"
 
 

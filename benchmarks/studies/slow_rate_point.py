@@ -4,9 +4,10 @@ One N = 512 beta = 0.5 cross point at the paper's slowest rate, each scheme time
 state with `sheargear run NEW.yaml --from STATE.h5` (what a user runs), over a short stretch of
 strain, on 1 and on 2 threads; the wall time of strain 110 is extrapolated from it (the run's
 own wall_seconds, start-up and compilation excluded) and said to be so. The schemes: the
-default (adaptive, its stability bound and tol) and rkc at tol 0.003 D under the max, p99 and
-rms norms (what their accuracy is: rkc_vs_default.py and the norm_* study sweeps; this script
-measures cost only).
+default (adaptive, its stability bound and tol), the same with its steps limited by the measured
+spectral radius (stability: measured), rkc at tol 0.003 D under the max, p99 and rms
+norms, and rkc with damping 5 at its default tol 0.03 D (what their accuracy is: rkc_vs_default.py, coupled_bias.py and the norm_* study
+sweeps; this script measures cost only).
 
 The states (--from, one per phi): the phi = 0.70 one is a checkpoint of the steady state at
 gamma_dot = 1e-6 (configs/sweeps/studies/rkc_1e-6_cross_beta0.5.yaml, its phi = 0.7 point, past
@@ -31,9 +32,11 @@ TARGET_STRAIN = 110.0
 GAMMA_DOT = 1e-6
 HEUN_PER_T0 = 1.0 / 0.02 * 2      # the paper's Heun: two force evaluations per dt = 0.02
 SCHEMES = [("default (adaptive)", {"integrator": "adaptive"}),
+           ("adaptive, measured", {"integrator": "adaptive", "stability": "measured"}),
            ("rkc, max", {"integrator": "rkc", "tol": 0.003, "error_norm": "max"}),
            ("rkc, p99", {"integrator": "rkc", "tol": 0.003, "error_norm": "p99"}),
-           ("rkc, rms", {"integrator": "rkc", "tol": 0.003, "error_norm": "rms"})]
+           ("rkc, rms", {"integrator": "rkc", "tol": 0.003, "error_norm": "rms"}),
+           ("rkc, damping 5", {"integrator": "rkc", "rkc_damping": 5.0})]
 
 
 def config_text(phi, strain, threads, scheme, output):
@@ -47,7 +50,9 @@ def config_text(phi, strain, threads, scheme, output):
 
 def timed_run(work, phi, strain, threads, name, scheme, source):
     """One run from source; its summary row (steps, force evaluations, wall) as floats."""
-    tag = f"phi{phi}_{name.split()[0].strip(',')}_{scheme.get('error_norm', 'max')}_{threads}t"
+    tag = (f"phi{phi}_{name.split()[0].strip(',')}_{scheme.get('error_norm', 'max')}"
+           f"{'_measured' if scheme.get('stability') == 'measured' else ''}"
+           f"{'_damped' if 'rkc_damping' in scheme else ''}_{threads}t")
     out = os.path.join(work, tag + ".h5")
     cfg = os.path.join(work, tag + ".yaml")
     with open(cfg, "w") as f:
@@ -88,9 +93,12 @@ def markdown(result):
              "state over the strain given, its wall time (the run's own, without start-up and "
              "compilation) extrapolated to strain 110. Force evaluations per t0: the paper's "
              f"Heun {HEUN_PER_T0:g}. Cost only: the accuracy of each scheme is measured by "
-             "rkc_vs_default.py and the norm_* study sweeps."), "",
+             "rkc_vs_default.py, coupled_bias.py (at 1e-6: coupled_bias_1e-6) and the norm_* "
+             "study sweeps."), "",
              ("Regenerate: `python benchmarks/studies/slow_rate_point.py --from-070 A.h5 "
-             "--from-078 B.h5 --work DIR` (the states: the script's docstring)."), ""]
+             "--from-078 B.h5 --work DIR --threads "
+             + " ".join(str(t) for t in result.get("threads", [1, 2]))
+             + "` (the states: the script's docstring)."), ""]
     for phi, block in result["phis"].items():
         lines += [f"## phi = {phi}", "", block["state"], ""]
         rows = [[p["scheme"], p["threads"], f"{p['evals_per_t0']:.3g}",
@@ -128,7 +136,7 @@ def main():
               0.78: (args.from_078, args.strain_078,
                      ("From the end of the gamma_dot = 1e-4 run: the window is the start of the "
                      "relaxation toward 1e-6, so its figures estimate the steady state's."))}
-    result = {"machine": machine(), "phis": {}}
+    result = {"machine": machine(), "threads": args.threads, "phis": {}}
     for phi, (source, strain, note) in states.items():
         points = []
         for threads in args.threads:
