@@ -72,7 +72,13 @@ HEUN_STEPS = 300
 # adaptive: dt_max is the engine default (the stability bound) and the clock counts ticks of
 # dt_max / TICKS; 250 dt_max of clock is 250 to 700 accepted steps in these scenes
 ADAPTIVE_SPAN = 250
-CASES = [f"{scene}-{integrator}" for scene in SCENES for integrator in ("heun", "adaptive")]
+# rkc: steps of at most RKC_DT (its stage count from the measured spectral radius) over
+# RKC_SPAN of them; measured: the adaptive scheme with stability="measured" and dt twice the
+# bound, over ADAPTIVE_SPAN of its largest steps
+RKC_DT = 1.0
+RKC_SPAN = 100
+SCHEMES = ("heun", "adaptive", "rkc", "measured")
+CASES = [f"{scene}-{scheme}" for scene in SCENES for scheme in SCHEMES]
 QUANTITIES = ("pos", "forces", "stress", "energy", "step_count", "force_evaluations")
 
 
@@ -87,15 +93,22 @@ def run_case(case, threads):
     build, mixture, phi = SCENES[scene]
     shape = build()
     system = System(shape, mixture, N=N, phi=phi)
+    extra = {}
     if integrator == "heun":
         dt, n = HEUN_DT, HEUN_STEPS
+    elif integrator == "rkc":
+        dt, n = RKC_DT, None   # RKC_SPAN largest steps, in its ticks
+    elif integrator == "measured":
+        integrator, extra = "adaptive", {"stability": "measured"}
+        dt, n = 2 * stability_bound(shape, mixture, "adaptive"), ADAPTIVE_SPAN * TICKS
     else:
         dt, n = stability_bound(shape, mixture, "adaptive"), ADAPTIVE_SPAN * TICKS
     before = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
-        sim = Simulation(system, gamma_dot=GAMMA_DOT, dt=dt, integrator=integrator, seed=SEED)
-        sim.run(n)
+        sim = Simulation(system, gamma_dot=GAMMA_DOT, dt=dt, integrator=integrator, seed=SEED,
+                         **extra)
+        sim.run(RKC_SPAN * sim.max_ticks if n is None else n)
         m = sim.measure()
         values = {"pos": (sim.pos, "<f8"), "forces": (sim.forces(), "<f8"),
                   "stress": (sim.stress(), "<f8"), "energy": (m["energy"], "<f8"),
