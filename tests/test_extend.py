@@ -38,8 +38,8 @@ def _contents(path):
         # controller, rejected steps) but for two costs: the neighbour-list rebuilds (meta[3]),
         # which a resumed run counts anew, and the force evaluations (meta[6]), which include
         # the exact branch to each call's last tick (Simulation.run: a step or two per call),
-        # and so the integration steps (meta[8]) taken
-        out["checkpoint/meta"] = np.delete(f[f"{slot}/meta"][...], [3, 6, 8])
+        # and so the integration steps (meta[8]) taken; and the wall time (meta[9])
+        out["checkpoint/meta"] = np.delete(f[f"{slot}/meta"][...], [3, 6, 8, 9])
         return out, f.attrs["status"], int(f.attrs["n_steps"]), f.attrs["config.strain"]
 
 

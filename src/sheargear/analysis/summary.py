@@ -221,8 +221,9 @@ def advice(correlation_strain, span, transient, shearing=True):
 # The run's cost, the last columns of its row (the driver adds them, from the Simulation):
 # integration steps (accepted ones for the adaptive schemes, carried across resumes),
 # force evaluations (rejected tries and the RKC scheme's spectral-radius
-# estimates included), rejected steps, and the wall seconds of the run's last start. The
-# evaluations count the work whatever the machine's load.
+# estimates included), rejected steps, and the run loop's wall seconds over all its starts
+# (each earlier start's up to its last checkpoint). The evaluations count the work whatever
+# the machine's load.
 COSTS = ("integration_steps", "force_evaluations", "rejected_steps", "wall_seconds")
 
 

@@ -272,9 +272,15 @@ class _RunFile:
     them with its state to the file (output.commit). It reads the simulation, never changes
     it. Every failed transaction becomes a RunError naming where the run stopped."""
 
-    def __init__(self, config, ident, log):
+    def __init__(self, config, ident, log, wall=0.0):
         self.config, self.path, self.ident, self.log = config, str(config.output), ident, log
         self.samples, self.snapshots = [], []
+        self.wall0, self.started = wall, time.monotonic()
+
+    def wall(self):
+        """The run loop's wall seconds over all the run's starts: the earlier ones' up to
+        their last checkpoint (stored with it), and this one's so far."""
+        return self.wall0 + time.monotonic() - self.started
 
     def _clock_at(self, n):
         return self.config.clock_at(n) if self.config.gamma_dot > 0 else 0.0
@@ -302,7 +308,8 @@ class _RunFile:
         """One checkpoint: the buffered rows and the state at sim's clock."""
         try:
             output.commit(self.path, self.samples, self.snapshots, sim.pos, sim.turns,
-                          sim.state(), sim.rebuilds, ident=self.ident, say=self.log)
+                          sim.state(), sim.rebuilds, ident=self.ident, say=self.log,
+                          wall=self.wall())
         except BlockingIOError as e:
             raise RunError(f"{e.strerror}; it keeps its last checkpoint (continue with "
                            "--resume)") from None
@@ -405,7 +412,8 @@ def _loop(sim, total, when, writer, sigs, shown):
 
 
 def _ramp(config, sim, writer, sigs, fresh, shown):
-    """The strain ramp into the run file: (caught signal or None, summary row or None, wall).
+    """The strain ramp into the run file: (caught signal or None, summary row or None, this
+    start's wall seconds).
 
     A fresh run's first checkpoint holds the step-0 sample and snapshot: a checkpoint at step s
     then always holds those of steps 0..s, so a resume never records one twice or never. At
@@ -434,7 +442,7 @@ def _ramp(config, sim, writer, sigs, fresh, shown):
         if caught is not None:
             writer.mark(sim, INTERRUPTED)
             return caught, None, wall
-        row = writer.summarise(sim, wall)
+        row = writer.summarise(sim, writer.wall())
         _write_summary(row, path)
         writer.mark(sim, COMPLETE, {k: v for k, v in row.items() if v is not None})
         return None, row, wall
@@ -473,8 +481,8 @@ def _run(config, resume, force, quiet, log, initial, exit_at_start, held, log_ev
                 _extend(config, system, sim, ident, log)
             _resume(config, sim, ck, ident, log)
         shown = progress.Progress(config, sim, quiet, log, log_every, watch=watch)
-        caught, row, wall = _ramp(config, sim, _RunFile(config, ident, log), sigs, ck is None,
-                                  shown)
+        writer = _RunFile(config, ident, log, 0.0 if ck is None else ck["wall"])
+        caught, row, wall = _ramp(config, sim, writer, sigs, ck is None, shown)
         late = sigs.caught   # a signal after the last step: the run is whole, say so
     done = sim.steps_taken - taken0
     if caught is not None:

@@ -24,9 +24,11 @@ Layout (all datasets readable with plain h5py; units in each dataset's "units" a
     /checkpoint/slot0|1  pos (N, 3) the state at the checkpoint's clock, turns (N,) int64 its
                          whole turns of theta (theta + 2 pi turns: unwrapped); base_pos,
                          base_turns and
-                         meta (9,) int64: step, n_samples, n_snapshots, rebuilds, base_step,
+                         meta (10,) int64: step, n_samples, n_snapshots, rebuilds, base_step,
                          controller, force_evaluations, rejected_steps, integration_steps:
-                         the integrator's state (older files hold the first 8)
+                         the integrator's state, and wall_ms: the run loop's wall time over
+                         all its starts up to this checkpoint [ms] (older files hold the
+                         first 8 or 9)
                          (simulation.IntegratorState; base_* is its trajectory, from which the
                          adaptive scheme reached pos exactly); Fletcher-32 checksummed, so a
                          damaged checkpoint fails to read
@@ -79,7 +81,7 @@ UNITS = {
 
 UNIT_SYSTEM = "lengths in D (small particle width), energies in k_e, times in t0 = D^2 k_d/k_e"
 CHUNK = 1024
-N_META = 9  # checkpoint meta entries (module docstring); older files hold the first 8
+N_META = 10  # checkpoint meta entries (module docstring); older files hold the first 8 or 9
 # the status attribute of a run file that no longer runs (it is "running" while one does)
 COMPLETE, INTERRUPTED, FAILED = "complete", "interrupted", "failed"
 
@@ -217,11 +219,12 @@ def commit_bytes(n_samples, n_snapshots, N, field_bytes=0):
     return series + snapshots + 2 * (2 * N * 40 + 8 * N_META)
 
 
-def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, say=note):
+def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, say=note,
+           wall=0.0):
     """One checkpoint transaction: append samples (list of dicts) and snapshots (list of
     (step, strain, pos) or (step, strain, pos, fields.measure's dict)), then the state (pos
-    and turns (N,) at state.shown_step, and the integrator's simulation.IntegratorState),
-    then switch the checkpoint pointer. Raises
+    and turns (N,) at state.shown_step, the integrator's simulation.IntegratorState, and wall,
+    the run loop's seconds over all its starts so far), then switch the checkpoint pointer. Raises
     WriteFailed (the last checkpoint kept) when it cannot; the caller holds the file's lock."""
     records = [s[3] if len(s) > 3 else None for s in snapshots]
     need = commit_bytes(len(samples), len(snapshots), len(pos), fields.nbytes(records, len(pos)))
@@ -262,7 +265,7 @@ def commit(path, samples, snapshots, pos, turns, state, rebuilds, ident=None, sa
         meta = np.array(
             [state.shown_step, n_s + len(samples), n_p + len(snapshots), rebuilds, state.step,
              state.controller, state.force_evaluations, state.rejected_steps,
-             state.integration_steps], dtype=np.int64)
+             state.integration_steps, round(1000.0 * wall)], dtype=np.int64)
         slot["meta"][...] = meta[:slot["meta"].shape[0]]
         if "provenance.ended" in f.attrs:
             f.attrs.modify("provenance.ended",
@@ -352,8 +355,9 @@ REQUIRED = (*(f"timeseries/{k}" for k in (*SAMPLE_FIELDS, "step")), "snapshots/p
 
 def read_checkpoint(path):
     """The last checkpoint as a dict, or None: 'pos' (N, 3) the state at clock 'step',
-    'n_samples', 'n_snapshots' (rows it covers), 'rebuilds', and 'state', the
-    simulation.IntegratorState to continue from.
+    'n_samples', 'n_snapshots' (rows it covers), 'rebuilds', 'state', the
+    simulation.IntegratorState to continue from, and 'wall', the run loop's seconds over all
+    its starts up to this checkpoint (0 before it for a file of an older sheargear).
 
     Raises CorruptCheckpoint when the file or its checkpoint cannot be read, or a dataset of
     the layout is missing.
@@ -383,13 +387,14 @@ def read_checkpoint(path):
             raise
         raise CorruptCheckpoint(f"{path}: cannot read its checkpoint ({e})") from None
     if (pos.ndim != 2 or pos.shape[1:] != (3,) or base.shape != pos.shape
-            or meta.shape not in ((N_META,), (N_META - 1,)) or turns.shape != pos.shape[:1]
+            or meta.shape not in ((N_META,), (N_META - 1,), (N_META - 2,)) or turns.shape != pos.shape[:1]
             or base_turns.shape != turns.shape):
         raise CorruptCheckpoint(f"{path}: its checkpoint has datasets of the wrong shape")
     step, n_s, n_p, rebuilds, base_step, controller, evals, rejected = (int(v) for v in meta[:8])
     taken = int(meta[8]) if len(meta) > 8 else -1
+    wall_ms = int(meta[9]) if len(meta) > 9 else 0   # an older file: from its next start on
     if (not (np.all(np.isfinite(pos)) and np.all(np.isfinite(base)))
-            or min(step, n_s, n_p, base_step, controller, evals, rejected) < 0
+            or min(step, n_s, n_p, base_step, controller, evals, rejected, wall_ms) < 0
             or base_step > step):
         raise CorruptCheckpoint(f"{path}: its checkpoint holds invalid values")
     if n_s > stored[0] or n_p > stored[1]:
@@ -399,7 +404,7 @@ def read_checkpoint(path):
                             force_evaluations=evals, rejected_steps=rejected, turns=base_turns,
                             integration_steps=taken)
     return {"pos": pos, "turns": turns, "step": step, "n_samples": n_s, "n_snapshots": n_p,
-            "rebuilds": rebuilds, "state": state}
+            "rebuilds": rebuilds, "state": state, "wall": wall_ms / 1000.0}
 
 
 def read_attrs(path):

@@ -274,7 +274,9 @@ class _Run:
         with contextlib.suppress(OSError):   # left by a process that died
             os.remove(progress_path(p.file))
         if status == "complete":
-            s.status, s.wall, s.row, s.error = DONE, res["wall"], res["summary"], None
+            # the run's wall time over all its starts (its summary's), not this attempt's
+            wall = (res["summary"] or {}).get("wall_seconds", res["wall"])
+            s.status, s.wall, s.row, s.error = DONE, wall, res["summary"], None
             self.log(f"{p.name}: {_done_line(p.config, res)}")
             self.shown.end(i)
             j = self.successors.get(i)
