@@ -35,6 +35,7 @@ STUDIES = [("speed_vs_error", "studies/speed_vs_error.py", "summary"),
            ("heun_bias", "studies/heun_bias.py", "markdown"),
            ("coupled_bias", "studies/coupled_bias.py", "markdown"),
            ("coupled_bias_shapes", "studies/coupled_bias.py", "markdown"),
+           ("coupled_bias_beta0.25", "studies/coupled_bias.py", "markdown"),
            ("coupled_bias_1e-6", "studies/coupled_bias.py", "markdown"),
            ("slow_rate_point", "studies/slow_rate_point.py", "markdown")]
 

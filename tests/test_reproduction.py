@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from sheargear.analysis.jamming import Z_ISO, load_rows
 from sheargear.analysis.shape_trends import shape_of
@@ -26,15 +25,18 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results" / "reproduction"
 
 
-def finished(path):
-    """Whether the CSV holds every point of its sweep file (a running sweep has fewer)."""
-    with open(ROOT / "configs" / "sweeps" / "reproduction" / f"{path.stem}.yaml") as fh:
-        n_points = len(yaml.safe_load(fh)["axes"]["phi"])
-    with open(path) as fh:
-        return sum(1 for _ in fh) - 1 == n_points
+def _make_reproduction():
+    """docs/reproduction/make_reproduction.py as a module: its rule for a finished data set."""
+    import importlib.util
+    path = ROOT / "docs" / "reproduction" / "make_reproduction.py"
+    spec = importlib.util.spec_from_file_location("make_reproduction", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-CSVS = [p for p in sorted(RESULTS.glob("*.csv")) if finished(p)]
+# the CSVs of whole data sets (every sweep of a shape at a rate finished)
+CSVS = [p for p in sorted(RESULTS.glob("*.csv")) if _make_reproduction().finished(p)]
 
 
 @pytest.fixture(scope="module")
