@@ -94,9 +94,11 @@ def scheme(path):
     """The integration scheme of a sweep's rows, as its summary CSV records it."""
     import csv
     with open(path, newline="") as fh:
-        seen = {(r["integrator"], r.get("stability") or "") for r in csv.DictReader(fh)}
-    return ", ".join(f"{i}{' (stability: measured)' if st == 'measured' else ''}"
-                     for i, st in sorted(seen))
+        # rows of versions before the stability key leave it empty: the bound
+        seen = {(r["integrator"], r.get("stability") == "measured")
+                for r in csv.DictReader(fh)}
+    return ", ".join(f"{i}{' (stability: measured)' if measured else ''}"
+                     for i, measured in sorted(seen))
 
 
 def inventory(rows):
