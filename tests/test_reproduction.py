@@ -36,7 +36,8 @@ def _make_reproduction():
 
 
 # the CSVs of whole data sets (every sweep of a shape at a rate finished)
-CSVS = [p for p in sorted(RESULTS.glob("*.csv")) if _make_reproduction().finished(p)]
+_finished = _make_reproduction().finished
+CSVS = [p for p in sorted(RESULTS.glob("*.csv")) if _finished(p)]
 
 
 @pytest.fixture(scope="module")

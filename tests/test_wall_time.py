@@ -10,7 +10,6 @@ import sys
 import time
 
 import h5py
-import numpy as np
 import yaml
 from click.testing import CliRunner
 from conftest import wait_for_checkpoint
@@ -114,4 +113,3 @@ def test_a_killed_run_keeps_the_wall_time_of_its_last_checkpoint(warm, tmp_path)
     assert res.exit_code == 0, res.output
     total = _summary_wall(run)
     assert stored + HOUR <= total <= stored + HOUR + second + ROUNDING
-    assert np.isfinite(total)
