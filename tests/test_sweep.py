@@ -775,6 +775,24 @@ def test_sigint_stops_every_worker_with_its_checkpoint(tmp_path):
         assert 0 < output.read_checkpoint(f)["step"] < 250_000
 
 
+def test_a_worker_killed_while_the_pool_stops_returns_its_point():
+    """A second Ctrl-C (or a batch system's SIGKILL) kills the workers of a stopping pool: each
+    point they held comes back as died, with its spec, so that the sweep can record it."""
+    from sheargear.sweep.executor import LocalExecutor
+    pool = LocalExecutor(1, 1)
+    try:
+        spec = {"index": 7, "name": "phi=0.7"}
+        pool.submit(spec)
+        pool.kill()
+        done, deadline = [], time.monotonic() + 60
+        while not done and time.monotonic() < deadline:
+            done = pool.poll(0.25)
+        assert [(d[0], d[1]["status"], d[1]["index"]) for d in done] == [(spec, "died", 7)]
+        assert not pool.busy()
+    finally:
+        pool.close()
+
+
 @pytest.mark.parametrize("integrator", ["euler", "heun", "adaptive", "rkc"])
 def test_calibration_of_every_integrator(warm, integrator):
     """The dry run's calibration: a fixed-step scheme's step is one tick and EVALUATIONS_PER_STEP

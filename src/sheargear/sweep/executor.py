@@ -283,9 +283,10 @@ class LocalExecutor(Executor):
                 res = None
             if res is None and s.proc.is_alive():
                 continue
+            spec = s.spec   # _lost frees the slot of a stopping pool
             if res is None:  # the process died holding the point
                 res = self._lost(s)
-            done.append((s.spec, res))
+            done.append((spec, res))
             s.spec = None
         return done
 
