@@ -136,16 +136,19 @@ def arm_pairs_within(system, pos, box_strain, skin):
     out = set()
     Rmax = system.R_max
     shifts = images(L, box_strain, 4 * Rmax + skin)
+    shifts = np.array(shifts)
     arms = [world_arms(system, pos, i) for i in range(system.N)]
-    for i, j in itertools.combinations(range(system.N), 2):
-        cut = 0.5 * (system.D[i] + system.D[j]) + skin
-        for shift in shifts:
-            d = pos[j, :2] + shift - pos[i, :2]
-            if np.linalg.norm(d) > 2 * Rmax + skin + 1e-9:
-                continue
+    for i in range(system.N - 1):
+        # (N - i - 1, images, 2) separations r_j + shift - r_i; only centres this close can
+        # hold arm pairs within the cut
+        d = pos[i + 1:, None, :2] + shifts[None, :, :] - pos[i, :2]
+        near = np.argwhere(np.hypot(d[..., 0], d[..., 1]) <= 2 * Rmax + skin + 1e-9)
+        for k, s in near:
+            j = i + 1 + k
+            cut = 0.5 * (system.D[i] + system.D[j]) + skin
             for a, b in itertools.product(range(len(arms[i])), range(len(arms[j]))):
                 p0, p1 = arms[i][a]
-                q0, q1 = arms[j][b] + d
+                q0, q1 = arms[j][b] + d[k, s]
                 if segment_distance(p0, p1, q0, q1) < cut:
                     out.add((i, j, a, b))
     return out

@@ -133,17 +133,22 @@ def test_heun_is_second_order(warm):
     assert 1.6 < errs_euler[0] / errs_euler[1] < 2.4
 
 
+# the same run on 1 thread, then on 2 in the same process (numba.set_num_threads sets how many
+# threads the parallel loops split over; one process compiles the kernels once)
 SCRIPT = textwrap.dedent("""
     import hashlib, sys
+    import numba
     sys.path.insert(0, {tests!r})
     from conftest import make_sim
     from sheargear.kernels import layout
-    sim = make_sim("cross0.5", N=150, phi=0.72, gamma_dot=1e-2, seed=11, **{kw})
-    sim._kind = {kind}
-    sim.run(300)
-    m = sim.measure()
-    h = hashlib.sha256(sim.pos.tobytes() + m["forces"].tobytes() + m["stress"].tobytes())
-    print(h.hexdigest(), sim.rebuilds)
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        sim = make_sim("cross0.5", N=150, phi=0.72, gamma_dot=1e-2, seed=11, **{kw})
+        sim._kind = {kind}
+        sim.run(300)
+        m = sim.measure()
+        h = hashlib.sha256(sim.pos.tobytes() + m["forces"].tobytes() + m["stress"].tobytes())
+        print(threads, numba.get_num_threads(), h.hexdigest(), sim.rebuilds)
 """)
 
 
@@ -152,15 +157,13 @@ SCRIPT = textwrap.dedent("""
     ("{}", "layout.KIND_LARGE"),   # the large-system kernel, forced on a small system
 ])
 def test_same_result_on_one_and_two_threads(warm, kw, kind):
-    out = []
     script = SCRIPT.format(tests=os.path.dirname(__file__), kw=kw, kind=kind)
-    for threads in ("1", "2"):
-        env = dict(os.environ, NUMBA_NUM_THREADS=threads)
-        res = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
-                             text=True, timeout=600)
-        assert res.returncode == 0, res.stderr
-        out.append(res.stdout.split())
-    assert out[0] == out[1]
+    res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         env=dict(os.environ, NUMBA_NUM_THREADS="2"), timeout=600)
+    assert res.returncode == 0, res.stderr
+    one, two = (line.split() for line in res.stdout.splitlines())
+    assert one[:2] == ["1", "1"] and two[:2] == ["2", "2"]
+    assert one[2:] == two[2:]
 
 
 @pytest.mark.parametrize("kw", [{}, dict(integrator="adaptive", dt=0.3, tol=1e-3),
