@@ -21,6 +21,7 @@ DOC = os.path.join(os.path.dirname(HERE), "docs", "performance.md")
 SPEED = [("throughput", "throughput.py", "markdown"),
          ("disks_vs_lammps", "studies/disks_vs_lammps.py", "markdown"),
          ("two_threads", "two_threads.py", "markdown"),
+         ("busy_machine", "busy_machine.py", "markdown"),
          ("scaling", "scaling.py", "markdown"),
          ("stages", "stages.py", "markdown"),
          ("branch_predictor", "branch_predictor.py", "markdown"),

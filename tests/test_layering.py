@@ -184,3 +184,21 @@ def test_importing_the_kernels_leaves_numbas_cache_settings_alone(tmp_path):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                          cwd=tmp_path)
     assert res.returncode == 0, res.stderr
+
+
+@pytest.mark.parametrize("env,want", [({}, "1000"), ({"GOMP_SPINCOUNT": "50000"}, "50000"),
+                                      ({"OMP_WAIT_POLICY": "PASSIVE"}, None)])
+def test_the_openmp_threads_spin_briefly_unless_the_user_sets_their_wait(env, want):
+    """Importing the kernels sets libgomp's spin count in the C environment that libgomp reads
+    when the first parallel kernel loads it (docs/performance.md: a step on a busy machine),
+    and leaves a user's own GOMP_SPINCOUNT or OMP_WAIT_POLICY alone."""
+    code = ("import ctypes\nfrom sheargear.kernels import jit\n"
+            "getenv = ctypes.CDLL(None).getenv\ngetenv.restype = ctypes.c_char_p\n"
+            "v = getenv(b'GOMP_SPINCOUNT')\nprint(v.decode() if v else None)\n")
+    run_env = {k: v for k, v in os.environ.items()
+               if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY")}
+    run_env.update(env, PYTHONPATH=str(ROOT.parent))
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env=run_env)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == str(want)

@@ -9,6 +9,15 @@ from numba.core import caching
 
 KERNELS = os.path.dirname(os.path.abspath(__file__))
 
+# How long the OpenMP threads of the parallel kernels spin between regions before they sleep:
+# libgomp's 300 000 iterations make a 2-thread step tens of times slower while other processes
+# hold the cores, 1000 costs nothing on an idle machine (docs/performance.md, "A step on a busy
+# machine"). libgomp reads it when it loads, at the first parallel kernel; a user's own
+# GOMP_SPINCOUNT or OMP_WAIT_POLICY wins.
+SPIN_COUNT = "1000"
+if "GOMP_SPINCOUNT" not in os.environ and "OMP_WAIT_POLICY" not in os.environ:
+    os.environ["GOMP_SPINCOUNT"] = SPIN_COUNT
+
 
 def kernel_cache_dir():
     """The directory of sheargear's compiled kernels, keyed by the source of every kernel
