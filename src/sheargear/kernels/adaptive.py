@@ -151,10 +151,10 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
         k_ctl, n, since = _controller(actl[0], measured)
         k = min(k_ctl, max_ticks)
         capped = False    # the measured limit set this step's length
-        if measured and since < REFRESH and k > _stable_ticks(rho_of(n, rho_bound), tick,
-                                                              max_ticks):
-            k = _stable_ticks(rho_of(n, rho_bound), tick, max_ticks)
-            capped = True
+        if measured and since < REFRESH:
+            k_stable = _stable_ticks(rho_of(n, rho_bound), tick, max_ticks)
+            if k > k_stable:
+                k, capped = k_stable, True
         if k > n_ticks - done:
             if exact == 0:
                 break
@@ -196,9 +196,9 @@ def _advance_adaptive(pos, world, body, pdata, n_arms, lists, slots, work, err, 
             actl[1] += evals
             n, since = n_of(SAFETY_RHO * rho, rho_bound), 0
             actl[0] = pack(k_ctl, n, since, 0)
-            if k > _stable_ticks(rho_of(n, rho_bound), tick, max_ticks):
-                k = _stable_ticks(rho_of(n, rho_bound), tick, max_ticks)
-                capped = True
+            k_stable = _stable_ticks(rho_of(n, rho_bound), tick, max_ticks)
+            if k > k_stable:
+                k, capped = k_stable, True
             dt = k * tick
             offset_new = box_strain(now + k, spt) * L
             if disk:
