@@ -745,7 +745,12 @@ def test_dry_run_with_a_failed_calibration_totals_at_least_about(tmp_path, monke
 # Stopping
 # ----------------------------------------------------------------------------------------------
 
-def test_sigint_stops_every_worker_with_its_checkpoint(tmp_path):
+@pytest.mark.parametrize("signum,group,code", [
+    (signal.SIGINT, False, 130),   # Ctrl-C to the sweep alone: it forwards the stop
+    (signal.SIGTERM, True, 143),   # a batch system's stop reaches every process of the job
+])
+def test_a_stop_reaches_every_worker_and_each_keeps_its_checkpoint(tmp_path, signum, group,
+                                                                   code):
     path = write_sweep(tmp_path / "sweep.yaml", tmp_path / "out", base={"strain": 50.0},
                        axes={"seed": [1, 2, 3]})
     log = tmp_path / "out" / "sweep.log"
@@ -760,12 +765,16 @@ def test_sigint_stops_every_worker_with_its_checkpoint(tmp_path):
                 break
             time.sleep(0.2)
         time.sleep(1.0)
-        os.kill(proc.pid, signal.SIGINT)      # the main process only: it forwards the signal
+        if group:
+            os.killpg(proc.pid, signum)
+        else:
+            os.kill(proc.pid, signum)
         out, _ = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 130, out
+    assert proc.returncode == code, out
+    assert "Traceback" not in out, out
     m = manifest(tmp_path / "out")
     assert [m[f"seed={s}"]["status"] for s in (1, 2, 3)] == ["interrupted", "interrupted",
                                                              "pending"]
