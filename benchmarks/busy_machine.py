@@ -15,6 +15,7 @@ benchmarks/results/busy_machine.json and busy_machine.md.
     python benchmarks/busy_machine.py [--seconds 3] [--repeats 3]
 """
 
+import argparse
 import json
 import os
 import subprocess
@@ -97,7 +98,7 @@ def main():
     ap = parser(__doc__)
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--child", help=argparse_hidden())
+    ap.add_argument("--child", help=argparse.SUPPRESS)   # a measurement's own process
     args = ap.parse_args()
     if args.child:
         child(args.child, args.seconds)
@@ -121,11 +122,6 @@ def main():
     result = {"machine": machine(), "seconds": args.seconds, "repeats": args.repeats,
               "loads": list(LOADS), "us_per_step": times}
     write_result("busy_machine", result, markdown(result), args.out)
-
-
-def argparse_hidden():
-    import argparse
-    return argparse.SUPPRESS
 
 
 if __name__ == "__main__":
