@@ -87,7 +87,8 @@ def markdown(result):
         t = result["us_per_step"][label]
         rows.append([label] + [f"{np.median(t[str(n)]):.0f}" for n in loads])
     lines += table(header, rows)
-    lines += ["", "sheargear sets GOMP_SPINCOUNT=1000 when neither GOMP_SPINCOUNT nor "
+    from sheargear.kernels.jit import SPIN_COUNT
+    lines += ["", f"sheargear sets GOMP_SPINCOUNT={SPIN_COUNT} when neither GOMP_SPINCOUNT nor "
               "OMP_WAIT_POLICY is set (`sheargear.kernels.jit.SPIN_COUNT`). Where the cores are "
               "shared, one thread per run is faster still: give a sweep one thread per point "
               "(its default) and a single run `--threads 1`."]
