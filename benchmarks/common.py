@@ -203,6 +203,20 @@ def write_result(name, result, text, out=RESULTS):
     print(f"wrote {os.path.join(out, name)}.json and .md", flush=True)
 
 
+def cached(path, compute):
+    """compute()'s JSON-able result, kept at path (written whole or not at all) and read back
+    by later calls, so that a stopped study resumes where it was."""
+    if os.path.exists(path):
+        with open(path) as f:
+            return json.load(f)
+    out = compute()
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    with open(path + ".tmp", "w") as f:
+        json.dump(out, f)
+    os.replace(path + ".tmp", path)
+    return out
+
+
 def load_result(name, results=RESULTS):
     """The stored result out/<name>.json, or None if there is none."""
     try:

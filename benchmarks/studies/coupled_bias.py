@@ -35,7 +35,6 @@ crosses at 1e-6 (phi = 0.70, the states of configs/sweeps/studies/rkc_1e-6_cross
         --run 0.55=RUNS/cross_beta0.5_1e-5/phi=0.55.h5 --run 0.7=... --run 0.78=...
 """
 
-import json
 import os
 import sys
 import time
@@ -46,7 +45,7 @@ if __name__ == "__main__":   # one thread as a script; imported (the report) it 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # common
-from common import machine, parser, table, write_result
+from common import cached, machine, parser, table, write_result
 
 REFERENCE = "heun:dt=0.02"
 SCHEMES = [REFERENCE, "adaptive", "adaptive:dt=0.5", "adaptive:dt=0.66",
@@ -118,9 +117,11 @@ def one(run_path, frame, spec, span, work):
     """The scheme's observables after span from snapshot `frame` of the run (cached)."""
     key = os.path.join(work, os.path.basename(os.path.dirname(run_path)),
                        f"{os.path.basename(run_path)}_{frame}_{spec.replace(':', '_')}_{span:g}.json")
-    if os.path.exists(key):
-        with open(key) as f:
-            return json.load(f)
+    return cached(key, lambda: advance(run_path, frame, spec, span))
+
+
+def advance(run_path, frame, spec, span):
+    """The scheme's observables after span from snapshot `frame` of the run."""
     from sheargear.runs.reader import RunFile
     run = RunFile(run_path)
     cfg, snaps = run.config, run.snapshots
@@ -137,10 +138,6 @@ def one(run_path, frame, spec, span, work):
     out["rotation_net"] = float(-np.mean(sim.theta_unwrapped - theta0) / (gamma_dot * span))
     out["force_evaluations"] = int(sim.force_evaluations)
     out["cpu_seconds"] = time.process_time() - tic
-    os.makedirs(os.path.dirname(key), exist_ok=True)
-    with open(key + ".tmp", "w") as f:
-        json.dump(out, f)
-    os.replace(key + ".tmp", key)
     return out
 
 
