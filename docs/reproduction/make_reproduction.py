@@ -95,10 +95,10 @@ def scheme(path):
     import csv
     with open(path, newline="") as fh:
         # rows of versions before the stability key leave it empty: the bound
-        seen = {(r["integrator"], r.get("stability") == "measured")
+        seen = {(r["integrator"], r.get("stability") == "measured", float(r["dt"]))
                 for r in csv.DictReader(fh)}
-    return ", ".join(f"{i}{' (stability: measured)' if measured else ''}"
-                     for i, measured in sorted(seen))
+    return ", ".join(f"{i} ({'stability: measured, ' if measured else ''}dt ≤ {dt:.3g})"
+                     for i, measured, dt in sorted(seen))
 
 
 def inventory(rows):
