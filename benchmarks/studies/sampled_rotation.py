@@ -7,16 +7,17 @@ stability limit leaves the stiffest modes of the state decaying slowly from step
 state is off the exact trajectory's slow manifold by a small displacement whose velocity (the
 stiff mode's rate times its amplitude) is large, and that velocity is not how the particles
 turn. This study measures it: from each of the last K snapshots of a run, Heun dt = 0.02 (the
-paper's scheme, which resolves every mode of these states: its step is 1/15 of their
-stability limit) advances the same state for RELAX t0 (strain 1e-3 at 1e-5, so the slow state
-hardly moves) and the observables are read at MARKS t0 on the way. A stiff residual shows as
+paper's scheme, which resolves every mode of these states: its step is a 13th of their
+a-priori stability bound or less) advances the same state for MARKS[-1] = 100 t0 (strain 1e-3
+at 1e-5, so the slow state hardly moves) and the observables are read at MARKS t0 on the way. A stiff residual shows as
 a sampled value (t = 0) that the first t0 of accurate integration removes: the rms over the
 states of -<theta_dot>/gamma_dot falls and the paired difference start - relaxed is its bias.
 The physical fluctuation of the slow state stays. Beside it, the run's own two estimators
 (summary: the time average of the sampled theta_dot and the net-angle rotation).
 
 Inputs: run files with snapshots (the reproduction's sweeps write one per strain), given as
---run PATH. Every (run, snapshot) is cached as a small JSON file under --work, so a
+--run PATH; the rods' run is the default scheme's (configs/sweeps/reproduction/rods_1e-5.yaml
+without its `dt`). Every (run, snapshot) is cached as a small JSON file under --work, so a
 stopped study resumes where it was. One thread. Writes benchmarks/results/sampled_rotation.json
 and .md:
 
