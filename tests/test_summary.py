@@ -112,6 +112,44 @@ def test_net_rotation_drops_the_oscillations_that_theta_dot_carries():
     assert row["rotation_err"] > 10 * row["rotation_net_err"]
 
 
+def _turning(theta_dot, step=0.01):
+    """Time series whose particles turn as theta_dot says (its samples, per unit strain)."""
+    n = theta_dot.size
+    ts = {k: np.ones(n) for k in ("pxx", "pyx", "pyy", "pressure", "energy", "Z", "cos2",
+                                  "sin2", "cos4", "sin4")}
+    ts.update(pxy=-0.3 * np.ones(n), strain=np.arange(n) * step, theta_dot=theta_dot,
+              theta_unwrapped=np.concatenate([[0.0], np.cumsum(theta_dot[:-1]) * step]))
+    return ts
+
+
+def test_notes_say_when_the_sampled_rotation_parts_from_the_net_angle():
+    """Where the particles turn as the sampled theta_dot says, the two estimators agree to the
+    window's end points and the notes are silent; where the samples carry a component that
+    does not turn them (the sampled theta_dot 0.2 below the motion's), the notes name how many
+    combined errors apart they are and say which to read. The reliability verdict is the
+    block analysis's either way."""
+    from sheargear.analysis.summary import rotation_disagreement
+    rng = np.random.default_rng(3)
+    motion = -0.4 + rng.normal(0.0, 0.5, 4000)
+    same = summarize(_turning(motion), CFG, 0.0)
+    assert same["rotation"] == pytest.approx(same["rotation_net"], abs=same["rotation_err"])
+    assert "rotation_net" not in same["notes"]
+    ts = _turning(motion)
+    ts["theta_dot"] = motion + 0.2 + rng.normal(0.0, 0.5, motion.size)
+    apart = summarize(ts, CFG, 0.0)
+    z = abs(apart["rotation"] - apart["rotation_net"]) / np.hypot(apart["rotation_err"],
+                                                                  apart["rotation_net_err"])
+    assert z > 10
+    assert f"{z:.1f} combined errors from rotation_net (net angles): read rotation_net" in \
+        apart["notes"]
+    assert apart["reliable"] == same["reliable"]
+    # the line is there beyond 3 combined errors and not at or below them
+    edge = {"rotation": 0.0, "rotation_err": 0.3, "rotation_net": 0.0, "rotation_net_err": 0.4}
+    assert rotation_disagreement(dict(edge, rotation=1.49)) == ""
+    assert "3.0 combined errors" in rotation_disagreement(dict(edge, rotation=1.51))
+    assert rotation_disagreement(dict(edge, rotation_net=float("nan"), rotation=9.0)) == ""
+
+
 def test_run_columns_tell_mixtures_schemes_and_files_apart(tmp_path, monkeypatch):
     """mixture as D:fraction pairs, tol and error_norm as the adaptive scheme used them (the
     values a Simulation built without them takes; none for a fixed-step scheme), rkc's

@@ -137,10 +137,35 @@ def summarize(ts, config, transient):
     row["n_samples"] = n
     row["correlation_strain"] = float(max(finite_tau) * sample_strain) if finite_tau else float("nan")
     row["reliable"] = bool(ok)
-    row["notes"] = "" if ok else advice(row["correlation_strain"], n * sample_strain,
-                                         transient, config.get("strain") is not None)
+    lines = [] if ok else [advice(row["correlation_strain"], n * sample_strain, transient,
+                                  config.get("strain") is not None)]
+    row["notes"] = "; ".join(line for line in (*lines, rotation_disagreement(row)) if line)
     row["diagnostics"] = "; ".join(notes)
     return row
+
+
+# Combined standard errors beyond which the two rotation estimators are said to disagree.
+ROTATION_SIGMAS = 3.0
+
+
+def rotation_disagreement(row):
+    """A line when the time average of the sampled theta_dot (rotation) and the net-angle rate
+    (rotation_net) differ by more than ROTATION_SIGMAS combined errors, else "".
+
+    On an exact trajectory the two have the same mean. A scheme stepping near its stability
+    limit leaves stiff components in the state whose velocity does not turn the particles,
+    and the sampled theta_dot carries them (docs/performance.md, "The velocity at a sampled
+    state"); the net angle counts only the turning."""
+    a, ea = row.get("rotation", np.nan), row.get("rotation_err", np.nan)
+    b, eb = row.get("rotation_net", np.nan), row.get("rotation_net_err", np.nan)
+    err = float(np.hypot(ea, eb))
+    if not (np.isfinite(a) and np.isfinite(b) and np.isfinite(err) and err > 0):
+        return ""
+    z = abs(a - b) / err
+    if z <= ROTATION_SIGMAS:
+        return ""
+    return (f"rotation (the time average of the sampled theta_dot) is {z:.1f} combined errors "
+            f"from rotation_net (net angles): read rotation_net")
 
 
 def steady_means(row, x, gd, sample_strain, notes, tau):
