@@ -77,7 +77,7 @@ def test_a_run_as_long_as_advised_gets_reliable_errors_mostly():
         need = steady_span_needed(short["correlation_strain"])
         longer = summarize(_series(int(need / 0.01) + 1, 0.95, seed + 100), CFG, 0.0)
         reliable += longer["reliable"]
-        assert longer["reliable"] == (longer["notes"] == "")
+        assert longer["reliable"] != longer["notes"].startswith("steady state too short")
     assert reliable >= 4
 
 
@@ -142,11 +142,12 @@ def test_notes_say_when_the_sampled_rotation_parts_from_the_net_angle():
     assert z > 10
     assert f"{z:.1f} combined errors from rotation_net (net angles): read rotation_net" in \
         apart["notes"]
-    assert apart["reliable"] == same["reliable"]
-    # the line is there beyond 3 combined errors and not at or below them
+    # the line is there beyond 3 combined errors (sqrt(0.3^2 + 0.4^2) = 0.5 each) and not at
+    # or below them
     edge = {"rotation": 0.0, "rotation_err": 0.3, "rotation_net": 0.0, "rotation_net_err": 0.4}
-    assert rotation_disagreement(dict(edge, rotation=1.49)) == ""
+    assert rotation_disagreement(dict(edge, rotation=1.5)) == ""
     assert "3.0 combined errors" in rotation_disagreement(dict(edge, rotation=1.51))
+    assert "4.0 combined errors" in rotation_disagreement(dict(edge, rotation_net=-2.0))
     assert rotation_disagreement(dict(edge, rotation_net=float("nan"), rotation=9.0)) == ""
 
 

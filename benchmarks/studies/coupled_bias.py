@@ -29,7 +29,7 @@ coupled_bias_shapes, the default and the measured stability limit on the other s
 1e-5 (beta = 1 crosses at phi = 0.645, staples at 0.52); coupled_bias_beta0.25, the same on
 beta = 0.25 crosses at the paper's phi_J (0.78); coupled_bias_rods, rods at the paper's phi_J
 (0.9, the states of the default scheme's run: configs/sweeps/reproduction/rods_1e-5.yaml without
-its `dt`) with the default, the measured limit, smaller largest steps, a tighter tolerance and
+its `dt`, run into RUNS/rods_1e-5_default) with the default, the measured limit, smaller largest steps, a tighter tolerance and
 fixed-step Heun at dt = 0.1 (--schemes heun:dt=0.02,adaptive,adaptive:stability=measured,
 adaptive:dt=0.133,adaptive:tol=0.003,heun:dt=0.1); coupled_bias_rods_1e-4, the same rods at
 1e-4 (the point phi = 0.9 of configs/sweeps/reproduction/rods_1e-4.yaml, --span 300, strain 0.03

@@ -140,8 +140,9 @@ def summary(report):
     lines = ["# The default scheme against the paper's Heun dt = 0.02, over independent runs",
              ""] + header(report)
     lines += table(["scene", "seeds", "force evaluations saved"] + names, rows)
-    lines += ["", f"{sum(v < 2 for v in z)} of {len(z)} differences lie within 2 sigma. Every "
-              "mean and error: benchmarks/results/default_vs_paper.md."]
+    lines += ["", f"{sum(v < 2 for v in z)} of {len(z)} differences lie within 2 sigma (at these "
+              "error bars; the coupled checks, \"Each scheme's bias\" and the sections after it, "
+              "resolve a 1 % bias). Every mean and error: benchmarks/results/default_vs_paper.md."]
     return "\n".join(lines) + "\n"
 
 

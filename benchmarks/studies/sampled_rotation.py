@@ -10,14 +10,14 @@ turn. This study measures it: from each of the last K snapshots of a run, Heun d
 paper's scheme, which resolves every mode of these states: its step is a 13th of their
 a-priori stability bound or less) advances the same state for MARKS[-1] = 100 t0 (strain 1e-3
 at 1e-5, so the slow state hardly moves) and the observables are read at MARKS t0 on the way. A stiff residual shows as
-a sampled value (t = 0) that the first t0 of accurate integration removes: the rms over the
-states of -<theta_dot>/gamma_dot falls and the paired difference start - relaxed is its bias.
+a sampled value (t = 0) that the first t0 of accurate integration removes: the spread (standard
+deviation) over the states of -<theta_dot>/gamma_dot falls and the paired difference start - relaxed is its bias.
 The physical fluctuation of the slow state stays. Beside it, the run's own two estimators
 (summary: the time average of the sampled theta_dot and the net-angle rotation).
 
 Inputs: run files with snapshots (the reproduction's sweeps write one per strain), given as
---run PATH; the rods' run is the default scheme's (configs/sweeps/reproduction/rods_1e-5.yaml
-without its `dt`). Every (run, snapshot) is cached as a small JSON file under --work, so a
+--run PATH; the rods' run is the default scheme's, configs/sweeps/reproduction/rods_1e-5.yaml
+without its `dt` (run into RUNS/rods_1e-5_default). Every (run, snapshot) is cached as a small JSON file under --work, so a
 stopped study resumes where it was. One thread. Writes benchmarks/results/sampled_rotation.json
 and .md:
 
@@ -25,7 +25,7 @@ and .md:
         --run RUNS/cross_beta0.25_1e-5_measured/phi=0.83.h5 \\
         --run RUNS/cross_beta0.25_1e-5/phi=0.78.h5 \\
         --run RUNS/cross_beta0.25_1e-5_measured/phi=0.6.h5 \\
-        --run RUNS/rods_1e-5/phi=0.9.h5 --run RUNS/staples_1e-5/phi=0.6.h5
+        --run RUNS/rods_1e-5_default/phi=0.9.h5 --run RUNS/staples_1e-5/phi=0.6.h5
 """
 
 import os
@@ -86,24 +86,27 @@ def study(runs, states, work):
         shape = shape_label(cfg["shape"], cfg["mixture"]).replace("|", " ")  # a table cell
         label = f"{shape}, φ = {cfg['phi']:g}"
         n = len(run.snapshots)
+        if n < states:
+            raise SystemExit(f"{path}: {n} snapshots, fewer than --states {states}")
         per = [one(path, k, work) for k in range(n - states, n)]
         summ = run.summary
         r = {"path": os.path.join(os.path.basename(os.path.dirname(path)), os.path.basename(path)),
              "N": cfg["N"], "gamma_dot": cfg["gamma_dot"],
-             "scheme": cfg["integrator"] + (f", stability {cfg['stability']}"
-                                            if cfg.get("stability") else ""),
+             "scheme": (cfg["integrator"] + f", dt ≤ {cfg['dt']:.3g}"
+                        + (f", stability {cfg['stability']}" if cfg.get("stability") else "")),
              "summary": {k: [float(summ[k]), float(summ[k + "_err"])]
                          for k in ("rotation", "rotation_net")}}
         for obs in ("rotation", "p_over_gamma_dot", "Z"):
             a = np.array([p[obs] for p in per])            # (states, marks)
             d = a - a[:, :1]                                # paired with the sampled value
-            r[obs] = {"mean": a.mean(0).tolist(), "rms": a.std(0).tolist(),
+            r[obs] = {"mean": a.mean(0).tolist(), "spread": a.std(0).tolist(),
                       "change": d.mean(0).tolist(),
                       "change_err": (d.std(0, ddof=1) / np.sqrt(len(d))).tolist()}
         net = np.array([p["rotation_net"] for p in per])
         r["rotation_net_relax"] = [float(net.mean()), float(net.std(ddof=1) / np.sqrt(len(net)))]
         result["runs"][label] = r
-        print(f"{label}: rms {r['rotation']['rms'][0]:.3g} -> {r['rotation']['rms'][-1]:.3g}",
+        print(f"{label}: spread {r['rotation']['spread'][0]:.3g} -> "
+              f"{r['rotation']['spread'][-1]:.3g}",
               flush=True)
     result["machine"] = machine()
     return result
@@ -115,22 +118,22 @@ def markdown(result):
              (f"From the last {result['states']} snapshots of each run (one strain apart), "
               f"`{result['reference']}` advances the same state {marks[-1]:g} t0 and reads the "
               "observables on the way; t = 0 is the run's own sampled value. A stiff residual "
-              "left by steps near the stability limit shows as a sampled rms of the rotation "
+              "left by steps near the stability limit shows as a spread of the sampled rotation "
               "that the first t0 of accurate integration removes; the physical fluctuation of "
-              "the state stays. Rotation: −⟨θ̇⟩/γ̇ (Eq. (14), mean over the particles)."), "",
+              "the state stays. Rotation: −⟨θ̇⟩/γ̇ (Eq. (16), mean over the particles)."), "",
              ("Regenerate: `python benchmarks/studies/sampled_rotation.py --work DIR --run "
               "RUN.h5 ...` (its docstring says which runs)."), ""]
     heads = ["run", "scheme", "run's time average of θ̇", "run's net angle"] + [
-        f"rms at {m:g} t0" for m in marks] + [f"sampled − relaxed ({marks[-1]:g} t0)"]
+        f"spread at {m:g} t0" for m in marks] + [f"sampled − relaxed ({marks[-1]:g} t0)"]
     rows = []
     for label, r in result["runs"].items():
         rot = r["rotation"]
         (ti, te), (ni, ne) = r["summary"]["rotation"], r["summary"]["rotation_net"]
         rows.append([f"{label}, N = {r['N']}, γ̇ = {r['gamma_dot']:g}",
                      r["scheme"], f"{ti:.3f} ± {te:.3f}", f"{ni:.4f} ± {ne:.4f}"]
-                    + [f"{x:.3g}" for x in rot["rms"]]
+                    + [f"{x:.3g}" for x in rot["spread"]]
                     + [f"{-rot['change'][-1]:+.3f} ± {rot['change_err'][-1]:.3f}"])
-    lines += ["Rotation: the rms over the states at each time, and the mean paired difference "
+    lines += ["Rotation: the spread (standard deviation) over the states at each time, and the mean paired difference "
               "of the sampled value from the relaxed one.", ""] + table(heads, rows) + [""]
     heads = ["run", "p/γ̇ sampled", f"p/γ̇ at {marks[1]:g} t0 − sampled",
              f"at {marks[-1]:g} t0 − sampled", "Z sampled", f"Z at {marks[-1]:g} t0 − sampled"]

@@ -323,7 +323,9 @@ def summary(report):
                                   (scene_keys({"scenes": dict.fromkeys(keys)}))],
                    [[name] + [row.get(k, "-") for k in keys] for name, row in cells.items()])
     everywhere = [n for n, oks in agreed.items() if all(oks) and len(oks) == len(keys)]
-    lines += ["", "Agreed on every scene: " + (", ".join(everywhere) or "none") + "."]
+    lines += ["", "Agreed on every scene: " + (", ".join(everywhere) or "none") + " (at these "
+              "error bars; the coupled checks, \"Each scheme's bias\" and the sections after it, "
+              "resolve a 1 % bias)."]
     return "\n".join(lines) + "\n"
 
 

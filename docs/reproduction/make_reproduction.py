@@ -97,7 +97,8 @@ def scheme(path):
         # rows of versions before the stability key leave it empty: the bound
         seen = {(r["integrator"], r.get("stability") == "measured", float(r["dt"]))
                 for r in csv.DictReader(fh)}
-    return ", ".join(f"{i} ({'stability: measured, ' if measured else ''}dt ≤ {dt:.3g})"
+    return ", ".join(f"{i} ({'stability: measured, ' if measured else ''}"
+                     f"dt {'≤' if i in ('adaptive', 'rkc') else '='} {dt:.3g})"
                      for i, measured, dt in sorted(seen))
 
 

@@ -150,7 +150,8 @@ ROTATION_SIGMAS = 3.0
 
 def rotation_disagreement(row):
     """A line when the time average of the sampled theta_dot (rotation) and the net-angle rate
-    (rotation_net) differ by more than ROTATION_SIGMAS combined errors, else "".
+    (rotation_net) differ by more than ROTATION_SIGMAS combined errors, else "" (also where
+    either is missing or both errors are zero: nothing to weigh the difference by).
 
     On an exact trajectory the two have the same mean. A scheme stepping near its stability
     limit leaves stiff components in the state whose velocity does not turn the particles,
