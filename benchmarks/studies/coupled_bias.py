@@ -28,12 +28,13 @@ coupled_bias, the beta = 0.5 crosses at gamma_dot = 1e-5 over every scheme (the 
 coupled_bias_shapes, the default and the measured stability limit on the other shapes' runs at
 1e-5 (beta = 1 crosses at phi = 0.645, staples at 0.52); coupled_bias_beta0.25, the same on
 beta = 0.25 crosses at the paper's phi_J (0.78); coupled_bias_rods, rods at the paper's phi_J
-(0.9, the states of the default scheme's run: configs/sweeps/reproduction/rods_1e-5.yaml without
-its `dt`, run into RUNS/rods_1e-5_default) with the default, the measured limit, smaller largest steps, a tighter tolerance and
-fixed-step Heun at dt = 0.1 (--schemes heun:dt=0.02,adaptive,adaptive:stability=measured,
-adaptive:dt=0.133,adaptive:tol=0.003,heun:dt=0.1); coupled_bias_rods_1e-4, the same rods at
-1e-4 (the point phi = 0.9 of configs/sweeps/reproduction/rods_1e-4.yaml, --span 300, strain 0.03
-as at 1e-5; --schemes heun:dt=0.02,adaptive,adaptive:dt=0.133); coupled_bias_1e-6, the beta = 0.5
+(0.9, the states of the default scheme's run: configs/sweeps/reproduction/rods_1e-5.yaml
+without its `dt`, run into RUNS/rods_1e-5_default) with the default, the measured limit, a
+smaller largest step, a tighter tolerance, fixed-step Heun at dt = 0.1 and rkc (--schemes
+heun:dt=0.02,adaptive,adaptive:stability=measured,adaptive:dt=0.133,adaptive:tol=0.003,
+heun:dt=0.1,rkc,rkc:tol=0.01); coupled_bias_rods_1e-4, the same rods at 1e-4 (the point
+phi = 0.9 of configs/sweeps/reproduction/rods_1e-4.yaml, --span 300, strain 0.03 as at 1e-5;
+--schemes heun:dt=0.02,adaptive,adaptive:dt=0.133); coupled_bias_1e-6, the beta = 0.5
 crosses at 1e-6 (phi = 0.70, the states of configs/sweeps/studies/rkc_1e-6_cross_beta0.5.yaml,
 --span 30000, strain 0.03 as at 1e-5).
 
