@@ -125,9 +125,8 @@ def _turning(theta_dot, step=0.01):
 def test_notes_say_when_the_sampled_rotation_parts_from_the_net_angle():
     """Where the particles turn as the sampled theta_dot says, the two estimators agree to the
     window's end points and the notes are silent; where the samples carry a component that
-    does not turn them (the sampled theta_dot 0.2 below the motion's), the notes name how many
-    combined errors apart they are and say which to read. The reliability verdict is the
-    block analysis's either way."""
+    does not turn them (the sampled theta_dot 0.2 above the motion's: z about 0.2 / 0.014), the
+    notes name how many combined errors apart they are and say which to read."""
     from sheargear.analysis.summary import rotation_disagreement
     rng = np.random.default_rng(3)
     motion = -0.4 + rng.normal(0.0, 0.5, 4000)

@@ -93,12 +93,14 @@ def fmt(x, digits=3):
 def scheme(path):
     """The integration scheme of a sweep's rows, as its summary CSV records it."""
     import csv
+
+    from sheargear.kernels.layout import TICKED   # the schemes whose dt is the largest step
     with open(path, newline="") as fh:
         # rows of versions before the stability key leave it empty: the bound
         seen = {(r["integrator"], r.get("stability") == "measured", float(r["dt"]))
                 for r in csv.DictReader(fh)}
     return ", ".join(f"{i} ({'stability: measured, ' if measured else ''}"
-                     f"dt {'≤' if i in ('adaptive', 'rkc') else '='} {dt:.3g})"
+                     f"dt {'≤' if i in TICKED else '='} {dt:.3g})"
                      for i, measured, dt in sorted(seen))
 
 

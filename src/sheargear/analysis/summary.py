@@ -137,9 +137,9 @@ def summarize(ts, config, transient):
     row["n_samples"] = n
     row["correlation_strain"] = float(max(finite_tau) * sample_strain) if finite_tau else float("nan")
     row["reliable"] = bool(ok)
-    lines = [] if ok else [advice(row["correlation_strain"], n * sample_strain, transient,
-                                  config.get("strain") is not None)]
-    row["notes"] = "; ".join(line for line in (*lines, rotation_disagreement(row)) if line)
+    too_short = "" if ok else advice(row["correlation_strain"], n * sample_strain, transient,
+                                     config.get("strain") is not None)
+    row["notes"] = "; ".join(line for line in (too_short, rotation_disagreement(row)) if line)
     row["diagnostics"] = "; ".join(notes)
     return row
 
@@ -151,7 +151,7 @@ ROTATION_SIGMAS = 3.0
 def rotation_disagreement(row):
     """A line when the time average of the sampled theta_dot (rotation) and the net-angle rate
     (rotation_net) differ by more than ROTATION_SIGMAS combined errors, else "" (also where
-    either is missing or both errors are zero: nothing to weigh the difference by).
+    either value or error is missing, or both errors are zero: nothing to weigh it by).
 
     On an exact trajectory the two have the same mean. A scheme stepping near its stability
     limit leaves stiff components in the state whose velocity does not turn the particles,
