@@ -33,6 +33,7 @@ TINY = {
     "sample_interval": 0.002, "snapshot_interval": 0.05,
 }
 GRID = {"phi": [0.5, 0.55], "seed": [1, 2]}
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NAMES = ["phi=0.5_seed=1", "phi=0.5_seed=2", "phi=0.55_seed=1", "phi=0.55_seed=2"]
 
 
@@ -153,6 +154,22 @@ def test_the_documented_sweep_file_reference_holds(tmp_path):
     assert len(points) == 3 * 3 * 4 * 4 and all(p.config is not None for p in points)
     assert points[0].name == "phi=0.7_gamma_dot=0.001_shape.beta=0.25_seed=1"
     assert points[-1].config.shape["beta"] == 1.0 and points[-1].config.N == 512
+
+
+SHIPPED_SWEEPS = sorted(
+    os.path.relpath(os.path.join(d, f), ROOT)
+    for d, _, files in os.walk(os.path.join(ROOT, "configs", "sweeps"))
+    for f in files if f.endswith(".yaml"))
+
+
+@pytest.mark.parametrize("path", SHIPPED_SWEEPS)
+def test_every_shipped_sweep_file_is_a_valid_sweep(path, tmp_path):
+    """Each sweep file under configs/sweeps loads, and every one of its points is a valid run
+    config (what `sheargear sweep` checks before it runs anything)."""
+    sw = sweep.load_sweep(os.path.join(ROOT, path), output_dir=str(tmp_path))
+    points = sweep.sweep_points(sw)
+    sweep.check_points(points)      # raises InvalidPoints naming each bad point
+    assert points and len({p.name for p in points}) == len(points)
 
 
 def test_grid_zip_and_ladder_chains(tmp_path):
