@@ -148,6 +148,13 @@ def test_notes_say_when_the_sampled_rotation_parts_from_the_net_angle():
     assert "3.0 combined errors" in rotation_disagreement(dict(edge, rotation=1.51))
     assert "4.0 combined errors" in rotation_disagreement(dict(edge, rotation_net=-2.0))
     assert rotation_disagreement(dict(edge, rotation_net=float("nan"), rotation=9.0)) == ""
+    # disks turn at exactly gamma_dot/2: the sampled rate is 1/2 to round-off (error ~1e-16)
+    # and the net angle of strain 16 (1.6e7 steps) 1/2 to 2e-11, many "errors" apart but not
+    # apart; a difference of 1e-6 with the same errors is
+    disks = {"rotation": 0.5, "rotation_err": 6e-17, "rotation_net": 0.5 - 2e-11,
+             "rotation_net_err": 5e-14}
+    assert rotation_disagreement(disks) == ""
+    assert "combined errors" in rotation_disagreement(dict(disks, rotation_net=0.5 - 1e-6))
 
 
 def test_run_columns_tell_mixtures_schemes_and_files_apart(tmp_path, monkeypatch):

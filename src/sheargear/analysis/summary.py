@@ -135,7 +135,8 @@ def summarize(ts, config, transient):
     ok = steady_means(row, x, row["gamma_dot"], sample_strain, notes, tau)
     finite_tau = [t for t in tau if np.isfinite(t)]
     row["n_samples"] = n
-    row["correlation_strain"] = float(max(finite_tau) * sample_strain) if finite_tau else float("nan")
+    row["correlation_strain"] = (float(max(finite_tau) * sample_strain) if finite_tau
+                                 else float("nan"))
     row["reliable"] = bool(ok)
     too_short = "" if ok else advice(row["correlation_strain"], n * sample_strain, transient,
                                      config.get("strain") is not None)
@@ -144,14 +145,19 @@ def summarize(ts, config, transient):
     return row
 
 
-# Combined standard errors beyond which the two rotation estimators are said to disagree.
+# Combined standard errors beyond which the two rotation estimators are said to disagree, and
+# the difference below which they agree whatever their errors: the round-off of the unwrapped
+# angles (disks turn at exactly gamma_dot/2, their errors are ~1e-16), far below the 0.01 to
+# which the rotation is resolved.
 ROTATION_SIGMAS = 3.0
+ROTATION_ROUNDOFF = 1e-9
 
 
 def rotation_disagreement(row):
     """A line when the time average of the sampled theta_dot (rotation) and the net-angle rate
     (rotation_net) differ by more than ROTATION_SIGMAS combined errors, else "" (also where
-    either value or error is missing, or both errors are zero: nothing to weigh it by).
+    either value or error is missing, where both errors are zero: nothing to weigh it by, and
+    where they differ by no more than ROTATION_ROUNDOFF).
 
     On an exact trajectory the two have the same mean. A scheme stepping near its stability
     limit leaves stiff components in the state whose velocity does not turn the particles,
@@ -161,6 +167,8 @@ def rotation_disagreement(row):
     b, eb = row.get("rotation_net", np.nan), row.get("rotation_net_err", np.nan)
     err = float(np.hypot(ea, eb))
     if not (np.isfinite(a) and np.isfinite(b) and np.isfinite(err) and err > 0):
+        return ""
+    if abs(a - b) <= ROTATION_ROUNDOFF:
         return ""
     z = abs(a - b) / err
     if z <= ROTATION_SIGMAS:
@@ -240,7 +248,8 @@ def advice(correlation_strain, span, transient, shearing=True):
         return "errors unreliable for some observables (see the diagnostics in the run file)"
     return (f"steady state too short for reliable errors: correlation {clock} "
             f"{correlation_strain:.2g}, so at least about {clock} {need:.3g} of steady state is "
-            f"needed where {clock} {span:.3g} was run; extend the run to {clock} {transient + need:.3g} or more "
+            f"needed where {clock} {span:.3g} was run; extend the run to {clock} "
+            f"{transient + need:.3g} or more "
             f"(sheargear run CONFIG --extend-to {math.ceil(transient + need)})")
 
 
