@@ -39,6 +39,7 @@ STUDIES = [("speed_vs_error", "studies/speed_vs_error.py", "summary"),
            ("coupled_bias_beta0.25", "studies/coupled_bias.py", "markdown"),
            ("coupled_bias_rods", "studies/coupled_bias.py", "markdown"),
            ("coupled_bias_rods_1e-4", "studies/coupled_bias.py", "markdown"),
+           ("coupled_bias_disks", "studies/coupled_bias.py", "markdown"),
            ("coupled_bias_1e-6", "studies/coupled_bias.py", "markdown"),
            ("sampled_rotation", "studies/sampled_rotation.py", "markdown"),
            ("slow_rate_point", "studies/slow_rate_point.py", "markdown")]
