@@ -148,9 +148,9 @@ def test_notes_say_when_the_sampled_rotation_parts_from_the_net_angle():
     assert "3.0 combined errors" in rotation_disagreement(dict(edge, rotation=1.51))
     assert "4.0 combined errors" in rotation_disagreement(dict(edge, rotation_net=-2.0))
     assert rotation_disagreement(dict(edge, rotation_net=float("nan"), rotation=9.0)) == ""
-    # disks turn at exactly gamma_dot/2: the sampled rate is 1/2 to round-off (error ~1e-16)
-    # and the net angle of strain 16 (1.6e7 steps) 1/2 to 2e-11, many "errors" apart but not
-    # apart; a difference of 1e-6 with the same errors is
+    # disks turn at exactly gamma_dot/2: the sampled rate is 1/2 to round-off (error ~1e-16),
+    # the net angle over a window of 1.6e7 steps 1/2 to 2e-11; hundreds of those round-off
+    # errors apart, yet the same number, they are not flagged; 1e-6 apart they are
     disks = {"rotation": 0.5, "rotation_err": 6e-17, "rotation_net": 0.5 - 2e-11,
              "rotation_net_err": 5e-14}
     assert rotation_disagreement(disks) == ""

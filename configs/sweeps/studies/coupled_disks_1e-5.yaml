@@ -1,7 +1,7 @@
 # The states of the coupled bias check on disks (benchmarks/studies/coupled_bias.py, name
 # coupled_bias_disks): N = 1024 bidisperse disks (D 1 : 1.4, half and half) at gamma_dot = 1e-5,
-# the default scheme, phi = 0.84 (at the disks' jamming); strain 21 with 5
-# discarded, a snapshot every strain (the last 16 are the check's states).
+# the default scheme, phi = 0.84 (at the disks' jamming); strain 21 with 5 discarded, a
+# snapshot every strain (the last 16 are the check's states).
 # Run from the repository root:
 #   sheargear sweep configs/sweeps/studies/coupled_disks_1e-5.yaml -o RUNS/coupled_disks_1e-5
 base: {shape: {name: disk},
