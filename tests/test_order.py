@@ -137,6 +137,18 @@ def test_stress_invariants_broadcast_over_arrays():
     np.testing.assert_allclose(macroscopic_friction(pxx, pxy, pyy), [0.5, 0.5 / 1.5])
 
 
+def test_friction_without_contacts_is_nan_without_a_warning():
+    """No contact: p = sigma_d = 0, so mu = 0/0 is undefined; NaN, and no RuntimeWarning on
+    the user's terminal (warnings raised as errors here)."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert np.isnan(macroscopic_friction(0.0, 0.0, 0.0))
+        mu = macroscopic_friction(np.array([0.0, 1.0]), np.array([0.0, 0.5]),
+                                  np.array([0.0, 1.0]))
+    assert np.isnan(mu[0]) and mu[1] == pytest.approx(0.5)
+
+
 # --- errors by block jackknife --------------------------------------------------------------
 
 
@@ -165,8 +177,8 @@ def test_macroscopic_friction_error_matches_delta_method():
     rng = np.random.default_rng(23)
     series = mean[:, None] + sd * rng.standard_normal((3, n))
     h = 1e-6
-    grad = [(macroscopic_friction(*(mean + h * e)) - macroscopic_friction(*(mean - h * e))) / (2 * h)
-            for e in np.eye(3)]
+    grad = [(macroscopic_friction(*(mean + h * e)) - macroscopic_friction(*(mean - h * e)))
+            / (2 * h) for e in np.eye(3)]
     delta = math.sqrt(sum(g * g for g in grad) * sd**2 / n)
     res = macroscopic_friction_error(*series)
     assert res.stderr == pytest.approx(delta, rel=0.05)

@@ -103,8 +103,10 @@ def deviatoric_stress(pxx, pxy, pyy):
 
 
 def macroscopic_friction(pxx, pxy, pyy):
-    """Eq. (25): mu = sigma_d / p, from ensemble-averaged stress components (dimensionless)."""
-    return (deviatoric_stress(pxx, pxy, pyy) / pressure(pxx, pyy))[()]
+    """Eq. (25): mu = sigma_d / p, from ensemble-averaged stress components (dimensionless);
+    NaN where p = 0 (no contact), without a warning."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (deviatoric_stress(pxx, pxy, pyy) / pressure(pxx, pyy))[()]
 
 
 def order_parameter_error(
