@@ -127,7 +127,8 @@ def observe(sim, gamma_dot):
 def one(run_path, frame, spec, span, work):
     """The scheme's observables after span from snapshot `frame` of the run (cached)."""
     key = os.path.join(work, os.path.basename(os.path.dirname(run_path)),
-                       f"{os.path.basename(run_path)}_{frame}_{spec.replace(':', '_')}_{span:g}.json")
+                       f"{os.path.basename(run_path)}_{frame}_{spec.replace(':', '_')}_"
+                       f"{span:g}.json")
     return cached(key, lambda: advance(run_path, frame, spec, span))
 
 
@@ -179,8 +180,10 @@ def study(runs, schemes, span, states, work):
                 s[obs] = [float(np.mean([a[obs] for a in per])), float(d.mean()),
                           float(d.std(ddof=1) / np.sqrt(len(d)))]
             summary[spec] = s
+        keys = cfg.to_dict()
         result["runs"][phi] = {"path": os.path.basename(path),
-                               "shape": shape_label(cfg.to_dict()["shape"], cfg.to_dict()["mixture"]), "N": cfg.N, "gamma_dot": cfg.gamma_dot, "frames": frames,
+                               "shape": shape_label(keys["shape"], keys["mixture"]),
+                               "N": cfg.N, "gamma_dot": cfg.gamma_dot, "frames": frames,
                                "summary": summary}
     result["machine"] = machine()
     return result
@@ -214,7 +217,8 @@ def markdown(result):
              ("Regenerate: `python benchmarks/studies/coupled_bias.py --work DIR --run PHI=RUN.h5 "
              "...` (its docstring says which runs)."), ""]
     for phi, r in result["runs"].items():
-        lines += [f"## φ = {phi}: {r['shape']}, N = {r['N']}, γ̇ = {r['gamma_dot']:g} ({r['path']})", ""]
+        lines += [f"## φ = {phi}: {r['shape']}, N = {r['N']}, γ̇ = {r['gamma_dot']:g} "
+                  f"({r['path']})", ""]
         heads = ["scheme", "force evaluations per t0", "fewer than Heun", "targets"] + [
             label for _, label in OBSERVABLES]
         ref_cost = r["summary"][ref]["evaluations_per_t0"]
@@ -235,7 +239,8 @@ def markdown(result):
     lines += [("targets: a bias below 1 % of p/γ̇, Z and μ and below 0.01 of S₂ and the rotation "
               "(the accuracy the slow-rate studies ask of a scheme): *meets* where every |bias| "
               "+ 2 errors is below its target, *fails* where some |bias| − 2 errors is above, "
-              "*unresolved* otherwise. Over the span only: a bias that builds up beyond it (the steady "
+              "*unresolved* otherwise. Over the span only: a bias that builds up beyond it "
+              "(the steady "
               "state) can be larger, never smaller. The orientations turn little over a span "
               "this short (S₂ and the rotation follow the strain, here a few hundredths): "
               "their steady states are compared in rkc_vs_default."), ""]

@@ -9,17 +9,18 @@ stiff mode's rate times its amplitude) is large, and that velocity is not how th
 turn. This study measures it: from each of the last K snapshots of a run, Heun dt = 0.02 (the
 paper's scheme, which resolves every mode of these states: its step is a 13th of their
 a-priori stability bound or less) advances the same state for MARKS[-1] = 100 t0 (strain 1e-3
-at 1e-5, so the slow state hardly moves) and the observables are read at MARKS t0 on the way. A stiff residual shows as
-a sampled value (t = 0) that the first t0 of accurate integration removes: the spread (standard
-deviation) over the states of -<theta_dot>/gamma_dot falls and the paired difference start - relaxed is its bias.
-The physical fluctuation of the slow state stays. Beside it, the run's own two estimators
-(summary: the time average of the sampled theta_dot and the net-angle rotation).
+at 1e-5, so the slow state hardly moves) and the observables are read at MARKS t0 on the way.
+A stiff residual shows as a sampled value (t = 0) that the first t0 of accurate integration
+removes: the spread (standard deviation) over the states of -<theta_dot>/gamma_dot falls and
+the paired difference start - relaxed is its bias. The physical fluctuation of the slow state
+stays. Beside it, the run's own two estimators (summary: the time average of the sampled
+theta_dot and the net-angle rotation).
 
 Inputs: run files with snapshots (the reproduction's sweeps write one per strain), given as
 --run PATH; the rods' run is the default scheme's, configs/sweeps/reproduction/rods_1e-5.yaml
-without its `dt` (run into RUNS/rods_1e-5_default). Every (run, snapshot) is cached as a small JSON file under --work, so a
-stopped study resumes where it was. One thread. Writes benchmarks/results/sampled_rotation.json
-and .md:
+without its `dt` (run into RUNS/rods_1e-5_default). Every (run, snapshot) is cached as a small
+JSON file under --work, so a stopped study resumes where it was. One thread. Writes
+benchmarks/results/sampled_rotation.json and .md:
 
     python benchmarks/studies/sampled_rotation.py --work DIR \\
         --run RUNS/cross_beta0.25_1e-5_measured/phi=0.83.h5 \\
@@ -133,7 +134,8 @@ def markdown(result):
                      r["scheme"], f"{ti:.3f} ± {te:.3f}", f"{ni:.4f} ± {ne:.4f}"]
                     + [f"{x:.3g}" for x in rot["spread"]]
                     + [f"{-rot['change'][-1]:+.3f} ± {rot['change_err'][-1]:.3f}"])
-    lines += ["Rotation: the spread (standard deviation) over the states at each time, and the mean paired difference "
+    lines += ["Rotation: the spread (standard deviation) over the states at each time, and the "
+              "mean paired difference "
               "of the sampled value from the relaxed one.", ""] + table(heads, rows) + [""]
     heads = ["run", "p/γ̇ sampled", f"p/γ̇ at {marks[1]:g} t0 − sampled",
              f"at {marks[-1]:g} t0 − sampled", "Z sampled", f"Z at {marks[-1]:g} t0 − sampled"]
