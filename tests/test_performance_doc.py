@@ -61,7 +61,8 @@ def test_the_scheme_comparison_measures_differences_in_combined_errors(tmp_path)
     for k in keys:
         assert abs(pts[0]["observables"][k]["z"] - 1.0 / 0.5) < 1e-12
     text = study.markdown({"points": pts})
-    assert "| 0.6 | 1 | 0.03, max | 1e3 / 1e2 | 10× | 3e+06× |" in text and "beyond 2σ at 0 of 1" in text
+    assert "| 0.6 | 1 | 0.03, max | 1e3 / 1e2 | 10× | 3e+06× |" in text
+    assert "beyond 2σ at 0 of 1" in text
     # two seeds of one setting: their mean difference and the error of the mean
     twin = [dict(pts[0], seed=1), dict(pts[0], seed=2)]
     twin[1]["observables"] = {k: {"default": [10.0, 0.3], "rkc": [10.0, 0.4], "z": 0.0}
@@ -89,3 +90,28 @@ def test_the_slow_rate_point_extrapolates_its_window_to_strain_110():
     text = study.markdown({"machine": "test machine", "phis": {"0.7": {"state": "s",
                                                                         "points": [p]}}})
     assert "| rkc, max | 1 | 4 | 25x | 5 |" in text and "6.11 h" in text
+
+
+def test_the_slow_rate_point_reports_a_whole_run_from_its_summary():
+    """A whole run at 1e-6 over strain 110 is 1.1e8 t0: 1.1e8 force evaluations are 1 per t0,
+    100x fewer than Heun's 100; 1.1e7 steps a mean step of 10 t0; 7200 s of wall 2 h."""
+    from types import SimpleNamespace
+    spec = importlib.util.spec_from_file_location("report", ROOT / "benchmarks" / "report.py")
+    report = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(report)
+    study = report.load("studies/slow_rate_point.py")
+    cfg = SimpleNamespace(phi=0.7, N=512, integrator="rkc", rkc_damping=5.0, tol=0.01,
+                          error_norm=None, stability=None, threads=1, strain=110.0,
+                          transient=10.0, gamma_dot=1e-6)
+    row = {"integration_steps": "1.1e7", "force_evaluations": "1.1e8", "rejected_steps": "11000",
+           "wall_seconds": "7200", "reliable": "True"}
+    for k, _, _ in study.FULL_OBSERVABLES:
+        row[k], row[k + "_err"] = "2.5", "0.125"
+    r = study.whole_run("phi=0.7.h5", cfg, row)
+    assert abs(r["evals_per_t0"] - 1.0) < 1e-12 and abs(r["mean_step"] - 10.0) < 1e-12
+    assert abs(r["hours"] - 2.0) < 1e-12
+    assert r["scheme"] == "rkc, damping 5, tol 0.01 D, max norm"
+    text = study.markdown({"machine": "test machine", "phis": {}, "full": [r]})
+    assert ("| 0.7 | rkc, damping 5, tol 0.01 D, max norm | 1 | 110 (10) | 1 | 100x | 10 | 0.001 "
+            "| 2 h |") in text
+    assert "2.5 ± 0.12" in text

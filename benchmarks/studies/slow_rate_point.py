@@ -6,8 +6,9 @@ strain, on 1 and on 2 threads; the wall time of strain 110 is extrapolated from 
 own wall_seconds, start-up and compilation excluded) and said to be so. The schemes: the
 default (adaptive, its stability bound and tol), the same with its steps limited by the measured
 spectral radius (stability: measured), rkc at tol 0.003 D under the max, p99 and rms
-norms, and rkc with damping 5 at its default tol 0.03 D (what their accuracy is: rkc_vs_default.py, coupled_bias.py and the norm_* study
-sweeps; this script measures cost only).
+norms, and rkc with damping 5 at its default tol 0.03 D (what their accuracy is:
+rkc_vs_default.py, coupled_bias.py and the norm_* study sweeps; this script measures cost
+only).
 
 The states (--from, one per phi): the phi = 0.70 one is a checkpoint of the steady state at
 gamma_dot = 1e-6 (configs/sweeps/studies/rkc_1e-6_cross_beta0.5.yaml, its phi = 0.7 point, past
@@ -85,6 +86,69 @@ def threads_line(points):
             + ", ".join(ratios) + ".")
 
 
+FULL_OBSERVABLES = (("p_over_gamma_dot", "p/γ̇", 4), ("Z", "Z", 4), ("mu", "μ", 3),
+                    ("rotation_net", "−⟨θ̇⟩/γ̇ (net)", 3), ("S2", "S₂", 3))
+
+
+def scheme_text(cfg):
+    """A run config's scheme in the words of the tables above."""
+    text = cfg.integrator
+    if cfg.integrator == "rkc" and cfg.rkc_damping is not None:
+        text += f", damping {cfg.rkc_damping:g}"
+    if cfg.integrator in ("adaptive", "rkc"):
+        text += f", tol {cfg.tol:g} D, {cfg.error_norm or 'max'} norm"
+    if getattr(cfg, "stability", None) == "measured":
+        text += ", stability measured"
+    return text
+
+
+def full_run(path):
+    """A whole run's cost and steady state, from its file's config and its summary CSV."""
+    from sheargear.runs.reader import RunFile
+    cfg = RunFile(path).config
+    with open(str(path) + ".summary.csv") as f:
+        row = list(csv.DictReader(f))[-1]
+    if abs(float(row["strain"]) - cfg.strain) > 1e-9 or cfg.gamma_dot != GAMMA_DOT:
+        raise SystemExit(f"{path}: not a finished run at gamma_dot = {GAMMA_DOT:g} "
+                         f"(strain {row['strain']} of {cfg.strain:g})")
+    return whole_run(os.path.basename(str(path)), cfg, row)
+
+
+def whole_run(name, cfg, row):
+    """The table row of a finished run: its config (attributes) and its summary row (strings)."""
+    keys = ("integration_steps", "force_evaluations", "rejected_steps", "wall_seconds")
+    r = {k: float(row[k]) for k in keys}
+    for k, _, _ in FULL_OBSERVABLES:
+        r[k], r[k + "_err"] = float(row[k]), float(row[k + "_err"])
+    t0 = cfg.strain / cfg.gamma_dot
+    return {"file": name, "phi": cfg.phi, "N": cfg.N,
+            "scheme": scheme_text(cfg), "threads": cfg.threads, "strain": cfg.strain,
+            "transient": cfg.transient, "reliable": row["reliable"], **r,
+            "evals_per_t0": r["force_evaluations"] / t0,
+            "mean_step": t0 / r["integration_steps"], "hours": r["wall_seconds"] / 3600.0}
+
+
+def full_lines(runs):
+    lines = ["## Whole runs", "",
+             ("Each run from its random start to its last strain, on the threads given (0: all "
+              "cores), as `sheargear sweep` ran it; wall time the run's own (compilation and "
+              "start-up excluded, summed over resumes). Observables over the steady state "
+              "(after the transient), ± block errors."), "",
+             ("Regenerate: `python benchmarks/studies/slow_rate_point.py --full RUN.h5`, the "
+              "run of configs/sweeps/studies/rkc_damping_1e-6_cross_beta0.5.yaml."), ""]
+    rows = [[f"{r['phi']:g}", r["scheme"], r["threads"], f"{r['strain']:g} ({r['transient']:g})",
+             f"{r['evals_per_t0']:.3g}", f"{HEUN_PER_T0 / r['evals_per_t0']:.3g}x",
+             f"{r['mean_step']:.3g}",
+             f"{r['rejected_steps'] / max(r['integration_steps'], 1):.3f}",
+             f"{r['hours']:.3g} h"]
+            + [f"{r[k]:.{d}g} ± {r[k + '_err']:.2g}" for k, _, d in FULL_OBSERVABLES]
+            for r in runs]
+    lines += table(["φ", "scheme", "threads", "strain (transient)", "force evaluations / t0",
+                    "fewer than Heun", "mean step [t0]", "rejected / step", "wall"]
+                   + [label for _, label, _ in FULL_OBSERVABLES], rows)
+    return lines + [""]
+
+
 def markdown(result):
     m = result["machine"]
     lines = ["# One paper point at gamma_dot = 1e-6: the cost of strain 110", "",
@@ -110,25 +174,33 @@ def markdown(result):
                         "mean step [t0]", "rejected / step", "wall s per strain",
                         "strain 110"], rows)
         lines += ["", threads_line(block["points"]), ""]
+    if result.get("full"):
+        lines += full_lines(result["full"])
     return "\n".join(lines)
 
 
 def main():
     ap = parser(__doc__)
-    ap.add_argument("--from-070", required=True, help="steady state at 1e-6, phi = 0.70")
-    ap.add_argument("--from-078", required=True, help="state at phi = 0.78 (1e-4 run's end)")
+    ap.add_argument("--from-070", help="steady state at 1e-6, phi = 0.70")
+    ap.add_argument("--from-078", help="state at phi = 0.78 (1e-4 run's end)")
     ap.add_argument("--strain-070", type=float, default=1.0)
     ap.add_argument("--strain-078", type=float, default=0.02)
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--work", required=True, help="directory for the runs (outside the repo)")
+    ap.add_argument("--work", help="directory for the runs (outside the repo)")
+    ap.add_argument("--full", nargs="+", metavar="RUN.h5",
+                    help="finished whole runs at 1e-6 to report (their .summary.csv beside)")
     ap.add_argument("--collect", action="store_true",
                     help="only rewrite the .md from the stored .json")
     args = ap.parse_args()
-    if args.collect:
+    if args.collect or (args.full and not args.from_070):
         from common import load_result
         result = load_result("slow_rate_point", args.out)
+        if args.full:
+            result["full"] = [full_run(p) for p in args.full]
         write_result("slow_rate_point", result, markdown(result), out=args.out)
         return
+    if not (args.from_070 and args.from_078 and args.work):
+        ap.error("--from-070, --from-078 and --work are needed to time the schemes")
     os.makedirs(args.work, exist_ok=True)
     states = {0.7: (args.from_070, args.strain_070,
                     ("From a checkpoint of the steady state at gamma_dot = 1e-6 (past its "
@@ -137,6 +209,8 @@ def main():
                      ("From the end of the gamma_dot = 1e-4 run: the window is the start of the "
                      "relaxation toward 1e-6, so its figures estimate the steady state's."))}
     result = {"machine": machine(), "threads": args.threads, "phis": {}}
+    if args.full:
+        result["full"] = [full_run(p) for p in args.full]
     for phi, (source, strain, note) in states.items():
         points = []
         for threads in args.threads:
