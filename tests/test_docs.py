@@ -62,3 +62,28 @@ def test_package_docstring(warm):
     result = doctest.testmod(sheargear, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0
     assert result.failed == 0
+
+
+def test_the_reproduction_tables_name_each_sweeps_scheme(tmp_path):
+    """The points table of docs/reproduction/tables.md says the keys a sweep set away from
+    their defaults (rkc's damping, a tolerance other than 0.03 D, a norm other than max, the
+    measured stability), and nothing for rows that left them at the defaults or empty."""
+    import csv
+    import importlib.util
+    path = ROOT / "docs" / "reproduction" / "make_reproduction.py"
+    spec = importlib.util.spec_from_file_location("make_reproduction", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    rows = [{"integrator": "rkc", "dt": "296", "rkc_damping": "5.0", "tol": "0.01",
+             "error_norm": "max", "stability": ""},
+            {"integrator": "adaptive", "dt": "0.332", "rkc_damping": "nan", "tol": "0.03",
+             "error_norm": "max", "stability": "bound"},
+            {"integrator": "adaptive", "dt": "0.577", "rkc_damping": "", "tol": "0.03",
+             "error_norm": "p99", "stability": "measured"}]
+    out = tmp_path / "s.csv"
+    with open(out, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    assert module.scheme(out) == ("adaptive (dt ≤ 0.332), adaptive (p99 norm, stability: "
+                                  "measured, dt ≤ 0.577), rkc (damping 5, tol 0.01 D, dt ≤ 296)")
