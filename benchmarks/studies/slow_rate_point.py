@@ -195,6 +195,8 @@ def main():
     if args.collect or (args.full and not args.from_070):
         from common import load_result
         result = load_result("slow_rate_point", args.out)
+        if result is None:
+            ap.error(f"no stored result in {args.out}: time the schemes first (--from-070 ...)")
         if args.full:
             result["full"] = [full_run(p) for p in args.full]
         write_result("slow_rate_point", result, markdown(result), out=args.out)
@@ -211,6 +213,11 @@ def main():
     result = {"machine": machine(), "threads": args.threads, "phis": {}}
     if args.full:
         result["full"] = [full_run(p) for p in args.full]
+    else:
+        from common import load_result   # the whole runs stay until --full replaces them
+        kept = (load_result("slow_rate_point", args.out) or {}).get("full")
+        if kept:
+            result["full"] = kept
     for phi, (source, strain, note) in states.items():
         points = []
         for threads in args.threads:
