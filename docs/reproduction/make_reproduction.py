@@ -94,13 +94,14 @@ def scheme(path):
     """The integration scheme of a sweep's rows, as its summary CSV records it."""
     import csv
 
-    from sheargear.kernels.layout import TICKED   # the schemes whose dt is the largest step
+    from sheargear.kernels.layout import DEFAULT_TOL, TICKED   # TICKED: dt is the largest step
+
     def extras(r):
         """The keys set away from their defaults (rows of older versions leave them empty)."""
         out = []
         if r.get("rkc_damping") not in (None, "", "nan"):
             out.append(f"damping {float(r['rkc_damping']):g}")
-        if r.get("tol") and float(r["tol"]) != 0.03:
+        if r.get("tol") and float(r["tol"]) != DEFAULT_TOL:
             out.append(f"tol {float(r['tol']):g} D")
         if r.get("error_norm") not in (None, "", "max"):
             out.append(f"{r['error_norm']} norm")
