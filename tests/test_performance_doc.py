@@ -104,7 +104,7 @@ def test_the_slow_rate_point_reports_a_whole_run_from_its_summary():
                           error_norm=None, stability=None, threads=1, strain=110.0,
                           transient=10.0, gamma_dot=1e-6)
     row = {"integration_steps": "1.1e7", "force_evaluations": "1.1e8", "rejected_steps": "11000",
-           "wall_seconds": "7200", "reliable": "True"}
+           "wall_seconds": "7200"}
     for k, _, _ in study.FULL_OBSERVABLES:
         row[k], row[k + "_err"] = "2.5", "0.125"
     r = study.whole_run("phi=0.7.h5", cfg, row)

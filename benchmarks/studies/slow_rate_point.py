@@ -97,7 +97,7 @@ def scheme_text(cfg):
         text += f", damping {cfg.rkc_damping:g}"
     if cfg.integrator in ("adaptive", "rkc"):
         text += f", tol {cfg.tol:g} D, {cfg.error_norm or 'max'} norm"
-    if getattr(cfg, "stability", None) == "measured":
+    if cfg.stability == "measured":
         text += ", stability measured"
     return text
 
@@ -123,7 +123,7 @@ def whole_run(name, cfg, row):
     t0 = cfg.strain / cfg.gamma_dot
     return {"file": name, "phi": cfg.phi, "N": cfg.N,
             "scheme": scheme_text(cfg), "threads": cfg.threads, "strain": cfg.strain,
-            "transient": cfg.transient, "reliable": row["reliable"], **r,
+            "transient": cfg.transient, **r,
             "evals_per_t0": r["force_evaluations"] / t0,
             "mean_step": t0 / r["integration_steps"], "hours": r["wall_seconds"] / 3600.0}
 
