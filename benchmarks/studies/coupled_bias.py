@@ -35,8 +35,8 @@ heun:dt=0.02,adaptive,adaptive:stability=measured,adaptive:dt=0.133,adaptive:tol
 heun:dt=0.1,rkc,rkc:tol=0.01); coupled_bias_rods_1e-4, the same rods at 1e-4 (the point
 phi = 0.9 of configs/sweeps/reproduction/rods_1e-4.yaml, --span 300, strain 0.03 as at 1e-5;
 --schemes heun:dt=0.02,adaptive,adaptive:dt=0.133); coupled_bias_rods_0.7, the rods below their
-jamming (phi = 0.7, the first 10 strain of the sweep's point, its 6 states past the transient:
---states 6; --schemes heun:dt=0.02,adaptive,adaptive:stability=measured,adaptive:dt=0.133,
+jamming (phi = 0.7, the point of configs/sweeps/reproduction/rods_1e-5.yaml run to strain 10,
+its 6 states past the transient: --states 6; --schemes heun:dt=0.02,adaptive,adaptive:stability=measured,adaptive:dt=0.133,
 rkc:damping=5:tol=0.01,rkc:tol=0.01);
 coupled_bias_staples, staples at
 phi = 0.6 (the point of configs/sweeps/reproduction/staples_1e-5.yaml; --schemes
