@@ -36,11 +36,11 @@ heun:dt=0.1,rkc,rkc:tol=0.01); coupled_bias_rods_1e-4, the same rods at 1e-4 (th
 phi = 0.9 of configs/sweeps/reproduction/rods_1e-4.yaml, --span 300, strain 0.03 as at 1e-5;
 --schemes heun:dt=0.02,adaptive,adaptive:dt=0.133); coupled_bias_rods_0.7, the rods below their
 jamming (phi = 0.7, the point of configs/sweeps/reproduction/rods_1e-5.yaml run to strain 10,
-its 6 states past the transient: --states 6; --schemes heun:dt=0.02,adaptive,adaptive:stability=measured,adaptive:dt=0.133,
-rkc:damping=5:tol=0.01,rkc:tol=0.01);
-coupled_bias_staples, staples at
-phi = 0.6 (the point of configs/sweeps/reproduction/staples_1e-5.yaml; --schemes
-heun:dt=0.02,adaptive,adaptive:dt=0.37); coupled_bias_disks, bidisperse disks
+its 6 states past the transient: --states 6; --schemes heun:dt=0.02,adaptive,
+adaptive:stability=measured,adaptive:dt=0.133,rkc:damping=5:tol=0.01,rkc:tol=0.01);
+coupled_bias_staples, staples at phi = 0.6 (the point of
+configs/sweeps/reproduction/staples_1e-5.yaml; --schemes heun:dt=0.02,adaptive,adaptive:dt=0.37);
+coupled_bias_disks, bidisperse disks
 at their jamming (phi = 0.84, the states of configs/sweeps/studies/coupled_disks_1e-5.yaml;
 --schemes heun:dt=0.02,adaptive,adaptive:stability=measured,rkc,rkc:damping=5);
 coupled_bias_1e-6, the beta = 0.5 crosses at 1e-6 (phi = 0.70, the states of

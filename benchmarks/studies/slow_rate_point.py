@@ -27,7 +27,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # common
-from common import machine, machine_line, parser, table, write_result
+from common import load_result, machine, machine_line, parser, table, write_result
 
 TARGET_STRAIN = 110.0
 GAMMA_DOT = 1e-6
@@ -193,7 +193,6 @@ def main():
                     help="only rewrite the .md from the stored .json")
     args = ap.parse_args()
     if args.collect or (args.full and not args.from_070):
-        from common import load_result
         result = load_result("slow_rate_point", args.out)
         if result is None:
             ap.error(f"no stored result in {args.out}: time the schemes first (--from-070 ...)")
@@ -214,7 +213,7 @@ def main():
     if args.full:
         result["full"] = [full_run(p) for p in args.full]
     else:
-        from common import load_result   # the whole runs stay until --full replaces them
+        # the whole runs stay until --full replaces them
         kept = (load_result("slow_rate_point", args.out) or {}).get("full")
         if kept:
             result["full"] = kept
