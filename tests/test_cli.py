@@ -342,8 +342,9 @@ def test_demo_config_is_the_embedded_default():
 
 
 @pytest.mark.parametrize("change,key", [
-    ({"phi": -0.1}, "phi"), ({"shape": {"name": "star"}}, "shape.name"), ({"gamma_dot": -1}, "gamma_dot"),
-    ({"N": 0}, "N"), ({"dt": 0}, "dt"), ({"transient": 1.0}, "transient"), ({"gamma_dt": 1}, "gamma_dt"),
+    ({"phi": -0.1}, "phi"), ({"shape": {"name": "star"}}, "shape.name"),
+    ({"gamma_dot": -1}, "gamma_dot"), ({"N": 0}, "N"), ({"dt": 0}, "dt"),
+    ({"transient": 1.0}, "transient"), ({"gamma_dt": 1}, "gamma_dt"),
 ])
 def test_bad_config_exit_2_names_key(tmp_path, change, key):
     cfg = write_config(tmp_path, **change)
@@ -537,7 +538,7 @@ def test_analyze_writes_group_and_summary_columns(warm, tmp_path):
     assert cli("analyze", tmp_path / "run.h5").exit_code == 0
 
 
-def test_jamming_command_on_a_synthetic_table(tmp_path):
+def test_jamming_command_on_a_synthetic_table(tmp_path, monkeypatch):
     # Z rises linearly through 6 at phi = 0.75; p/gamma_dot agrees for the two rates up to 0.72
     rows = []
     for gd in (1e-6, 1e-5):
@@ -569,6 +570,15 @@ def test_jamming_command_on_a_synthetic_table(tmp_path):
     res = cli("jamming", empty, "-o", tmp_path / "e.csv")
     assert res.exit_code == 2 and "without summary.csv" in res.output
     assert not (tmp_path / "e.csv").exists()
+    # without -o the table is printed and no file is written, an existing one left as it was
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "jamming.csv").write_text("mine\n")
+    monkeypatch.chdir(work)
+    res = cli("jamming", path)
+    assert res.exit_code == 0 and "0.7350" in res.output and "wrote" not in res.output
+    assert sorted(p.name for p in work.iterdir()) == ["jamming.csv"]
+    assert (work / "jamming.csv").read_text() == "mine\n"
 
 
 @pytest.mark.parametrize("integrator", ["heun", "adaptive"])

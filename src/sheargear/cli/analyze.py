@@ -39,7 +39,8 @@ def analyze(run_file, transient, bins, dr):
 @click.command(short_help="phi_1, phi_2, phi_J per shape from summaries.")
 @click.argument("summaries", metavar="SUMMARY.csv|SWEEP_DIR...", nargs=-1, required=True,
                 type=click.Path(exists=True))
-@click.option("-o", "--output", default="jamming.csv", show_default=True, help="CSV to write.")
+@click.option("-o", "--output", default=None,
+              help="Also write the table as a CSV here (default: print it only).")
 @click.option("--k", "k", type=float, default=2.0, show_default=True,
               help="p/gamma_dot of two rates agree if within k combined standard errors.")
 def jamming(summaries, output, k):
@@ -50,8 +51,8 @@ def jamming(summaries, output, k):
 
     \b
     Example:
-      sheargear jamming sweep/summary.csv -o jamming.csv
-      sheargear jamming sweep_a/ sweep_b/        # sweep directories: their summary.csv
+      sheargear jamming sweep/summary.csv                # print the table
+      sheargear jamming sweep_a/ sweep_b/ -o jamming.csv # sweep directories; write a CSV
     """
     from sheargear.analysis.jamming import (
         estimate_jamming,
@@ -66,5 +67,6 @@ def jamming(summaries, output, k):
     except ValueError as e:
         fail(str(e))
     click.echo(format_jamming_table(est))
-    write_jamming_csv(est, output)
-    click.echo(f"wrote {output}")
+    if output is not None:
+        write_jamming_csv(est, output)
+        click.echo(f"wrote {output}")
