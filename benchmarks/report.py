@@ -92,8 +92,9 @@ def section(name, script, renderer, results):
                 "`python benchmarks/report.py`.\n")
     else:
         text = getattr(load(script), renderer)(result)
-    return "\n".join("##" + line if line.startswith("#") else line
-                     for line in text.rstrip("\n").split("\n"))
+    head, _, body = text.rstrip("\n").partition("\n")
+    lines = [head, "", f"Stored result: `benchmarks/results/{name}.json`.", *body.split("\n")]
+    return "\n".join("##" + line if line.startswith("#") else line for line in lines)
 
 
 def render(results=RESULTS):
