@@ -20,7 +20,8 @@ from sheargear._version import __version__
 
 # what the clock counter `step` counts, stored with it
 STEP_MEANING = ("the run's integer clock: integration steps of dt (heun, euler), or ticks of "
-                "the root attribute tick [t0] (adaptive, whose steps are whole numbers of ticks)")
+                "the root attribute tick [t0] (adaptive and rkc, whose steps are whole numbers "
+                "of ticks)")
 # per-snapshot datasets beside pos, and the clock datasets of the time series, that a file
 # created by an older sheargear lacks (its rows are then derived from step: reader.py)
 SNAPSHOT_CLOCK = ("time", "box_strain", "box_offset")
