@@ -8,7 +8,7 @@ engine's force-evaluation counts (independent of the machine's load), read from 
 `force_evaluations` column or, for rows written without it, from each run file's checkpoint;
 the paper's Heun at dt = 0.02 needs 100 evaluations per t0, i.e. 100 strain / gamma_dot.
 
-Inputs are the committed summary CSVs; with run directories given, the run files supply the
+Inputs are the summary CSVs of results/; with run directories given, the run files supply the
 counts the CSVs lack. Writes benchmarks/results/rkc_vs_default.json and .md.
 
     python benchmarks/studies/rkc_vs_default.py \\
@@ -147,7 +147,7 @@ def markdown(res):
                   "other error "
                   "norms from `norm_1e-5_cross_beta0.5.yaml`, `norm_max_…`, `norm_jammed_…` "
                   "and `norm_seeds_…`, whose rows join the tables once their CSVs are in "
-                  "results/studies (they are not among the committed results).")
+                  "results/studies (it holds none of them).")
     lines += [about, "", regenerate, ""]
     head = ("| φ | seed | rkc tol [D], norm | force evaluations default / rkc | rkc fewer than default "
             "| than Heun dt 0.02 |")
