@@ -2,9 +2,9 @@
 
     python docs/reproduction/make_reproduction.py        # a few seconds
 
-Every figure is drawn by `sheargear plot` from the sweep summaries in results/reproduction, as anyone can
-draw it; the tables (the points each shape has, phi_1 / phi_2 / phi_J / mu_J per shape against
-the paper, the Fig. 5 line, the two rotation estimators side by side) go to
+Every figure is drawn by `sheargear plot` from the sweep summaries in results/reproduction, as
+anyone can draw it; the tables (the points each shape has, phi_1 / phi_2 / phi_J / mu_J per
+shape against the paper, the Fig. 5 line, the two rotation estimators side by side) go to
 docs/reproduction/tables.md. A figure the data cannot make yet is listed there with the reason.
 """
 
