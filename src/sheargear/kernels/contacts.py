@@ -187,16 +187,6 @@ def gather(i, pslot, nbr_start, rev_start, rev_k):
 
 
 @njit(**JIT)
-def gather_all(pslot, nbr_start, rev_start, rev_k, out):
-    """out (N, 3): F_x, F_y, tau on every particle."""
-    for i in range(out.shape[0]):
-        fx, fy, tau = gather(i, pslot, nbr_start, rev_start, rev_k)
-        out[i, 0] = fx
-        out[i, 1] = fy
-        out[i, 2] = tau
-
-
-@njit(**JIT)
 def sum_extras(pext, n_pairs):
     """Totals over pair slots in list order: energy, L^2 P (xx, xy, yx, yy), contacts, side-to-side."""
     tot = np.zeros(N_EXT)
@@ -207,7 +197,7 @@ def sum_extras(pext, n_pairs):
 
 
 @njit(**JIT)
-def contact_list(pos, world, body, pdata, n_arms, nbr_start, nbr_j, L, offset):
+def contact_list(pos, world, pdata, n_arms, nbr_start, nbr_j, L, offset):
     """Every contacting arm pair, for analysis (serial; not on the hot path).
 
     Returns ints (M, 4): i, j, a, b and floats (M, 9): r, contact point relative to r_i (x, y),

@@ -421,8 +421,7 @@ def advance_large(pos, world, body, pdata, n_arms, lists, slots, work, ints,
 
 
 @njit(**JIT)
-def measure(pos, world, body, pdata, n_arms, lists, slots, L, gamma_dot, offset,
-            forces, theta_dot, trig):
+def measure(pos, world, pdata, lists, slots, L, gamma_dot, offset, forces, theta_dot, trig):
     """Forces and observables at the current state (sampled steps only, never in advance()).
 
     Fills forces (N, 3) [k_e/D, k_e] with F_x, F_y, tau and theta_dot (N,) [1/t0] with Eq. (14)

@@ -19,7 +19,7 @@ TRIALS_PER_PARTICLE = 20000
 
 
 @njit(**JIT)
-def crosses(i, pos, world, body, n_arms, D, clearance, L, offset, nc, head, nxt, reach):
+def crosses(i, pos, world, n_arms, D, clearance, L, offset, nc, head, nxt, reach):
     """Does particle i's spine come closer than CROSS_TOL + clearance D_ij to any already
     placed particle's (in the cells around it)? clearance = 0: do the spines cross?"""
     w = L / nc
@@ -70,7 +70,7 @@ def place(candidates, used, placed, pos, world, body, n_arms, D, clearance, L, o
         used += 1
         tries += 1
         arm_world(body[i], n_arms[i], np.cos(pos[i, 2]), np.sin(pos[i, 2]), world[i])
-        if crosses(i, pos, world, body, n_arms, D, clearance, L, offset, nc, head, nxt, reach):
+        if crosses(i, pos, world, n_arms, D, clearance, L, offset, nc, head, nxt, reach):
             if tries >= TRIALS_PER_PARTICLE:
                 return placed, used
             continue

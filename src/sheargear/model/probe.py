@@ -72,7 +72,7 @@ def contacts_at(system, pos, box_strain):
     [D, D, rad] in the box of `system` at Lees-Edwards box strain `box_strain` (only its value
     mod 1 matters). The same record, in the same order, as Simulation.contacts at that state."""
     pos, world, _, lists, offset = _lists_at(system, pos, box_strain)
-    return contacts_record(*contact_list(pos, world, system.body, system.pdata, system.n_arms,
+    return contacts_record(*contact_list(pos, world, system.pdata, system.n_arms,
                                    lists.nbr_start, lists.nbr_j, system.L, offset))
 
 
@@ -85,6 +85,6 @@ def forces_at(system, pos, box_strain, gamma_dot):
     cap = lists.nbr_j.shape[0]
     slots = Slots(np.zeros((cap, N_SLOT)), np.zeros((cap, N_EXT)))
     forces, theta_dot = np.empty((system.N, 3)), np.empty(system.N)
-    dynamics.measure(pos, world, system.body, system.pdata, system.n_arms, lists, slots,
-                     system.L, float(gamma_dot), offset, forces, theta_dot, trig)
+    dynamics.measure(pos, world, system.pdata, lists, slots, system.L, float(gamma_dot), offset,
+                     forces, theta_dot, trig)
     return forces, theta_dot

@@ -421,9 +421,8 @@ class Simulation:
         self._ensure_list()
         forces = np.empty((s.N, 3))
         theta_dot = np.empty(s.N)
-        tot = dynamics.measure(self.pos, self.world, s.body, s.pdata, s.n_arms, self._lists,
-                               self._slots, s.L, self.gamma_dot, self.offset, forces, theta_dot,
-                               self._work.trig)
+        tot = dynamics.measure(self.pos, self.world, s.pdata, self._lists, self._slots, s.L,
+                               self.gamma_dot, self.offset, forces, theta_dot, self._work.trig)
         L2 = s.L * s.L
         P = np.array([[tot[1], tot[2]], [tot[3], tot[4]]]) / L2
         return {
@@ -454,5 +453,5 @@ class Simulation:
         s = self.system
         self._ensure_list()
         nbr_start, nbr_j = self._lists.nbr_start, self._lists.nbr_j
-        return contacts_record(*contact_list(self.pos, self.world, s.body, s.pdata, s.n_arms,
+        return contacts_record(*contact_list(self.pos, self.world, s.pdata, s.n_arms,
                                        nbr_start, nbr_j, s.L, self.offset))

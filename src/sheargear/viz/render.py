@@ -38,7 +38,7 @@ from .coloring import (
 
 __all__ = [
     "COLORS", "Run", "Frame", "read_run", "body_path", "place", "image_translations",
-    "frame_images", "particle_colors", "draw_particles", "snapshot_figure", "rasterize",
+    "particle_colors", "draw_particles", "snapshot_figure", "rasterize",
     "save_movie", "wrapped_offset",
 ]
 
@@ -257,17 +257,6 @@ def image_translations(xy, reach, L, offset, window=None):
     if not idx:
         return np.zeros(0, dtype=np.int64), np.zeros((0, 2))
     return np.concatenate(idx).astype(np.int64), np.concatenate(shift).reshape(-1, 2)
-
-
-def frame_images(frame, window=None, quad_segs=OUTLINE_SEGS):
-    """Outlines of every image of the frame's particles that reaches the window.
-
-    Returns idx (K,), vertices (K, n, 2) [D], codes (n,): image k of particle idx[k].
-    """
-    verts, codes = body_path(frame.arms, quad_segs)
-    placed = place(verts, frame.pos, frame.D)
-    idx, shift = image_translations(frame.pos[:, :2], frame.reach, frame.L, frame.offset, window)
-    return idx, placed[idx] + shift[:, None, :], codes
 
 
 # ----------------------------------------------------------------------------------------------
