@@ -7,7 +7,7 @@ event; rms and p99 let those few exceed tol. This study measures only the cost s
 same states: force evaluations per t0 (the engine's count, whatever the load of the machine),
 the mean accepted step and the fraction of tries rejected. What the norms do to the
 steady-state observables is what the sweeps configs/sweeps/studies/norm_*.yaml measure over
-strain 30 (results/studies/README.md; results/studies holds none of their results).
+strain 30 (results/studies/README.md says whether they have been run).
 
 Scenes: N = 512 beta = 0.5 crosses at gamma_dot = 1e-5, phi = 0.55 (below phi_J), 0.70 (near),
 0.78 (above). Per phi: the state of benchmarks/common.prepared (random placement, strain 1 of
@@ -157,9 +157,8 @@ def markdown(result):
               "evals/t0: force evaluations per unit time (the engine's count); rejected: "
               "the fraction of tries rejected; the paper's Heun needs 100 evals/t0, the "
               "default (adaptive, max, 0.03 D) is the first adaptive row. Only cost: what "
-              "the norms do to the observables is not in results/studies; the "
-              "sweeps configs/sweeps/studies/norm_*.yaml measure it "
-              "(results/studies/README.md)."), ""]
+              "the norms do to the observables is what the sweeps "
+              "configs/sweeps/studies/norm_*.yaml measure (results/studies/README.md)."), ""]
     for scheme in SCHEMES:
         lines += [f"## {scheme}", ""]
         header = ["norm", "tol [D]"]

@@ -146,8 +146,8 @@ def markdown(res):
                   "`measured_1e-5_cross_beta0.5.yaml`; "
                   "other error "
                   "norms from `norm_1e-5_cross_beta0.5.yaml`, `norm_max_…`, `norm_jammed_…` "
-                  "and `norm_seeds_…`, whose rows join the tables once their CSVs are in "
-                  "results/studies (it holds none of them).")
+                  "and `norm_seeds_…`, whose rows join the tables when their CSVs are in "
+                  "results/studies (its README says which are).")
     lines += [about, "", regenerate, ""]
     head = ("| φ | seed | rkc tol [D], norm | force evaluations default / rkc | rkc fewer than default "
             "| than Heun dt 0.02 |")

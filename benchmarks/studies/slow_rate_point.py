@@ -8,7 +8,7 @@ default (adaptive, its stability bound and tol), the same with its steps limited
 spectral radius (stability: measured), rkc at tol 0.003 D under the max, p99 and rms
 norms, and rkc with damping 5 at its default tol 0.03 D (what their accuracy is:
 rkc_vs_default.py and coupled_bias.py for the max norm; for p99 and rms the norm_* study
-sweeps, whose results results/studies does not hold; this script measures cost only).
+sweeps (results/studies/README.md); this script measures cost only).
 
 The states (--from, one per phi): the phi = 0.70 one is a checkpoint of the steady state at
 gamma_dot = 1e-6 (configs/sweeps/studies/rkc_1e-6_cross_beta0.5.yaml, its phi = 0.7 point, past
@@ -158,8 +158,7 @@ def markdown(result):
              "compilation) extrapolated to strain 110. Force evaluations per t0: the paper's "
              f"Heun {HEUN_PER_T0:g}. Cost only: the accuracy of each scheme is measured by "
              "rkc_vs_default.py and coupled_bias.py (at 1e-6: coupled_bias_1e-6) for the max "
-             "norm; for p99 and rms the norm_* study sweeps measure it, whose results "
-             "results/studies does not hold."), "",
+             "norm; for p99 and rms the norm_* study sweeps (results/studies/README.md)."), "",
              ("Regenerate: `python benchmarks/studies/slow_rate_point.py --from-070 A.h5 "
              "--from-078 B.h5 --work DIR --threads "
              + " ".join(str(t) for t in result.get("threads", [1, 2]))
