@@ -383,6 +383,9 @@ def test_one_rate_panels_degrade_with_a_note(tmp_path):
         line = bounds[f"phi_2:{label}"]
         assert line.get_marker() == "v"
         assert line.get_ydata()[0] == pytest.approx(phi_J + 0.01, abs=2e-3)
+    keyed = [h for h, lab in zip(*ax.get_legend_handles_labels()) if lab.endswith("(one bound)")]
+    assert len(keyed) == 2    # each keyed by the open triangle drawn, not the shape's marker
+    assert all(h.get_marker() == "v" and h.get_markerfacecolor() == "none" for h in keyed)
     assert any("undefined" in n for n in notes_in(ax))
 
 

@@ -93,11 +93,14 @@ def fig_rheology(rows, notes):
 
 
 def _draw_bound(ax, p, s):
-    """A shape without phi_J: its one bound, an open triangle pointing where phi_J lies."""
+    """A shape without phi_J: its one bound, an open triangle pointing where phi_J lies,
+    with a legend entry of the same triangle."""
     for key, marker in (("phi_1", "^"), ("phi_2", "v")):
         if finite(p[key]):
             ax.plot([p["convexity"]], [p[key]], marker=marker, color=s.color, mfc="none",
                     ms=7, ls="none", gid=f"{key}:{p['shape']}")
+            ax.plot([], [], marker=marker, color=s.color, mfc="none", ms=7, ls="none",
+                    label=s.label + " (one bound)")
 
 
 def fig_jamming(rows, notes):
@@ -119,8 +122,6 @@ def fig_jamming(rows, notes):
                         marker=s.marker, color=s.color, ls="none", ms=6, capsize=3, label=s.label)
         else:
             _draw_bound(ax, p, s)
-            ax.plot([], [], marker=s.marker, color=s.color, ls="none", ms=6,
-                    label=s.label + " (one bound)")
     slope, icpt, icpt_err = linear_fit([p["convexity"] for p in full], [p["phi_J"] for p in full])
     if finite(slope):
         xs = np.linspace(0.0, 1.0, 2)
