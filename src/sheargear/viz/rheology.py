@@ -94,13 +94,11 @@ def fig_rheology(rows, notes):
 
 def _draw_bound(ax, p, s):
     """A shape without phi_J: its one bound, an open triangle pointing where phi_J lies,
-    with a legend entry of the same triangle."""
+    which is also its legend entry."""
     for key, marker in (("phi_1", "^"), ("phi_2", "v")):
         if finite(p[key]):
             ax.plot([p["convexity"]], [p[key]], marker=marker, color=s.color, mfc="none",
-                    ms=7, ls="none", gid=f"{key}:{p['shape']}")
-            ax.plot([], [], marker=marker, color=s.color, mfc="none", ms=7, ls="none",
-                    label=s.label + " (one bound)")
+                    ms=7, ls="none", gid=f"{key}:{p['shape']}", label=s.label + " (one bound)")
 
 
 def fig_jamming(rows, notes):
